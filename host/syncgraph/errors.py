@@ -1,0 +1,87 @@
+"""Exceptions raised by the syncgraph host package.
+
+Every expected failure (bad input, a device that refuses, a missing tool) is one
+of these, with a message that names what is wrong; the CLI prints the message on
+one line and exits non-zero instead of showing a traceback.
+"""
+
+from __future__ import annotations
+
+
+class SyncgraphError(Exception):
+    """Base class of every expected syncgraph failure."""
+
+
+class TopologyError(SyncgraphError):
+    """A topology file or object is invalid; nothing was sent to any device.
+
+    Attributes:
+        source: file name (or "<topology>" when built in Python).
+        path: TOML path of the offending item, e.g. ``edges[3].weight``.
+        line: 1-based line in the file when known, else None.
+        problem: what is wrong, in words.
+    """
+
+    def __init__(self, problem: str, *, source: str | None = None, path: str | None = None,
+                 line: int | None = None) -> None:
+        self.source = source or "<topology>"
+        self.path = path
+        self.line = line
+        self.problem = problem
+        where = self.source
+        if line is not None:
+            where += f":{line}"
+        if path:
+            where += f": {path}"
+        super().__init__(f"{where}: {problem}")
+
+
+class CalibrationError(SyncgraphError):
+    """A calibration curve is missing, malformed or cannot produce a frequency."""
+
+
+class LinkError(SyncgraphError):
+    """A transport could not be opened or failed (bad URL, missing emulator, I/O error)."""
+
+
+class EmulatorNotFound(LinkError):
+    """The syncgraph-emu binary could not be located."""
+
+
+class PortSelectionError(LinkError):
+    """No --port was given and automatic selection found no or several candidates."""
+
+
+class DeviceError(SyncgraphError):
+    """The device refused a request (NACK) or answered something unexpected.
+
+    Attributes:
+        request: name of the request that failed.
+        status: the device's status name (e.g. ``table_bad_node``) or None.
+        detail: index of the offending item reported by the device, or None.
+        reason: the device's short reason text.
+    """
+
+    def __init__(self, request: str, message: str, *, status: str | None = None,
+                 detail: int | None = None, reason: str = "") -> None:
+        self.request = request
+        self.status = status
+        self.detail = detail
+        self.reason = reason
+        super().__init__(message)
+
+
+class HandshakeError(DeviceError):
+    """The device speaks another protocol version or schema fingerprint."""
+
+
+class DeviceTimeout(DeviceError):
+    """No reply arrived in time, even after retries."""
+
+
+class DeviceLost(SyncgraphError):
+    """The device disappeared (port closed, USB re-enumeration, emulator exited)."""
+
+
+class FlashError(SyncgraphError):
+    """Building, uploading or provisioning firmware failed or is impossible here."""

@@ -1,0 +1,197 @@
+"""The canonical topology: modules, base comparators and weighted directed edges.
+
+A :class:`Topology` is always valid: its constructor checks every fact the
+device would check (capacities, comparator range, node names, duplicate edges,
+finite weights), so an object that exists can be pushed. Nodes are numbered as
+on the wire, ``node = 2 * module + side`` (side 0 = left ``L<m>``, 1 = right
+``R<m>``).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from typing import Iterable, Sequence
+
+from syncgraph.errors import TopologyError
+from syncgraph.proto.generated import (
+    MAX_ABS_WEIGHT,
+    MAX_EDGES,
+    MAX_MODULES,
+    TICK_MAX_US,
+    TICK_MIN_US,
+    TOP,
+)
+
+_NAME = re.compile(r"^([LR])(0|[1-9][0-9]*)$")
+
+
+def node_index(name: str, modules: int) -> int:
+    """Return the wire index of node ``name`` (``L3`` -> 6, ``R3`` -> 7).
+
+    Raises:
+        ValueError: the name is malformed or names a module outside 0..modules-1.
+    """
+    m = _NAME.match(name) if isinstance(name, str) else None
+    if m is None:
+        raise ValueError(f"unknown node {name!r}: node names are L<m> or R<m>")
+    module = int(m.group(2))
+    if module >= modules:
+        raise ValueError(f"unknown node {name!r}: the topology has modules 0..{modules - 1}")
+    return 2 * module + (0 if m.group(1) == "L" else 1)
+
+
+def node_name(index: int) -> str:
+    """Return the name of wire node ``index`` (6 -> ``L3``, 7 -> ``R3``)."""
+    return f"{'LR'[index % 2]}{index // 2}"
+
+
+def node_names(modules: int, *, grouped: bool = False) -> list[str]:
+    """Names of every node, in wire order, or left subgraph then right if ``grouped``."""
+    if grouped:
+        return [f"L{m}" for m in range(modules)] + [f"R{m}" for m in range(modules)]
+    return [node_name(i) for i in range(2 * modules)]
+
+
+@dataclass(frozen=True)
+class Edge:
+    """Directed edge: ``weight * sin(theta_src - theta_dst)`` is added to dst's comparator."""
+
+    src: int
+    dst: int
+    weight: float
+
+
+@dataclass(frozen=True)
+class Topology:
+    """A validated graph table ready to push.
+
+    Attributes:
+        modules: modules in the collective (nodes = 2 * modules).
+        bases: base comparator per node, in wire order.
+        edges: directed weighted edges.
+        tick_ms: control tick applied together with the table, or None to keep the device's.
+        source: where it came from (file name), used in messages.
+    """
+
+    modules: int
+    bases: tuple[int, ...]
+    edges: tuple[Edge, ...] = ()
+    tick_ms: float | None = None
+    source: str = field(default="<topology>", compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "bases", tuple(self.bases))
+        object.__setattr__(self, "edges", tuple(self.edges))
+        _check(self)
+
+    # ------------------------------------------------------------ derived facts
+    @property
+    def nodes(self) -> int:
+        """Number of nodes (legs)."""
+        return 2 * self.modules
+
+    @property
+    def tick_period_us(self) -> int:
+        """Tick period for the table blob; 0 means keep the device's current one."""
+        return 0 if self.tick_ms is None else int(round(self.tick_ms * 1000.0))
+
+    def with_edges(self, edges: Iterable[Edge]) -> "Topology":
+        """Copy with another edge set (validated)."""
+        return Topology(self.modules, self.bases, tuple(edges), self.tick_ms, self.source)
+
+    def with_bases(self, bases: Sequence[int]) -> "Topology":
+        """Copy with other base comparators (validated)."""
+        return Topology(self.modules, tuple(bases), self.edges, self.tick_ms, self.source)
+
+    def to_blob(self) -> bytes:
+        """Encode as the graph-table blob the device receives."""
+        from syncgraph.proto.table_blob import encode_table
+
+        return encode_table(self.modules, self.tick_period_us, list(self.bases),
+                            [(e.src, e.dst, float(e.weight)) for e in self.edges])
+
+    def table_hash(self) -> int:
+        """CRC-32C of :meth:`to_blob`, as reported by the device in telemetry."""
+        from syncgraph.proto.table_blob import table_hash
+
+        return int(table_hash(self.to_blob()))
+
+    def to_dict(self) -> dict:
+        """The canonical form as plain data (what the TOML file holds)."""
+        out: dict = {"modules": self.modules}
+        if self.tick_ms is not None:
+            out["tick_ms"] = self.tick_ms
+        out["nodes"] = {node_name(i): int(b) for i, b in enumerate(self.bases)}
+        out["edges"] = [{"src": node_name(e.src), "dst": node_name(e.dst), "weight": float(e.weight)}
+                        for e in self.edges]
+        return out
+
+    def to_toml(self) -> str:
+        """The canonical TOML text that ``syncgraph topology expand`` prints."""
+        lines = [f"modules = {self.modules}"]
+        if self.tick_ms is not None:
+            lines.append(f"tick_ms = {_num(self.tick_ms)}")
+        lines += ["", "[nodes]"]
+        lines += [f"{node_name(i)} = {int(b)}" for i, b in enumerate(self.bases)]
+        for e in self.edges:
+            lines += ["", "[[edges]]", f'src = "{node_name(e.src)}"', f'dst = "{node_name(e.dst)}"',
+                      f"weight = {_num(e.weight)}"]
+        return "\n".join(lines) + "\n"
+
+
+def _num(x: float) -> str:
+    """TOML number that round-trips exactly (repr of a float, ints kept as ints)."""
+    if float(x).is_integer() and abs(x) < 2**53:
+        return f"{float(x):.1f}"
+    return repr(float(x))
+
+
+def _check(t: Topology) -> None:
+    """Raise TopologyError for anything the device would reject."""
+    src = t.source
+    if isinstance(t.modules, bool) or not isinstance(t.modules, int):
+        raise TopologyError(f"must be an integer, got {type(t.modules).__name__}", source=src, path="modules")
+    if not 1 <= t.modules <= MAX_MODULES:
+        raise TopologyError(f"capacity exceeded: {t.modules} modules, the device holds 1..{MAX_MODULES}",
+                            source=src, path="modules")
+    if t.tick_ms is not None:
+        if isinstance(t.tick_ms, bool) or not isinstance(t.tick_ms, (int, float)) or not math.isfinite(t.tick_ms):
+            raise TopologyError(f"must be a finite number of milliseconds, got {t.tick_ms!r}",
+                                source=src, path="tick_ms")
+        us = int(round(t.tick_ms * 1000.0))
+        if not TICK_MIN_US <= us <= TICK_MAX_US:
+            raise TopologyError(f"{t.tick_ms} ms is outside {TICK_MIN_US / 1000:g}..{TICK_MAX_US / 1000:g} ms",
+                                source=src, path="tick_ms")
+    if len(t.bases) != t.nodes:
+        raise TopologyError(f"{len(t.bases)} base comparators for {t.nodes} nodes", source=src, path="nodes")
+    for i, b in enumerate(t.bases):
+        path = f"nodes.{node_name(i)}"
+        if isinstance(b, bool) or not isinstance(b, int):
+            raise TopologyError(f"comparator must be an integer, got {b!r}", source=src, path=path)
+        if not 0 <= b <= TOP:
+            raise TopologyError(f"comparator {b} outside 0..{TOP}", source=src, path=path)
+    if len(t.edges) > MAX_EDGES:
+        raise TopologyError(f"capacity exceeded: {len(t.edges)} edges, the device holds {MAX_EDGES}",
+                            source=src, path="edges")
+    seen: dict[tuple[int, int], int] = {}
+    for k, e in enumerate(t.edges):
+        path = f"edges[{k}]"
+        for end in ("src", "dst"):
+            v = getattr(e, end)
+            if isinstance(v, bool) or not isinstance(v, int) or not 0 <= v < t.nodes:
+                raise TopologyError(f"unknown node {v!r} (nodes are 0..{t.nodes - 1})", source=src,
+                                    path=f"{path}.{end}")
+        if e.src == e.dst:
+            raise TopologyError(f"self-loop {node_name(e.src)} -> {node_name(e.dst)}", source=src, path=path)
+        w = e.weight
+        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w):
+            raise TopologyError(f"weight must be a finite number, got {w!r}", source=src, path=f"{path}.weight")
+        if abs(w) > MAX_ABS_WEIGHT:
+            raise TopologyError(f"|weight| {abs(w):g} exceeds {MAX_ABS_WEIGHT}", source=src, path=f"{path}.weight")
+        key = (e.src, e.dst)
+        if key in seen:
+            raise TopologyError(f"duplicate edge {node_name(e.src)} -> {node_name(e.dst)} "
+                                f"(also edges[{seen[key]}])", source=src, path=path)
+        seen[key] = k
