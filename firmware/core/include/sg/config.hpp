@@ -1,0 +1,32 @@
+// Capacities and compile-time facts of the firmware core, in one place.
+//
+// Values that the schema defines are taken from the generated codec so that
+// the wire and the core can never disagree; the rest are the core's own.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "sg/proto/messages.hpp"
+
+namespace sg {
+
+inline constexpr size_t kMaxModules = proto::kMaxModules;
+inline constexpr size_t kMaxNodes = proto::kMaxNodes;
+inline constexpr size_t kMaxEdges = proto::kMaxEdges;
+inline constexpr uint16_t kTop = proto::kTop;
+inline constexpr size_t kMaxCandidates = proto::kMaxCandidates;
+inline constexpr size_t kKeyBytes = proto::kKeyBytes;
+inline constexpr uint8_t kCoordinatorId = proto::kCoordinatorId;
+inline constexpr uint8_t kBroadcastId = proto::kBroadcastId;
+
+/// Number of counters in the stats reply (entries of the schema's `stat` enum).
+inline constexpr size_t kStatCount = static_cast<size_t>(proto::Stat::tables_rejected) + 1;
+
+/// Graph-table blob layout ([blob.graph_table] in the schema).
+inline constexpr size_t kTableHeaderBytes = proto::GraphTableHeader::kSize;
+inline constexpr size_t kTableEdgeBytes = proto::GraphTableEdge::kSize;
+/// Largest blob this device accepts: full header, 128 bases, 8192 edges.
+inline constexpr size_t kMaxTableBlob = kTableHeaderBytes + 2 * kMaxNodes + kTableEdgeBytes * kMaxEdges;
+
+}  // namespace sg

@@ -1,0 +1,136 @@
+// A module: two legs, driven by the comparators the coordinator broadcasts,
+// reporting their angles, guarded by a fail-safe.
+//
+// Safety rules (issue 3):
+//  - Outputs change only through PwmOutput::set_comparator with values in
+//    0..TOP taken from frames whose tag and counter verified; a rejected frame
+//    changes no state.
+//  - Boots disarmed (legs at 0). Fail-safe: with no valid coordinator frame
+//    for min(3.5 tick periods, failsafe_max_us) both legs go to 0 and stay
+//    there until an explicit arm.
+//  - Emergency stop (control frame, or the estop bit of a command's state)
+//    is latched and persisted; only arm clears it.
+//  - Deactivated (the paper's unit deactivation): runs at the base
+//    comparators from the control frame, sends nothing, acts on nothing but
+//    reactivate and estop. Honouring estop while deactivated deviates from
+//    the paper on purpose: a stop must always stop. Commands and heartbeats
+//    still count as liveness for the fail-safe.
+//  - Replay protection: the coordinator's (epoch, counter) must increase;
+//    after a reboot only coordinator epochs strictly greater than the one
+//    persisted (StoreKey::peer_epoch) are trusted.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "sg/config.hpp"
+#include "sg/hal.hpp"
+#include "sg/identity.hpp"
+#include "sg/proto/messages.hpp"
+#include "sg/proto/status.hpp"
+#include "sg/radio_frame.hpp"
+#include "sg/serial_frame.hpp"
+
+namespace sg {
+
+struct ModuleConfig {
+  uint32_t report_period_us = 15000;   ///< angle report interval
+  uint32_t hold_ticks_x2 = 7;          ///< fail-safe after this many half tick periods (3.5 ticks)
+  uint32_t failsafe_max_us = 450000;   ///< and never later than this after the last valid frame
+  uint32_t default_period_us = proto::kTickDefaultUs;  ///< tick assumed before the first command
+  const char* firmware_version = "sg-core 0.1";
+  proto::Role role = proto::Role::module;
+};
+
+class Module {
+ public:
+  Module(const ModuleConfig& cfg, Clock& clock, PwmOutput& pwm, EncoderInput& encoder, Radio& radio, Store& store);
+  Module(const Module&) = delete;
+  Module& operator=(const Module&) = delete;
+
+  /// Drives both legs to 0, loads identity, estop latch and the peer epoch,
+  /// starts a new radio epoch. Unprovisioned: returns ok, stays silent and
+  /// disarmed until provisioned over serial (then it needs a reboot).
+  /// store_error if a record is corrupt or the epoch cannot be saved.
+  [[nodiscard]] Status begin();
+  /// Drains the radio: verifies and acts on coordinator frames.
+  void poll();
+  /// Call often (every ~1 ms): sends reports, enforces the fail-safe.
+  void update();
+  /// Answers provisioning requests (hello, provision, get_stats) over serial;
+  /// everything else is refused as unsupported.
+  void on_serial(SerialLink& link);
+
+  // ---- read-only state
+  bool provisioned() const { return provisioned_; }
+  uint8_t id() const { return identity_.device_id; }
+  bool armed() const { return armed_; }
+  bool failsafe() const { return failsafe_; }
+  bool estopped() const { return estop_; }
+  bool deactivated() const { return deactivated_; }
+  /// Comparator last written to the leg's PwmOutput.
+  uint16_t applied_comparator(Side side) const { return applied_[static_cast<size_t>(side)]; }
+  /// Tick of the last coordinator command or heartbeat accepted.
+  uint32_t last_tick() const { return last_tick_; }
+  /// proto::ModuleStatusFlag bits as sent in reports.
+  uint8_t status_flags() const;
+  uint32_t stat(proto::Stat s) const;
+  uint32_t epoch() const { return epoch_; }
+  uint32_t peer_epoch() const { return peer_epoch_; }
+  /// Device time at which the fail-safe trips if no valid frame arrives.
+  uint64_t failsafe_deadline_us() const;
+
+ private:
+  struct SerialHandler;
+  friend struct SerialHandler;
+
+  void on_frame(const uint8_t* frame, size_t len);
+  void on_command(const proto::RadioCommand& c);
+  void on_control(const proto::RadioControl& c);
+  void note_liveness();
+  void set_output(uint16_t left, uint16_t right);
+  void drive_outputs();
+  void send_report();
+  void latch_estop();
+  void count(proto::Stat s);
+  Status serial_reply_raw(SerialLink& link, uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_t len);
+
+  ModuleConfig cfg_;
+  Clock& clock_;
+  PwmOutput& pwm_;
+  EncoderInput& encoder_;
+  Radio& radio_;
+  Store& store_;
+
+  Identity identity_;
+  bool provisioned_ = false;
+  bool armed_ = false;
+  bool failsafe_ = false;
+  bool estop_ = false;
+  bool deactivated_ = false;
+  bool encoder_fault_ = false;
+  bool have_command_ = false;
+  bool ever_live_ = false;
+
+  uint16_t cmd_[2] = {};        ///< last commanded comparators
+  uint16_t base_[2] = {};       ///< bases from the deactivate frame
+  uint16_t applied_[2] = {};
+  float angle_rad_[2] = {};
+  uint32_t period_us_ = proto::kTickDefaultUs;
+  uint32_t last_tick_ = 0;
+  uint64_t last_valid_us_ = 0;
+  uint64_t next_report_us_ = 0;
+
+  uint32_t epoch_ = 0;
+  uint32_t counter_ = 0;
+  uint32_t peer_epoch_ = 0;     ///< highest coordinator epoch accepted (persisted)
+  ReplayGuard guard_;
+  uint32_t stats_[kStatCount] = {};
+  uint8_t radio_buf_[proto::kMaxRadio] = {};
+
+  SerialDecoder decoder_;
+  uint8_t body_[proto::kMaxBody] = {};
+  uint8_t frame_[kMaxSerialFrame] = {};
+};
+
+}  // namespace sg
