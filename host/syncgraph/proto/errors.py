@@ -1,0 +1,42 @@
+"""Exceptions of the wire layer. Each carries the :class:`Status` a device
+would answer, so host code can branch on ``err.status`` and show ``str(err)``."""
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # generated.py imports this module, so import it lazily
+    from .generated import Status
+
+
+class ProtocolError(Exception):
+    """Something on or for the wire is wrong: bad bytes, a bad field value,
+    or a NACK from the device. ``status`` names the reason, ``str()`` explains it."""
+
+    def __init__(self, status: "Status | int", message: str) -> None:
+        from .generated import Status
+
+        try:
+            self.status: Status = Status(status)
+        except ValueError:
+            self.status = status  # type: ignore[assignment]  # unlisted code from a newer peer
+        self.message = message
+        name = getattr(self.status, "name", f"status {int(status)}")
+        super().__init__(f"{name}: {message}")
+
+
+class FingerprintMismatchError(ProtocolError):
+    """The peer speaks another schema (or protocol version); nothing else may be exchanged."""
+
+    def __init__(self, host_version: int, host_fingerprint: int, device_version: int, device_fingerprint: int) -> None:
+        from .generated import Status
+
+        self.host_version = host_version
+        self.host_fingerprint = host_fingerprint
+        self.device_version = device_version
+        self.device_fingerprint = device_fingerprint
+        super().__init__(
+            Status.fingerprint_mismatch,
+            f"host speaks protocol {host_version} schema 0x{host_fingerprint:08X}, "
+            f"device speaks protocol {device_version} schema 0x{device_fingerprint:08X}; "
+            "update the host package or the firmware so both are built from the same schema",
+        )
