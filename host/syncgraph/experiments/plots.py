@@ -1,0 +1,107 @@
+"""Figures in the style of the paper, drawn from results dictionaries (PNG, matplotlib Agg)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+COLORS = {7: "#1f77b4", 8: "#ff7f0e", 9: "#2ca02c"}
+LEFT, RIGHT = "#c0392b", "#2471a3"
+
+
+def _save(fig: Any, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def plot_sweep(out: Path, results: dict[str, Any]) -> list[Path]:
+    """Fig. 2A (r against k per N, both subgraphs, with the 1/sqrt(N) baseline) and Fig. S1."""
+    rows = results["trials"]
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for n in sorted({r["modules"] for r in rows}):
+        rs = [r for r in rows if r["modules"] == n]
+        k = np.asarray(rs[0]["k"])
+        r = np.asarray([0.5 * (np.asarray(x["r_left"]) + np.asarray(x["r_right"])) for x in rs])
+        c = COLORS.get(n, None)
+        ax.plot(k, r.mean(0), "-o", ms=3, color=c, label=f"N = {n}")
+        if len(rs) > 1:
+            ax.fill_between(k, r.min(0), r.max(0), color=c, alpha=0.15)
+        ax.axhline(1 / np.sqrt(n), ls="--", lw=0.8, color=c)
+    ax.axhline(0.9, ls=":", color="grey", lw=0.8)
+    ax.set(xlabel="intra-subgraph coupling k", ylabel="order parameter r (mean of L and R)", ylim=(0, 1.02),
+           title="Fig. 2A: synchronisation against coupling")
+    ax.legend()
+    paths = [_save(fig, out / "fig2a_sweep.png")]
+
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for n in sorted({r["modules"] for r in rows}):
+        rs = [r for r in rows if r["modules"] == n and r["k_critical"] is not None]
+        ax.plot([r["freq_std_hz"] for r in rs], [r["k_critical"] for r in rs], "o", color=COLORS.get(n), label=f"N = {n}")
+    ax.set(xlabel="realised natural-frequency std (Hz)", ylabel="critical coupling k (r > 0.90)",
+           title="Fig. S1: critical coupling against spread")
+    ax.legend()
+    paths.append(_save(fig, out / "figS1_critical.png"))
+    return paths
+
+
+def plot_phase(out: Path, results: dict[str, Any]) -> Path:
+    """Fig. 2B: phase difference against the number of positive links."""
+    pts = results["points"]
+    n = [p["n_positive"] for p in pts]
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.errorbar(n, [p["phase_diff_rad"] for p in pts], yerr=[p["phase_diff_std_rad"] for p in pts], fmt="o-",
+                capsize=3, color="#8e44ad")
+    ax.set(xlabel="positive inter links n (of 6)", ylabel="|psi_L - psi_R| (rad)", ylim=(-0.1, np.pi + 0.2),
+           title="Fig. 2B: programmed phase difference")
+    ax.set_yticks([0, np.pi / 2, np.pi], ["0", "pi/2", "pi"])
+    return _save(fig, out / "fig2b_phase.png")
+
+
+def plot_sparse(out: Path, results: dict[str, Any]) -> Path:
+    """Fig. S3: steady-state r for each degree (one dot per random graph)."""
+    fig, ax = plt.subplots(figsize=(5, 4))
+    for e in results["degrees"]:
+        r = np.asarray(e["r_steady"], dtype=float)
+        ax.plot(np.full(r.size, e["d"]) + np.linspace(-0.12, 0.12, r.size), r, "o", ms=4, color="#16a085", alpha=0.7)
+        ax.plot([e["d"] - 0.25, e["d"] + 0.25], [r.mean()] * 2, "k-", lw=2)
+    ax.set(xlabel="degree d of the subgraphs (N = 8; 7 = all-to-all)", ylabel="steady-state r", ylim=(0, 1.02),
+           title="Fig. S3: sparse d-regular subgraphs")
+    return _save(fig, out / "figS3_sparse.png")
+
+
+def plot_faults(out: Path, results: dict[str, Any]) -> list[Path]:
+    """Fig. 4A/B (representative traces with deactivation instants) and the inset (mean, 95 % CI)."""
+    paths = []
+    for key, tr in sorted(results.get("traces", {}).items()):
+        fig, ax = plt.subplots(figsize=(6.5, 3.2))
+        ax.plot(tr["t_s"], tr["r_left"], color=LEFT, label="left")
+        ax.plot(tr["t_s"], tr["r_right"], color=RIGHT, label="right")
+        for t, m in zip(tr["deactivation_s"], tr["modules"]):
+            ax.axvline(t, ls="--", color="grey", lw=0.8)
+            ax.text(t, 1.02, f"-{m}", fontsize=7, ha="center")
+        if tr.get("failure_s") is not None:
+            ax.axvline(tr["failure_s"], color="k", lw=1.2)
+        ax.axhline(0.6, ls=":", color="k", lw=0.6)
+        ax.set(xlabel="time (s)", ylabel="r (band-passed, active nodes)", ylim=(0, 1.08),
+               title=f"Fig. 4: {tr['d']}-regular network, N = 8, units lost one at a time")
+        ax.legend(loc="lower left")
+        paths.append(_save(fig, out / f"fig4_trace_{key}.png"))
+    fig, ax = plt.subplots(figsize=(4.5, 3.5))
+    ds = [e["d"] for e in results["degrees"]]
+    means = np.asarray([e["mean"] for e in results["degrees"]], dtype=float)
+    lo = np.asarray([np.nan if e["ci95"][0] is None else e["ci95"][0] for e in results["degrees"]], dtype=float)
+    hi = np.asarray([np.nan if e["ci95"][1] is None else e["ci95"][1] for e in results["degrees"]], dtype=float)
+    yerr = np.nan_to_num(np.vstack([means - lo, hi - means]))
+    ax.errorbar(ds, means, yerr=yerr, fmt="s-", capsize=4, color="#d35400")
+    ax.set(xlabel="degree d", ylabel="deactivations to failure", title="Fig. 4 inset: onset of failure")
+    paths.append(_save(fig, out / "fig4_inset.png"))
+    return paths

@@ -1,0 +1,98 @@
+"""A :class:`~.rig.Rig` over the host's device session: robots on a serial port, or the emulator.
+
+Everything goes through :func:`syncgraph.connect`; on the lockstep emulator ``run_for`` steps the
+simulated clock, on hardware it waits in real time, so procedures are the same on both.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Sequence
+
+import numpy as np
+
+from syncgraph.errors import SyncgraphError
+from syncgraph.proto import generated as g
+from syncgraph.session import connect
+from syncgraph.topology.model import Topology
+
+from .rig import Candidate, LearnerSettings
+from .trace import LearnerEvent, Trace
+
+
+class SessionRig:
+    """One connected collective for one trial."""
+
+    def __init__(self, device: Any, modules: int) -> None:
+        self.dev = device
+        self.modules = modules
+        self.is_emulator = bool(device.is_emulator)
+        self.device_seconds = 0.0
+        self._started = False
+
+    @classmethod
+    def open(cls, url: str, modules: int) -> "SessionRig":
+        """Connect to ``url``; the collective must hold at least ``modules`` modules."""
+        dev = connect(url)
+        try:
+            have = int(dev.info.modules)
+            if have and have < modules and not dev.is_emulator:
+                raise SyncgraphError(f"{url}: this experiment needs {modules} modules, the coordinator drives {have}")
+        except BaseException:
+            dev.close()
+            raise
+        return cls(dev, modules)
+
+    def push(self, topology: Topology) -> None:
+        self.dev.push(topology)
+        if not self._started:
+            self.dev.start()
+            self._started = True
+
+    def run(self, seconds: float) -> Trace:
+        rec = self.dev.run_for(seconds)
+        self.device_seconds += seconds
+        n = 2 * self.modules
+        if rec.angles.shape[1] != n:
+            raise SyncgraphError(f"telemetry has {rec.angles.shape[1]} nodes, expected {n}: was the table pushed?")
+        events = [self._event(e, rec) for e in rec.learner_events]
+        return Trace(rec.time_s, rec.angles, rec.active, events)
+
+    def _event(self, e: dict[str, Any], rec: Any) -> LearnerEvent:
+        # Events carry the decision's tick; map it onto device time through the telemetry.
+        tick = float(e["tick"])
+        if len(rec) >= 2:
+            t = float(np.interp(tick, rec.tick.astype(float), rec.time_s))
+        else:
+            t = tick * self.dev.tick_period_us / 1e6
+        action = e["action"]
+        return LearnerEvent(t, int(e["decision"]), int(e["candidate"]), str(action), float(e["reward"]),
+                            float(e["error_before_rad"]), float(e["error_after_rad"]), int(e["positive"]),
+                            int(e["negative"]))
+
+    def deactivate(self, module: int) -> None:
+        self.dev.deactivate(module)
+
+    def reactivate(self, module: int) -> None:
+        self.dev.reactivate(module)
+
+    def set_floor_contact(self, on: bool) -> None:
+        if self.is_emulator:
+            self.dev.sim_plant(g.PlantParam.floor_contact, 1.0 if on else 0.0)
+
+    def learner_configure(self, settings: LearnerSettings, candidates: Sequence[Candidate]) -> None:
+        self.dev.learner_config(settings.target_rad, settings.weight, settings.period_ms, settings.epsilon_rad,
+                                settings.ucb_c, settings.lock_cycles)
+        # The wire names nodes: left of module a is 2a, right of module b is 2b + 1.
+        self.dev.learner_candidates([(2 * c.left, 2 * c.right + 1, c.sign) for c in candidates], clear=True)
+
+    def learner_start(self) -> None:
+        self.dev.learner_control("start")
+
+    def learner_stop(self) -> None:
+        self.dev.learner_control("stop")
+
+    def learner_clear(self) -> None:
+        self.dev.learner_control("clear_links")
+
+    def close(self) -> None:
+        self.dev.close()
