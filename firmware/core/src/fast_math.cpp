@@ -53,6 +53,19 @@ float atan_unit(float t) {  // t in [0, 1]
   return base + u * (((((kA5 * u2 + kA4) * u2 + kA3) * u2 + kA2) * u2 + kA1) * u2 + kA0);
 }
 
+// angle / (2 pi) minus its floor, in [0, 1]. Two-part (Cody-Waite) reduction:
+// k * kTwoPiHi is exact for |k| < 2^16, so large angles keep their accuracy.
+float reduced_turns(float angle_rad) {
+  constexpr float kTwoPiHi = 6.28125f;                // 8 significant bits
+  constexpr float kTwoPiLo = 1.935307179586477e-3f;  // 2 pi - kTwoPiHi
+  const float k = floor_f(angle_rad * (1.0f / kTwoPi));
+  const float r = (angle_rad - k * kTwoPiHi) - k * kTwoPiLo;
+  float turns = r * (1.0f / kTwoPi);
+  if (turns < 0.0f) turns += 1.0f;
+  if (turns >= 1.0f) turns -= 1.0f;
+  return turns;
+}
+
 }  // namespace
 
 bool is_finite(float x) { return (bits_of(x) & 0x7F800000u) != 0x7F800000u; }
@@ -73,9 +86,7 @@ float floor_f(float x) {
 
 SinCos sincos_rad(float angle_rad) {
   if (!is_finite(angle_rad)) return {0.0f, 1.0f};
-  float turns = angle_rad * (1.0f / kTwoPi);
-  turns -= floor_f(turns);  // [0, 1]
-  const float q = turns * 4.0f;
+  const float q = reduced_turns(angle_rad) * 4.0f;
   uint32_t quadrant = static_cast<uint32_t>(q);
   if (quadrant > 3) quadrant = 3;
   return quadrant_sincos(quadrant, q - static_cast<float>(quadrant));
@@ -128,8 +139,7 @@ float wrap_pi(float x) {
 
 uint16_t rad_to_counts(float angle_rad) {
   if (!is_finite(angle_rad)) return 0;
-  float turns = angle_rad * (1.0f / kTwoPi);
-  turns -= floor_f(turns);
+  const float turns = reduced_turns(angle_rad);
   const uint32_t c = static_cast<uint32_t>(turns * 65536.0f + 0.5f);
   return static_cast<uint16_t>(c & 0xFFFFu);
 }
