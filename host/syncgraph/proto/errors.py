@@ -12,9 +12,10 @@ class ProtocolError(Exception):
     """Something on or for the wire is wrong: bad bytes, a bad field value,
     or a NACK from the device. ``status`` names the reason, ``str()`` explains it."""
 
-    def __init__(self, status: "Status | int", message: str) -> None:
+    def __init__(self, status: "Status | int", message: str, detail: int | None = None) -> None:
         from .generated import Status
 
+        self.detail = detail  # index of the offending item (edge, node, byte) when there is one
         try:
             self.status: Status = Status(status)
         except ValueError:
