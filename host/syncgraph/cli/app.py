@@ -1,0 +1,25 @@
+"""The top-level ``syncgraph`` group; commands live in the sibling modules."""
+
+from __future__ import annotations
+
+import click
+
+import syncgraph
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(syncgraph.__version__, prog_name="syncgraph")
+def cli() -> None:
+    """syncgraph: push synchronization graphs to a robot collective (or its emulator) and record it.
+
+    Device commands take --port (a serial port, socket://HOST:PORT or 'emu://?modules=9');
+    offline commands work on files.
+    """
+
+
+from syncgraph.cli import device_cmds, offline_cmds, topology_cmds  # noqa: E402
+
+for _mod in (device_cmds, offline_cmds):
+    for _cmd in _mod.COMMANDS:
+        cli.add_command(_cmd)
+cli.add_command(topology_cmds.topology)

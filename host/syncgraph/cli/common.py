@@ -1,0 +1,57 @@
+"""Shared CLI plumbing: one-line errors, --json output, --port, progress bars."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from contextlib import contextmanager
+from typing import Any, Callable, Iterator
+
+import click
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+out = Console(highlight=False)
+err = Console(stderr=True, highlight=False)
+
+
+def port_option(f: Callable) -> Callable:
+    """``--port URL``: a serial path, socket://HOST:PORT or emu://?modules=N (default: auto)."""
+    return click.option("--port", "port", metavar="URL", default=None, envvar="SYNCGRAPH_PORT",
+                        help="serial port, socket://HOST:PORT or 'emu://?modules=9' "
+                             "(default: $SYNCGRAPH_PORT, else the single ESP32 serial device attached)")(f)
+
+
+def json_option(f: Callable) -> Callable:
+    """``--json``: print machine-readable output instead of tables."""
+    return click.option("--json", "as_json", is_flag=True, help="print JSON instead of text")(f)
+
+
+def _clean(o: Any) -> Any:
+    if isinstance(o, float) and not math.isfinite(o):
+        return None
+    if isinstance(o, dict):
+        return {str(k): _clean(v) for k, v in o.items()}
+    if isinstance(o, (list, tuple)):
+        return [_clean(v) for v in o]
+    if hasattr(o, "item"):  # numpy scalar
+        return _clean(o.item())
+    return o
+
+
+def emit_json(data: Any) -> None:
+    """Print ``data`` as JSON on stdout (NaN becomes null)."""
+    sys.stdout.write(json.dumps(_clean(data), indent=2) + "\n")
+
+
+@contextmanager
+def progress_bar(label: str, total: float, enabled: bool = True) -> Iterator[Callable[[float, float], None]]:
+    """A rich progress bar on stderr; yields an update(done, total) callback."""
+    if not enabled or not err.is_terminal:
+        yield lambda done, tot: None
+        return
+    with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+                  TimeElapsedColumn(), console=err, transient=True) as p:
+        task = p.add_task(label, total=total)
+        yield lambda done, tot: p.update(task, completed=done, total=tot)

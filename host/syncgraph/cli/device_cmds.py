@@ -1,0 +1,222 @@
+"""Commands that talk to a device: info, push, record, start/stop/estop/arm, deactivate, calibrate, flash."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import click
+
+from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
+from syncgraph.errors import DeviceLost, SyncgraphError
+from syncgraph.topology.loader import load_topology
+
+
+def _connect(port: str | None, **kw):  # noqa: ANN202
+    from syncgraph.session.device import connect
+
+    return connect(port, **kw)
+
+
+@click.command()
+@port_option
+@json_option
+def info(port: str | None, as_json: bool) -> None:
+    """Handshake with the device and show what it is, its capacities and counters."""
+    with _connect(port) as dev:
+        d = dev.describe()
+        d["stats"] = dev.stats()
+    if as_json:
+        emit_json(d)
+        return
+    for k, v in d.items():
+        if k != "stats":
+            out.print(f"{k:16} {v}")
+    out.print("stats            " + ", ".join(f"{k}={v}" for k, v in d["stats"].items()))
+
+
+@click.command()
+@click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
+@port_option
+@json_option
+def push(file: Path, port: str | None, as_json: bool) -> None:
+    """Validate topology FILE, then send it, commit it and verify the read-back."""
+    topo = load_topology(file)  # before the port is opened: a bad file never reaches a device
+    with _connect(port) as dev, progress_bar("pushing", 1) as bar:
+        h = dev.push(topo, progress=bar)
+    res = {"file": str(file), "modules": topo.modules, "edges": len(topo.edges), "table_hash": f"0x{h:08X}"}
+    emit_json(res) if as_json else out.print(
+        f"pushed {file}: {topo.modules} modules, {len(topo.edges)} edges, table hash 0x{h:08X}")
+
+
+@click.command()
+@port_option
+@click.option("--topology", "topo_file", type=click.Path(dir_okay=False, path_type=Path),
+              help="topology to push before recording (default: keep the device's table)")
+@click.option("--seconds", type=click.FloatRange(min=0, min_open=True), required=True, help="device seconds")
+@click.option("--out", "run", type=click.Path(path_type=Path), required=True,
+              help="run name: writes RUN.sglog, RUN.csv, RUN.json")
+@click.option("--no-start", is_flag=True, help="do not send start (record a device already running)")
+@json_option
+def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, no_start: bool,
+           as_json: bool) -> None:
+    """Record SECONDS of device time to RUN.sglog / RUN.csv / RUN.json.
+
+    If the device disappears, everything received so far is saved and the command fails.
+    """
+    from syncgraph.recording.files import run_metadata, run_paths, save_run
+    from syncgraph.recording.sglog import SglogWriter
+
+    topo = load_topology(topo_file) if topo_file else None
+    paths = run_paths(run)
+    paths["sglog"].parent.mkdir(parents=True, exist_ok=True)
+    started = time.time()
+    params = {"seconds": seconds, "topology_file": str(topo_file) if topo_file else None, "port": port}
+    with _connect(port) as dev, SglogWriter(paths["sglog"], {"url": dev.url, "started": started,
+                                                             "modules": (topo.modules if topo else dev.modules),
+                                                             "fingerprint": dev.describe()["fingerprint"]}) as log:
+        dev.set_sink(log)
+        if topo is not None:
+            dev.push(topo)
+        if not no_start:
+            dev.start()
+        lost: DeviceLost | None = None
+        with progress_bar("recording", seconds) as bar:
+            try:
+                rec = dev.run_for(seconds, progress=bar)
+            except DeviceLost as e:
+                lost, rec = e, e.recording  # type: ignore[attr-defined]
+        if lost is None and not no_start:
+            dev.stop()
+        meta = run_metadata(topology=topo, parameters=params, device=dev.describe(), started=started,
+                            recording=rec, status="device lost" if lost else "complete")
+        save_run(rec, run, meta)
+    if lost is not None:
+        raise SyncgraphError(f"{lost}; saved {len(rec)} samples ({rec.duration_s():.2f} s) to "
+                             f"{paths['csv'].parent / paths['csv'].stem}.*")
+    res = {"samples": len(rec), "device_seconds": rec.duration_s(), "files": {k: str(v) for k, v in paths.items()}}
+    emit_json(res) if as_json else out.print(
+        f"recorded {len(rec)} ticks ({rec.duration_s():.2f} s device time) to {paths['sglog']}, "
+        f"{paths['csv'].name}, {paths['json'].name}")
+
+
+def _simple(name: str, method: str, doc: str) -> click.Command:
+    @port_option
+    @json_option
+    def cmd(port: str | None, as_json: bool) -> None:
+        with _connect(port) as dev:
+            getattr(dev, method)()
+        emit_json({"ok": True, "command": name}) if as_json else out.print(f"{name}: ok")
+
+    cmd.__doc__ = doc
+    return click.command(name)(cmd)
+
+
+def _module_cmd(name: str, doc: str) -> click.Command:
+    @click.argument("module", type=click.IntRange(0, 255))
+    @port_option
+    @json_option
+    def cmd(module: int, port: str | None, as_json: bool) -> None:
+        with _connect(port) as dev:
+            getattr(dev, name)(module)
+        emit_json({"ok": True, "command": name, "module": module}) if as_json else out.print(
+            f"module {module}: {name}d")
+
+    cmd.__doc__ = doc
+    return click.command(name)(cmd)
+
+
+@click.command()
+@port_option
+@click.option("--modules", type=click.IntRange(1, 64), help="modules to calibrate (default: the active table's)")
+@click.option("--steps", type=click.IntRange(3, 200), default=14, show_default=True, help="comparator steps")
+@click.option("--cmp-min", type=int, default=300, show_default=True, help="lowest comparator of the sweep")
+@click.option("--settle", type=float, default=2.0, show_default=True, help="device seconds before measuring")
+@click.option("--measure", type=float, default=4.0, show_default=True, help="device seconds measured per step")
+@click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=Path("calibration.json"),
+              show_default=True, help="host calibration file")
+@json_option
+def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, settle: float, measure: float,
+              out_file: Path, as_json: bool) -> None:
+    """Measure each leg's comparator -> frequency curve; store it on the device and in --out."""
+    from syncgraph.calibrate import calibrate as run_cal, save_calibration
+
+    with _connect(port) as dev:
+        n = modules or dev.modules
+        if not n:
+            raise SyncgraphError("the device has no table, so the module count is unknown; pass --modules N")
+        with progress_bar("calibrating", steps) as bar:
+            result = run_cal(dev, n, steps=steps, cmp_min=cmp_min, settle_s=settle, measure_s=measure,
+                             progress=bar)
+    save_calibration(result, out_file)
+    if as_json:
+        emit_json(result.to_json() | {"file": str(out_file)})
+        return
+    for name, c in result.curves.items():
+        out.print(f"{name:4} f = {c.c0:+.4f} {c.c1:+.6f}*c {c.c2:+.3e}*c^2  (c {c.cmp_min}..{c.cmp_max}, "
+                  f"{c.freq_hz(c.cmp_min):.2f}..{c.freq_hz(c.cmp_max):.2f} Hz)")
+    for name, why in result.failed.items():
+        err.print(f"{name}: not calibrated: {why}")
+    out.print(f"stored {len(result.curves)} curves on the device and in {out_file}")
+    if result.failed:
+        raise SyncgraphError(f"{len(result.failed)} legs could not be calibrated")
+
+
+@click.command()
+@click.argument("firmware", type=click.Choice(["module", "coordinator"]))
+@click.option("--port", required=True, metavar="PORT", help="serial port of the board")
+@click.option("--module-id", type=click.IntRange(0, 63), help="module id to provision (module firmware)")
+@click.option("--network-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="network id/key file (default ~/.config/syncgraph/network.json, created if missing)")
+@click.option("--no-build", is_flag=True, help="skip PlatformIO; only provision")
+@json_option
+def flash(firmware: str, port: str, module_id: int | None, network_file: Path | None, no_build: bool,
+          as_json: bool) -> None:
+    """Build and upload FIRMWARE with PlatformIO, then provision id and network key over serial."""
+    from syncgraph import flash as fl
+
+    if firmware == "module" and module_id is None:
+        raise click.UsageError("module firmware needs --module-id K")
+    net = fl.load_network(network_file or fl.DEFAULT_NETWORK_FILE)
+    if not no_build:
+        fl.build_and_upload(firmware, port)
+    res = fl.provision(port, module_id or 0, net)
+    emit_json(res) if as_json else out.print(
+        f"{firmware} on {port} provisioned: id {module_id or 0}, network {net.network_id}, "
+        f"key fingerprint {net.key_fingerprint()}")
+
+
+@click.command()
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), required=True)
+@click.option("--port", default=None, metavar="URL", help="device (default: a 9-module emulator)")
+@click.option("--seconds", type=float, default=30.0, show_default=True, help="device seconds in total")
+@click.option("--k", type=float, default=150.0, show_default=True, help="intra-subgraph coupling")
+@click.option("--g", "g_", type=float, default=100.0, show_default=True, help="inter-link strength")
+@json_option
+def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, as_json: bool) -> None:
+    """Emulator + 9-module two-subgraph topology, inter links negative then positive; writes to --out."""
+    from syncgraph.demo import DEFAULT_URL, run_demo
+
+    with progress_bar("demo", seconds) as bar:
+        res = run_demo(out_dir, url=port or DEFAULT_URL, seconds=seconds, k=k, g=g_, progress=bar)
+    if as_json:
+        emit_json(res)
+        return
+    s = res["summary"]
+    for phase in ("negative", "positive"):
+        x = s[phase]
+        out.print(f"inter links {phase}: r_left {x['r_left']:.3f}, r_right {x['r_right']:.3f}, "
+                  f"|psi_L - psi_R| {x['phase_diff_rad']:.2f} rad")
+    out.print(f"wrote {res['samples']} ticks ({res['device_seconds']:.1f} s device time) to {res['out']}/ "
+              f"(demo.sglog, demo.csv, demo.json, demo.png)")
+
+
+COMMANDS = [
+    info, push, record, calibrate, flash, demo,
+    _simple("start", "start", "Start ticking and driving the legs."),
+    _simple("stop", "stop", "Stop ticking; legs to comparator 0."),
+    _simple("estop", "estop", "Emergency stop: every leg to 0, latched until `syncgraph arm`."),
+    _simple("arm", "arm", "Clear a latched emergency stop and re-arm the modules."),
+    _module_cmd("deactivate", "Deactivate MODULE: it neither sends nor receives; its legs run at their bases."),
+    _module_cmd("reactivate", "Let MODULE rejoin the graph."),
+]

@@ -1,0 +1,92 @@
+"""Commands that need no device: ports, replay, plot."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from syncgraph.cli.common import emit_json, json_option, out
+from syncgraph.errors import SyncgraphError
+
+
+@click.command()
+@json_option
+def ports(as_json: bool) -> None:
+    """List serial ports; candidates are known ESP32 USB bridges (CP210x, CH340/CH9102/CH343, Espressif, FTDI)."""
+    from syncgraph.link.ports import list_serial_ports
+
+    found = list_serial_ports()
+    if as_json:
+        emit_json([p.to_json() for p in found])
+        return
+    cands = [p for p in found if p.candidate]
+    for p in found:
+        mark = "*" if p.candidate else " "
+        out.print(f"{mark} {p.device:20} {p.vid_pid or '-':10} {p.chip or '':26} {p.description}")
+    if not cands:
+        out.print("no ESP32 serial device found; use --port emu://?modules=9 for the emulator")
+    elif len(cands) == 1:
+        out.print(f"without --port, device commands use {cands[0].device}")
+    else:
+        out.print(f"{len(cands)} candidates: pass --port to choose")
+
+
+def _load_run(run: Path):  # noqa: ANN202
+    """Recording of RUN (its .sglog) and its metadata (.json when present)."""
+    import json
+
+    from syncgraph.recording.files import run_paths
+    from syncgraph.recording.replay import replay
+
+    paths = run_paths(run)
+    if not paths["sglog"].exists():
+        raise SyncgraphError(f"{paths['sglog']} not found (give the run name used with `record --out`)")
+    meta_log, rec, counts = replay(paths["sglog"])
+    meta = json.loads(paths["json"].read_text()) if paths["json"].exists() else {}
+    return paths, meta_log, meta, rec, counts
+
+
+@click.command()
+@click.argument("run", type=click.Path(path_type=Path))
+@click.option("--out", "out_run", type=click.Path(path_type=Path), help="write the decoded run to OUT.csv/OUT.json")
+@json_option
+def replay(run: Path, out_run: Path | None, as_json: bool) -> None:
+    """Decode RUN.sglog (the raw frame log) and summarise it; optionally rewrite CSV/JSON from it."""
+    from syncgraph.recording.files import run_metadata, save_run
+
+    paths, meta_log, meta, rec, counts = _load_run(run)
+    if out_run:
+        m = run_metadata(topology=meta.get("topology"), parameters={"replayed_from": str(paths["sglog"])},
+                         device=meta.get("device"), recording=rec)
+        save_run(rec, out_run, m)
+    res = {"file": str(paths["sglog"]), "log": meta_log, "frames": counts, "samples": len(rec),
+           "modules": rec.modules, "device_seconds": rec.duration_s(),
+           "first_tick": int(rec.tick[0]) if len(rec) else None, "last_tick": int(rec.tick[-1]) if len(rec) else None,
+           "learner_events": len(rec.learner_events), "logs": len(rec.logs)}
+    if as_json:
+        emit_json(res)
+        return
+    out.print(f"{paths['sglog']}: {counts['rx_frames']} frames from the device, {counts['tx_frames']} to it, "
+              f"{counts['bad_frames']} undecodable")
+    out.print(f"{len(rec)} telemetry samples, {rec.modules} modules, {rec.duration_s():.2f} s device time, "
+              f"{len(rec.learner_events)} learner events, {len(rec.logs)} log lines")
+
+
+@click.command()
+@click.argument("run", type=click.Path(path_type=Path))
+@click.option("-o", "--out", "png", type=click.Path(dir_okay=False, path_type=Path), help="PNG (default RUN.png)")
+@json_option
+def plot(run: Path, png: Path | None, as_json: bool) -> None:
+    """Draw phases, order parameters and the left-right phase difference of RUN to a PNG."""
+    from syncgraph.plots import plot_run
+
+    paths, _, _, rec, _ = _load_run(run)
+    if not len(rec):
+        raise SyncgraphError(f"{paths['sglog']} holds no telemetry to plot")
+    target = png or paths["csv"].with_suffix(".png")
+    plot_run(rec, target, title=paths["csv"].stem)
+    emit_json({"png": str(target), "samples": len(rec)}) if as_json else out.print(f"wrote {target}")
+
+
+COMMANDS = [ports, replay, plot]

@@ -1,0 +1,104 @@
+"""RUN.csv and RUN.json: the human- and spreadsheet-readable side of a recording.
+
+RUN.csv columns: ``time_s,tick,theta_L0..theta_L{N-1},theta_R0..theta_R{N-1},
+cmp_L0..cmp_R{N-1},active_L0..active_R{N-1}`` (left subgraph, then right; angles
+in radians in [0, 2*pi); active is 0/1). RUN.json holds the topology (canonical
+form), run parameters, device info, host version and start time.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import syncgraph
+from syncgraph.proto import generated as g
+from syncgraph.recording.model import Recording
+
+FORMAT = "syncgraph-run-1"
+
+
+def run_paths(run: str | Path) -> dict[str, Path]:
+    """The three files of run ``run`` (a path without extension)."""
+    base = Path(run)
+    if base.suffix in (".sglog", ".csv", ".json"):
+        base = base.with_suffix("")
+    return {ext: base.with_name(base.name + "." + ext) for ext in ("sglog", "csv", "json")}
+
+
+def csv_columns(modules: int) -> list[str]:
+    """Column names of RUN.csv for ``modules`` modules."""
+    names = [f"L{m}" for m in range(modules)] + [f"R{m}" for m in range(modules)]
+    return (["time_s", "tick"] + [f"theta_{n}" for n in names] + [f"cmp_{n}" for n in names]
+            + [f"active_{n}" for n in names])
+
+
+def _grouped(a: np.ndarray) -> np.ndarray:
+    """Wire order (L0 R0 L1 R1 ...) -> grouped order (L0 L1 ... R0 R1 ...)."""
+    return np.concatenate([a[:, 0::2], a[:, 1::2]], axis=1)
+
+
+def write_csv(rec: Recording, path: str | Path) -> None:
+    """Write the per-tick table."""
+    with open(path, "w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(csv_columns(rec.modules))
+        ang, cmp_, act = _grouped(rec.angles), _grouped(rec.comparators), _grouped(rec.active.astype(np.uint8))
+        for i in range(len(rec)):
+            w.writerow([f"{rec.time_s[i]:.6f}", int(rec.tick[i])] + [f"{x:.6f}" for x in ang[i]]
+                       + [int(x) for x in cmp_[i]] + [int(x) for x in act[i]])
+
+
+def read_csv(path: str | Path) -> dict[str, np.ndarray]:
+    """Read RUN.csv back as one array per column."""
+    with open(path, newline="", encoding="utf-8") as f:
+        r = csv.reader(f)
+        head = next(r)
+        rows = [list(map(float, row)) for row in r]
+    data = np.array(rows, dtype=np.float64).reshape(len(rows), len(head))
+    return {h: data[:, i] for i, h in enumerate(head)}
+
+
+def run_metadata(*, topology: Any = None, parameters: dict[str, Any] | None = None,
+                 device: dict[str, Any] | None = None, started: float | None = None,
+                 recording: Recording | None = None, status: str = "complete") -> dict[str, Any]:
+    """The contents of RUN.json."""
+    t0 = time.time() if started is None else started
+    meta: dict[str, Any] = {
+        "format": FORMAT,
+        "host_version": syncgraph.__version__,
+        "protocol_version": g.PROTOCOL_VERSION,
+        "fingerprint": f"0x{g.FINGERPRINT:08X}",
+        "start_time": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(t0)),
+        "start_unix_s": t0,
+        "status": status,
+        "parameters": parameters or {},
+        "device": device or {},
+        "topology": topology.to_dict() if hasattr(topology, "to_dict") else topology,
+    }
+    if recording is not None:
+        meta["samples"] = len(recording)
+        meta["modules"] = recording.modules
+        meta["device_seconds"] = recording.duration_s()
+        meta["learner_events"] = recording.learner_events
+        meta["logs"] = recording.logs
+    return meta
+
+
+def write_json(meta: dict[str, Any], path: str | Path) -> None:
+    """Write RUN.json."""
+    Path(path).write_text(json.dumps(meta, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+
+
+def save_run(rec: Recording, run: str | Path, meta: dict[str, Any]) -> dict[str, Path]:
+    """Write RUN.csv and RUN.json next to RUN.sglog; return the paths."""
+    paths = run_paths(run)
+    paths["csv"].parent.mkdir(parents=True, exist_ok=True)
+    write_csv(rec, paths["csv"])
+    write_json(meta, paths["json"])
+    return paths

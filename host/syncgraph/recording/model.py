@@ -1,0 +1,166 @@
+"""A recording: the telemetry of a run as numpy arrays, plus learner events and logs.
+
+Arrays are indexed ``[sample]`` or ``[sample, node]`` with nodes in wire order
+(``node = 2 * module + side``); :meth:`Recording.angles_of` picks a subgraph.
+Angles are radians in [0, 2*pi); order parameters are r in [0, 1] and psi in
+[0, 2*pi).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any, Sequence
+
+import numpy as np
+
+from syncgraph.proto import generated as g
+
+TWO_PI = 2.0 * math.pi
+
+
+@dataclass
+class Recording:
+    """Telemetry of one run.
+
+    Attributes:
+        modules: modules in the table (nodes = 2 * modules).
+        time_s: device time of each tick, seconds.
+        tick: device tick index.
+        table_hash: active table hash per sample.
+        state: state flags (StateFlag bits) per sample.
+        angles: (T, nodes) leg angles, radians in [0, 2*pi).
+        comparators: (T, nodes) comparator sent per node.
+        flags: (T, nodes) NodeFlag bits.
+        r_left, psi_left, r_right, psi_right: order parameter of each subgraph.
+        host_rx_s: host receive time (Unix seconds) of each sample.
+        learner_events: one dict per learner decision.
+        logs: device log lines (dicts with level and text).
+    """
+
+    modules: int
+    time_s: np.ndarray
+    tick: np.ndarray
+    table_hash: np.ndarray
+    state: np.ndarray
+    angles: np.ndarray
+    comparators: np.ndarray
+    flags: np.ndarray
+    r_left: np.ndarray
+    psi_left: np.ndarray
+    r_right: np.ndarray
+    psi_right: np.ndarray
+    host_rx_s: np.ndarray
+    learner_events: list[dict[str, Any]] = field(default_factory=list)
+    logs: list[dict[str, Any]] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return int(self.time_s.shape[0])
+
+    @property
+    def nodes(self) -> int:
+        """Nodes per sample."""
+        return 2 * self.modules
+
+    @property
+    def active(self) -> np.ndarray:
+        """(T, nodes) bool: the node's module is active."""
+        return (self.flags & int(g.NodeFlag.active)) != 0
+
+    def angles_of(self, side: int) -> np.ndarray:
+        """(T, modules) angles of one subgraph (0 left, 1 right)."""
+        return self.angles[:, side::2]
+
+    def phase_difference(self) -> np.ndarray:
+        """psi_left - psi_right wrapped to (-pi, pi]."""
+        d = self.psi_left - self.psi_right
+        return np.angle(np.exp(1j * d))
+
+    def duration_s(self) -> float:
+        """Device time covered (0 for fewer than two samples)."""
+        return float(self.time_s[-1] - self.time_s[0]) if len(self) > 1 else 0.0
+
+    def slice(self, start: int, stop: int | None = None) -> "Recording":
+        """Samples start..stop (learner events and logs are kept whole)."""
+        s = np.s_[start:stop]
+        return Recording(self.modules, self.time_s[s], self.tick[s], self.table_hash[s], self.state[s],
+                         self.angles[s], self.comparators[s], self.flags[s], self.r_left[s], self.psi_left[s],
+                         self.r_right[s], self.psi_right[s], self.host_rx_s[s], list(self.learner_events),
+                         list(self.logs))
+
+    @staticmethod
+    def concat(parts: Sequence["Recording"]) -> "Recording":
+        """Join recordings of the same collective in order."""
+        if not parts:
+            raise ValueError("nothing to concatenate")
+        first = parts[0]
+        cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
+        return Recording(first.modules, cat("time_s"), cat("tick"), cat("table_hash"), cat("state"),
+                         cat("angles"), cat("comparators"), cat("flags"), cat("r_left"), cat("psi_left"),
+                         cat("r_right"), cat("psi_right"), cat("host_rx_s"),
+                         [e for p in parts for e in p.learner_events], [x for p in parts for x in p.logs])
+
+    @staticmethod
+    def empty(modules: int) -> "Recording":
+        """A recording with no samples."""
+        n = 2 * modules
+        z = np.zeros(0)
+        return Recording(modules, z, z.astype(np.int64), z.astype(np.uint32), z.astype(np.uint8),
+                         np.zeros((0, n)), np.zeros((0, n), np.uint16), np.zeros((0, n), np.uint8),
+                         z, z, z, z, z)
+
+
+def message_dict(msg: Any) -> dict[str, Any]:
+    """A decoded message as plain JSON-able data (enum values by name)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(msg):
+        k, v = f.name, getattr(msg, f.name)
+        if hasattr(v, "name") and hasattr(v, "value"):
+            v = v.name
+        elif isinstance(v, (bytes, bytearray)):
+            v = v.hex()
+        elif isinstance(v, tuple):
+            v = list(v)
+        elif isinstance(v, float):
+            v = float(v)
+        out[k] = v
+    return out
+
+
+def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = None,
+                   learner: Sequence[Any] = (), logs: Sequence[Any] = (), modules: int | None = None) -> Recording:
+    """Build a recording from raw telemetry payloads (in arrival order).
+
+    Samples whose node count differs from the last sample's (a new table with
+    another module count arrived mid-run) are dropped so arrays stay rectangular;
+    ``modules`` forces the count to keep.
+    """
+    from syncgraph.proto.telemetry import decode_telemetry_batch
+
+    b = decode_telemetry_batch(list(payloads))
+    if modules is None:
+        modules = int(b.nodes[-1]) // 2 if len(b) else 0
+    n = 2 * modules
+    keep = np.flatnonzero(b.nodes == n) if len(b) else np.zeros(0, np.int64)
+    rx = np.asarray(rx_s if rx_s is not None else np.zeros(len(b)), dtype=np.float64)
+    if not len(keep):
+        rec = Recording.empty(modules)
+    else:
+        r_l, psi_l, r_r, psi_r = b.order()
+        rec = Recording(
+            modules=modules,
+            time_s=b.time_s()[keep],
+            tick=b.tick[keep].astype(np.int64),
+            table_hash=b.table_hash[keep],
+            state=b.state[keep],
+            angles=b.angle_rad()[keep, :n],
+            comparators=b.cmp[keep, :n],
+            flags=b.node_flags[keep, :n],
+            r_left=np.asarray(r_l, np.float64)[keep], psi_left=np.asarray(psi_l, np.float64)[keep],
+            r_right=np.asarray(r_r, np.float64)[keep], psi_right=np.asarray(psi_r, np.float64)[keep],
+            host_rx_s=rx[keep],
+        )
+    rec.learner_events = [message_dict(m) for m in learner]
+    rec.logs = [message_dict(m) for m in logs]
+    return rec

@@ -1,0 +1,47 @@
+"""Turn a ``.sglog`` back into a Recording, exactly as the session decoded it live."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from syncgraph.proto import generated as g
+from syncgraph.proto.framing import FrameDecoder
+from syncgraph.recording.model import Recording, from_telemetry
+from syncgraph.recording.sglog import read_sglog
+from syncgraph.session.connection import RX
+
+
+def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]:
+    """Decode every frame the device sent; return (log metadata, recording, counts).
+
+    counts: frames from the device, frames to it, frames that failed to decode, and
+    how many of each message kind arrived.
+    """
+    meta, frames = read_sglog(path)
+    dec = FrameDecoder()
+    tel: list[bytes] = []
+    rx_s: list[float] = []
+    learner: list[Any] = []
+    logs: list[Any] = []
+    counts = {"rx_frames": 0, "tx_frames": 0, "bad_frames": 0}
+    for f in frames:
+        if f.direction != RX:
+            counts["tx_frames"] += 1
+            continue
+        counts["rx_frames"] += 1
+        for item in dec.feed(f.raw):
+            cls = g.SERIAL_MESSAGES.get(getattr(item, "msg_id", -1))
+            if cls is None or not hasattr(item, "payload"):
+                counts["bad_frames"] += 1
+                continue
+            counts[cls.NAME] = counts.get(cls.NAME, 0) + 1
+            if cls is g.Telemetry:
+                tel.append(bytes(item.payload))
+                rx_s.append(f.t_ns / 1e9)
+            elif cls is g.LearnerEvent:
+                learner.append(item.message if getattr(item, "message", None) else cls.decode(item.payload))
+            elif cls is g.Log:
+                logs.append(item.message if getattr(item, "message", None) else cls.decode(item.payload))
+    modules = meta.get("modules")
+    return meta, from_telemetry(tel, rx_s, learner, logs, modules=modules), counts

@@ -1,0 +1,227 @@
+"""Request/reply over a framed byte stream: sequence numbers, deadlines, retries, events.
+
+Single-threaded on purpose: every read happens inside :meth:`Connection.pump`,
+called while waiting for a reply or while waiting in device time, so events
+(telemetry, learner decisions, logs) are collected in arrival order without
+locks, and a sglog sees exactly the bytes in the order they came.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import serial
+
+from syncgraph.errors import DeviceError, DeviceLost, DeviceTimeout
+from syncgraph.proto import generated as g
+from syncgraph.proto.framing import FrameDecoder, encode_frame
+
+
+class FrameSink(Protocol):
+    """Receives every raw frame (including its 0x00) with direction and host time."""
+
+    def frame(self, direction: int, t_ns: int, raw: bytes) -> None: ...
+
+
+RX, TX = 0, 1
+"""Directions in a frame log: from the device, to the device."""
+
+IDEMPOTENT = {"hello", "get_stats", "table_read", "calib_get", "learner_status"}
+"""Requests that are safe to send again when a reply is lost."""
+
+
+def status_name(code: int) -> str:
+    """Schema name of a status code (``table_bad_node``), or the number if unknown."""
+    try:
+        return g.Status(code).name
+    except ValueError:
+        return f"status {code}"
+
+
+@dataclass
+class Events:
+    """Device events collected since the last :meth:`Connection.take_events`."""
+
+    telemetry: list[bytes] = field(default_factory=list)
+    telemetry_rx_s: list[float] = field(default_factory=list)
+    learner: list[Any] = field(default_factory=list)
+    logs: list[Any] = field(default_factory=list)
+    frame_errors: int = 0
+
+
+class Connection:
+    """Framed request/reply on a pyserial port.
+
+    Args:
+        port: an open pyserial port (short read timeout).
+        timeout_s: how long a request waits for its reply with no byte arriving.
+        retries: extra attempts for idempotent requests after a timeout.
+        sink: optional raw-frame log (a :class:`~syncgraph.recording.sglog.SglogWriter`).
+    """
+
+    def __init__(self, port: serial.SerialBase, *, timeout_s: float = 1.0, retries: int = 2,
+                 sink: FrameSink | None = None) -> None:
+        self.port = port
+        self.timeout_s = timeout_s
+        self.retries = retries
+        self.sink = sink
+        self.events = Events()
+        self.on_event: Callable[[Any], None] | None = None
+        self._decoder = FrameDecoder()
+        self._partial = bytearray()
+        self._seq = 0
+        self._replies: dict[int, Any] = {}
+        self.bytes_rx = 0
+        self.frames_rx = 0
+        self.last_frame_error: Any = None
+        self.last_bad_raw: bytes | None = None
+        self.lost: str | None = None
+
+    # ---------------------------------------------------------------- sending
+    def next_seq(self) -> int:
+        """A fresh request sequence number (u16, wraps)."""
+        self._seq = (self._seq + 1) & 0xFFFF
+        return self._seq
+
+    def send(self, msg: Any, seq: int) -> None:
+        """Write one request frame."""
+        raw = encode_frame(msg, seq)
+        if self.sink is not None:
+            self.sink.frame(TX, time.time_ns(), raw)
+        try:
+            self.port.write(raw)
+            self.port.flush()
+        except (serial.SerialException, OSError) as e:
+            raise self._lost(f"write failed: {e}") from None
+
+    def _lost(self, why: str) -> DeviceLost:
+        self.lost = why
+        return DeviceLost(f"device lost ({getattr(self.port, 'port', None) or 'link'}): {why}")
+
+    # ---------------------------------------------------------------- receiving
+    def pump(self, wait_s: float) -> int:
+        """Read what arrives within ``wait_s`` (at least one poll), dispatch it; return bytes read."""
+        if self.lost:
+            raise DeviceLost(f"device lost: {self.lost}")
+        try:
+            n = self.port.in_waiting
+            data = self.port.read(n if n > 0 else 1) if wait_s > 0 or n > 0 else b""
+            if data and self.port.in_waiting:
+                data += self.port.read(self.port.in_waiting)
+        except (serial.SerialException, OSError) as e:
+            raise self._lost(f"read failed: {e}") from None
+        if data:
+            self._ingest(data)
+        return len(data)
+
+    def _ingest(self, data: bytes) -> None:
+        self.bytes_rx += len(data)
+        now_ns = time.time_ns()
+        buf = self._partial + data
+        start = 0
+        while True:
+            end = buf.find(0, start)
+            if end < 0:
+                break
+            raw = bytes(buf[start:end + 1])
+            start = end + 1
+            if self.sink is not None:
+                self.sink.frame(RX, now_ns, raw)
+            for item in self._decoder.feed(raw):
+                if not self._dispatch(item, now_ns):
+                    self.last_bad_raw = raw
+        self._partial = bytearray(buf[start:])
+
+    def _dispatch(self, item: Any, now_ns: int) -> bool:
+        """Route one decoded frame; False if it was a frame error."""
+        msg_id = getattr(item, "msg_id", None)
+        cls = g.SERIAL_MESSAGES.get(msg_id) if msg_id is not None else None
+        if cls is None or not hasattr(item, "payload"):
+            self.events.frame_errors += 1
+            self.last_frame_error = item
+            return False
+        self.frames_rx += 1
+        if cls is g.Telemetry:
+            # Kept raw: decoded in bulk by the numpy fast path when a recording is built.
+            self.events.telemetry.append(bytes(item.payload))
+            self.events.telemetry_rx_s.append(now_ns / 1e9)
+            return True
+        msg = _message(item, cls)
+        if msg is None:
+            return False
+        if cls.KIND == "event":
+            if cls is g.LearnerEvent:
+                self.events.learner.append(msg)
+            elif cls is g.Log:
+                self.events.logs.append(msg)
+            if self.on_event is not None:
+                self.on_event(msg)
+        else:
+            self._replies[item.seq] = msg
+        return True
+
+    def take_events(self) -> Events:
+        """Hand over the events collected so far and start a new collection."""
+        ev, self.events = self.events, Events()
+        return ev
+
+    # ---------------------------------------------------------------- requests
+    def request(self, msg: Any, expect: type | None = None, *, timeout_s: float | None = None,
+                retries: int | None = None, idle: bool = False) -> Any:
+        """Send ``msg`` and return its reply (``expect``, else an Ack).
+
+        The timeout counts from the send; with ``idle=True`` it counts from the
+        last byte received instead (for sim_step, whose telemetry flows until its ack).
+
+        Raises:
+            DeviceError: the device answered NACK (status name, detail and reason in the message).
+            DeviceTimeout: no reply within the idle timeout, after retries for idempotent requests.
+            DeviceLost: the link failed.
+        """
+        name = msg.NAME
+        expect = expect or g.Ack
+        tries = 1 + ((self.retries if retries is None else retries) if name in IDEMPOTENT else 0)
+        limit = self.timeout_s if timeout_s is None else timeout_s
+        for _attempt in range(tries):
+            seq = self.next_seq()
+            self.send(msg, seq)
+            reply = self._wait(seq, limit, idle)
+            if reply is None:
+                continue
+            if isinstance(reply, g.Nack):
+                status = status_name(int(reply.status))
+                detail = None if reply.detail == 0xFFFF else int(reply.detail)
+                where = f" (item {detail})" if detail is not None else ""
+                raise DeviceError(name, f"device rejected {name}: {status}{where}: {reply.reason or 'no reason'}",
+                                  status=status, detail=detail, reason=reply.reason)
+            if not isinstance(reply, expect):
+                raise DeviceError(name, f"device answered {name} with {type(reply).NAME}, expected {expect.NAME}")
+            return reply
+        raise DeviceTimeout(name, f"no reply to {name} from {getattr(self.port, 'port', 'device')} within "
+                                  f"{limit:g} s ({tries} attempt{'s' if tries > 1 else ''}); is the device "
+                                  "connected, powered and running syncgraph firmware?", status="timeout")
+
+    def _wait(self, seq: int, limit_s: float, idle: bool) -> Any:
+        """Pump until the reply to ``seq`` arrives or the time limit passes."""
+        last = time.monotonic()
+        while True:
+            if seq in self._replies:
+                return self._replies.pop(seq)
+            if self.pump(0.02) and idle:
+                last = time.monotonic()
+            elif time.monotonic() - last > limit_s:
+                self._replies.pop(seq, None)
+                return None
+
+
+def _message(item: Any, cls: type) -> Any:
+    """The decoded message of a frame (decoding here if the decoder did not)."""
+    msg = getattr(item, "message", None)
+    if msg is not None:
+        return msg
+    try:
+        return cls.decode(bytes(item.payload))
+    except Exception:
+        return None

@@ -1,0 +1,31 @@
+"""Shared fixtures of the host tests."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from fake_device import FakeDevice  # noqa: E402
+
+REPO = Path(__file__).resolve().parents[2]
+EMU = REPO / "build" / "sim_harness" / "syncgraph-emu"
+
+needs_emulator = pytest.mark.skipif(not EMU.is_file(), reason=f"emulator not built ({EMU} is absent; run make build)")
+
+
+@pytest.fixture
+def fake() -> FakeDevice:
+    return FakeDevice()
+
+
+@pytest.fixture
+def fake_dev(fake: FakeDevice):  # noqa: ANN201
+    from syncgraph.session.device import Device
+
+    dev = Device(fake, url="fake://", timeout_s=0.3, retries=0)
+    yield dev
+    dev.close()
