@@ -1,0 +1,145 @@
+// The simulated world: one sg::Coordinator and N sg::Module objects (the
+// unchanged firmware core) wired to plant, encoder, PWM, radio, store and
+// clock models. The world owns time (one step function, SITL style):
+//
+//   step():  integrate every leg to the next physics boundary or the next
+//            coordinator tick instant, whichever is first;
+//            deliver radio frames that are due;
+//            module.poll() + module.update() for every module;
+//            coordinator.poll(); coordinator.tick() if its tick is due.
+//
+// With --radio ideal every module reports at the tick instant, right before
+// the tick, through an instant lossless channel, and the commands are applied
+// right after it, so the collective is exactly the discrete Kuramoto map with
+// a zero-order hold (with the ideal plant).
+//
+// The world implements SimHooks: sim_step (lockstep time), sim_fault,
+// sim_plant, sim_radio. Everything random is drawn from streams of the one
+// seed, and time is integer microseconds, so runs are reproducible.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "sg/coordinator.hpp"
+#include "sg/module.hpp"
+#include "sg/sim/encoder.hpp"
+#include "sg/sim/leg_plant.hpp"
+#include "sg/sim/radio_channel.hpp"
+#include "sg/sim/sim_devices.hpp"
+
+namespace sg::sim {
+
+class FdSerialLink;
+
+enum class PlantKind : uint8_t { realistic, ideal };
+
+struct WorldOptions {
+  size_t modules = 9;
+  uint64_t seed = 1;
+  PlantKind plant = PlantKind::realistic;
+  double ideal_hz = 4.0;               ///< --plant ideal: leg rev/s at cmp = TOP
+  RadioParams radio{};
+  uint32_t tick_us = 75000;            ///< coordinator's power-on tick period
+  uint32_t physics_step_us = 1000;
+  EncoderSpec encoder{};               ///< realistic plant; the ideal plant uses exact angles
+  bool encoder_given = false;          ///< encoder chosen explicitly (also for the ideal plant)
+  MotorDesign design{};
+  LegSpread spread{};
+  FloorContact floor{};                ///< floor.enabled: stance-arc load on every leg
+  double backbone_nm = 0.0;            ///< spring between neighbouring modules' same-side legs
+  uint32_t max_clock_offset_us = 20000;///< devices power on at random offsets up to this
+  uint32_t report_period_us = 15000;   ///< module report interval (realistic radio)
+  bool random_initial_angles = true;
+  bool lockstep = true;                ///< sim_step is refused in realtime mode
+};
+
+class World final : public SimHooks {
+ public:
+  /// `fd_link` (optional) is the same object as `serial` when it is an fd
+  /// link: the world gates its input during lockstep steps and injects
+  /// corrupt_serial faults through it.
+  World(const WorldOptions& opt, SerialLink& serial, FdSerialLink* fd_link);
+  ~World() override;
+
+  /// Provisions every store, powers on every device. Errors name what failed.
+  [[nodiscard]] Status begin();
+
+  /// One physics step (or up to the next tick instant).
+  void step();
+  /// Services the serial link with time frozen (lockstep idle); runs deferred faults.
+  void idle_poll();
+  /// Lockstep: ticks requested by sim_step and not yet run.
+  uint64_t ticks_pending() const { return ticks_target_ - ticks_run_; }
+  /// Sends the acks of completed sim_steps; returns true if one was sent.
+  bool send_due_acks();
+
+  uint64_t now_us() const { return now_us_; }
+  uint64_t ticks_run() const { return ticks_run_; }
+  size_t modules() const { return slots_.size(); }
+  Coordinator& coordinator() { return *coordinator_; }
+  Module& module(size_t m) { return *slots_[m]->module; }
+  LegPlant& leg(size_t node) { return plants_[node]; }
+  SimPwm& pwm(size_t m) { return slots_[m]->pwm; }
+  RadioChannel& radio() { return *radio_; }
+  const WorldOptions& options() const { return opt_; }
+
+  [[nodiscard]] Status on_sim_step(const proto::SimStep& m, uint16_t seq) override;
+  [[nodiscard]] Status on_sim_fault(const proto::SimFault& m, uint16_t seq) override;
+  [[nodiscard]] Status on_sim_plant(const proto::SimPlant& m, uint16_t seq) override;
+  [[nodiscard]] Status on_sim_radio(const proto::SimRadio& m, uint16_t seq) override;
+
+  /// Fault entry points shared by the protocol hooks and the command line.
+  [[nodiscard]] Status fault(proto::Fault f, uint32_t target, uint32_t value);
+  [[nodiscard]] Status plant_param(proto::PlantParam p, uint32_t node, double value);
+
+ private:
+  struct Slot {
+    SimPwm pwm;
+    SimStore store;
+    std::unique_ptr<SimEncoderInput> encoder;
+    std::unique_ptr<SimClock> clock;
+    std::unique_ptr<Module> module;
+  };
+  struct PendingAck {
+    uint64_t at_ticks;
+    uint16_t seq;
+  };
+
+  [[nodiscard]] Status power_on_module(size_t m);
+  [[nodiscard]] Status power_on_coordinator();
+  void integrate(double dt_s);
+  uint64_t next_tick_world_us() const;
+  void run_tick();
+  void after_coordinator_poll();
+  bool stalled() const { return now_us_ < stall_until_us_; }
+  uint64_t power_on_offset(uint32_t device);
+
+  WorldOptions opt_;
+  SerialLink& serial_;
+  FdSerialLink* fd_link_;
+  uint64_t now_us_ = 0;
+  std::vector<LegPlant> plants_;
+  std::vector<std::unique_ptr<Slot>> slots_;
+  std::vector<double> spring_nm_;
+  std::unique_ptr<RadioChannel> radio_;
+  SimStore coordinator_store_;
+  std::unique_ptr<SimClock> coordinator_clock_;
+  std::unique_ptr<Coordinator> coordinator_;
+  ModuleConfig module_cfg_{};
+  CoordinatorConfig coordinator_cfg_{};
+  Identity identity_{};
+
+  uint64_t ticks_target_ = 0;
+  uint64_t ticks_run_ = 0;
+  std::vector<PendingAck> acks_;
+  uint64_t min_next_tick_us_ = 0;   // guards against a coordinator that does not advance its deadline
+  uint64_t stall_until_us_ = 0;
+  uint64_t stall_next_slot_us_ = 0; // tick slots counted while stalled
+  bool reboot_coordinator_ = false;
+  uint32_t pending_corrupt_ = 0;    // corrupt_serial bytes, armed after the fault's ack
+  uint32_t boots_ = 0;
+};
+
+}  // namespace sg::sim

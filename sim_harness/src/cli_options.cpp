@@ -1,0 +1,261 @@
+#include "sg/sim/cli_options.hpp"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+
+namespace sg::sim {
+namespace {
+
+struct Names {
+  const char* name;
+  proto::Fault fault;
+};
+constexpr Names kFaults[] = {
+    {"cut_link", proto::Fault::cut_link},
+    {"restore_link", proto::Fault::restore_link},
+    {"stall_coordinator", proto::Fault::stall_coordinator},
+    {"corrupt_serial", proto::Fault::corrupt_serial},
+    {"reboot_module", proto::Fault::reboot_module},
+    {"reboot_coordinator", proto::Fault::reboot_coordinator},
+    {"encoder_off", proto::Fault::encoder_off},
+    {"encoder_stuck", proto::Fault::encoder_stuck},
+    {"encoder_garbage", proto::Fault::encoder_garbage},
+    {"encoder_ok", proto::Fault::encoder_ok},
+};
+
+bool parse_double(const char* s, double lo, double hi, double* out) {
+  if (s == nullptr || *s == 0) return false;
+  char* end = nullptr;
+  errno = 0;
+  const double v = std::strtod(s, &end);
+  if (errno != 0 || *end != 0 || !std::isfinite(v) || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+bool parse_u64(const char* s, uint64_t lo, uint64_t hi, uint64_t* out) {
+  if (s == nullptr || *s == 0 || *s == '-') return false;
+  char* end = nullptr;
+  errno = 0;
+  const unsigned long long v = std::strtoull(s, &end, 0);
+  if (errno != 0 || *end != 0 || v < lo || v > hi) return false;
+  *out = v;
+  return true;
+}
+
+std::vector<std::string> split(const std::string& s, char sep) {
+  std::vector<std::string> parts;
+  size_t start = 0;
+  for (;;) {
+    const size_t p = s.find(sep, start);
+    parts.push_back(s.substr(start, p == std::string::npos ? std::string::npos : p - start));
+    if (p == std::string::npos) return parts;
+    start = p + 1;
+  }
+}
+
+}  // namespace
+
+bool fault_from_name(const std::string& name, proto::Fault* f) {
+  for (const Names& n : kFaults) {
+    if (name == n.name) {
+      *f = n.fault;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* emu_usage() {
+  return "usage: syncgraph-emu --modules N [options] (--stdio | --pty | --tcp PORT)\n"
+         "  --seed S                 random seed (default 1): same seed + options + requests = same telemetry\n"
+         "  --plant realistic|ideal  DC-motor legs (default) or exact 2*pi*F*cmp/TOP legs\n"
+         "  --ideal-hz F             ideal plant: leg rev/s at cmp = TOP (default 4)\n"
+         "  --radio realistic|ideal  lossy ESP-NOW-like channel (default) or instant, lossless, tick-sampled\n"
+         "  --clock lockstep|realtime  time advances by sim_step requests (default) or with the wall clock\n"
+         "  --tick-ms T              power-on control tick (default 75)\n"
+         "  --physics-us H           physics step (default 1000)\n"
+         "  --loss P --burst LEN --latency-us US --jitter-us US --duplicate P --reorder P   radio model\n"
+         "  --report-us US           module report period (default 15000)\n"
+         "  --encoder abs12|quadrature[:CPR]|ideal   leg encoder (default abs12; quadrature 1024)\n"
+         "  --encoder-noise RAD      encoder noise standard deviation\n"
+         "  --spread-scale X         multiply the per-leg parameter spread (0 = identical legs)\n"
+         "  --floor                  floor contact: stance-arc load on every leg\n"
+         "  --backbone NM            torsion spring between neighbouring modules' same-side legs\n"
+         "  --clock-offset-us US     devices power on at random clock offsets up to US (default 20000)\n"
+         "  --fault TICK:NAME:TARGET[:VALUE]  inject a fault (schema fault name) when TICK ticks have run\n"
+         "  --stdio                  serial protocol on stdin/stdout (diagnostics on stderr)\n"
+         "  --pty                    open a pseudo-terminal and print its path on stdout\n"
+         "  --tcp PORT               listen on 127.0.0.1:PORT (0 = any free port, printed on stdout)\n";
+}
+
+bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::string* error) {
+  EmuOptions o;
+  bool have_modules = false;
+  double spread_scale = 1.0;
+  auto fail = [&](const std::string& msg) {
+    *error = msg;
+    return false;
+  };
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    const char* v = i + 1 < argc ? argv[i + 1] : nullptr;
+    auto need = [&](const char* what) -> bool {
+      if (v == nullptr) {
+        *error = a + " needs " + what;
+        return false;
+      }
+      ++i;
+      return true;
+    };
+    auto bad = [&](const char* range) { return fail(a + ": bad value '" + (v ? v : "") + "', expected " + range); };
+    uint64_t u = 0;
+    double d = 0;
+    if (a == "--help" || a == "-h") {
+      o.help = true;
+    } else if (a == "--version") {
+      o.version = true;
+    } else if (a == "--modules") {
+      if (!need("a count")) return false;
+      if (!parse_u64(v, 1, proto::kMaxModules, &u)) return bad("1..64");
+      o.world.modules = u;
+      have_modules = true;
+    } else if (a == "--seed") {
+      if (!need("a number")) return false;
+      if (!parse_u64(v, 0, UINT64_MAX, &u)) return bad("an unsigned integer");
+      o.world.seed = u;
+    } else if (a == "--plant") {
+      if (!need("realistic or ideal")) return false;
+      if (!std::strcmp(v, "realistic")) o.world.plant = PlantKind::realistic;
+      else if (!std::strcmp(v, "ideal")) o.world.plant = PlantKind::ideal;
+      else return bad("realistic or ideal");
+    } else if (a == "--ideal-hz") {
+      if (!need("a frequency")) return false;
+      if (!parse_double(v, 0.0, 1000.0, &d)) return bad("0..1000 Hz");
+      o.world.ideal_hz = d;
+    } else if (a == "--radio") {
+      if (!need("realistic or ideal")) return false;
+      if (!std::strcmp(v, "realistic")) o.world.radio.ideal = false;
+      else if (!std::strcmp(v, "ideal")) o.world.radio.ideal = true;
+      else return bad("realistic or ideal");
+    } else if (a == "--clock") {
+      if (!need("lockstep or realtime")) return false;
+      if (!std::strcmp(v, "lockstep")) o.world.lockstep = true;
+      else if (!std::strcmp(v, "realtime")) o.world.lockstep = false;
+      else return bad("lockstep or realtime");
+    } else if (a == "--tick-ms") {
+      if (!need("milliseconds")) return false;
+      if (!parse_double(v, proto::kTickMinUs / 1000.0, proto::kTickMaxUs / 1000.0, &d)) return bad("5..100 ms");
+      o.world.tick_us = static_cast<uint32_t>(std::lround(d * 1000.0));
+    } else if (a == "--physics-us") {
+      if (!need("microseconds")) return false;
+      if (!parse_u64(v, 10, 10000, &u)) return bad("10..10000 us");
+      o.world.physics_step_us = static_cast<uint32_t>(u);
+    } else if (a == "--loss") {
+      if (!need("a probability")) return false;
+      if (!parse_double(v, 0, 1, &d)) return bad("0..1");
+      o.world.radio.loss = d;
+    } else if (a == "--burst") {
+      if (!need("a length")) return false;
+      if (!parse_double(v, 1, 1e6, &d)) return bad(">= 1 frames");
+      o.world.radio.burst_len = d;
+    } else if (a == "--latency-us" || a == "--jitter-us") {
+      if (!need("microseconds")) return false;
+      if (!parse_u64(v, 0, 10000000, &u)) return bad("0..10000000 us");
+      (a == "--latency-us" ? o.world.radio.latency_us : o.world.radio.jitter_us) = static_cast<uint32_t>(u);
+    } else if (a == "--duplicate" || a == "--reorder") {
+      if (!need("a probability")) return false;
+      if (!parse_double(v, 0, 1, &d)) return bad("0..1");
+      (a == "--duplicate" ? o.world.radio.duplicate : o.world.radio.reorder) = d;
+    } else if (a == "--report-us") {
+      if (!need("microseconds")) return false;
+      if (!parse_u64(v, 1000, 1000000, &u)) return bad("1000..1000000 us");
+      o.world.report_period_us = static_cast<uint32_t>(u);
+    } else if (a == "--encoder") {
+      if (!need("abs12, quadrature[:CPR] or ideal")) return false;
+      const std::string s = v;
+      o.world.encoder_given = true;
+      if (s == "abs12") {
+        o.world.encoder.kind = EncoderKind::absolute12;
+      } else if (s == "ideal") {
+        o.world.encoder.kind = EncoderKind::ideal;
+      } else if (s.rfind("quadrature", 0) == 0) {
+        o.world.encoder.kind = EncoderKind::quadrature;
+        if (s.size() > 10) {
+          if (s[10] != ':' || !parse_u64(s.c_str() + 11, 4, 1u << 24, &u)) return bad("quadrature:CPR, CPR 4..16777216");
+          o.world.encoder.counts_per_rev = static_cast<uint32_t>(u);
+        }
+      } else {
+        return bad("abs12, quadrature[:CPR] or ideal");
+      }
+    } else if (a == "--encoder-noise") {
+      if (!need("radians")) return false;
+      if (!parse_double(v, 0, 10, &d)) return bad("0..10 rad");
+      o.world.encoder.noise_rad = d;
+    } else if (a == "--spread-scale") {
+      if (!need("a factor")) return false;
+      if (!parse_double(v, 0, 10, &d)) return bad("0..10");
+      spread_scale = d;
+    } else if (a == "--floor") {
+      o.world.floor.enabled = true;
+    } else if (a == "--backbone") {
+      if (!need("N*m")) return false;
+      if (!parse_double(v, 0, 1, &d)) return bad("0..1 N*m");
+      o.world.backbone_nm = d;
+    } else if (a == "--clock-offset-us") {
+      if (!need("microseconds")) return false;
+      if (!parse_u64(v, 0, 10000000, &u)) return bad("0..10000000 us");
+      o.world.max_clock_offset_us = static_cast<uint32_t>(u);
+    } else if (a == "--fault") {
+      if (!need("TICK:NAME:TARGET[:VALUE]")) return false;
+      const auto parts = split(v, ':');
+      ScheduledFault f;
+      uint64_t target = 0, value = 0;
+      if (parts.size() < 3 || parts.size() > 4 || !parse_u64(parts[0].c_str(), 0, UINT64_MAX, &f.at_tick) ||
+          !fault_from_name(parts[1], &f.fault) || !parse_u64(parts[2].c_str(), 0, 255, &target) ||
+          (parts.size() == 4 && !parse_u64(parts[3].c_str(), 0, UINT32_MAX, &value))) {
+        return bad("TICK:NAME:TARGET[:VALUE] with NAME a schema fault (cut_link, reboot_module, ...)");
+      }
+      f.target = static_cast<uint32_t>(target);
+      f.value = static_cast<uint32_t>(value);
+      o.faults.push_back(f);
+    } else if (a == "--stdio" || a == "--pty") {
+      if (o.io != IoMode::none) return fail("choose one of --stdio, --pty, --tcp");
+      o.io = a == "--stdio" ? IoMode::stdio : IoMode::pty;
+    } else if (a == "--tcp") {
+      if (o.io != IoMode::none) return fail("choose one of --stdio, --pty, --tcp");
+      if (!need("a port")) return false;
+      if (!parse_u64(v, 0, 65535, &u)) return bad("0..65535");
+      o.io = IoMode::tcp;
+      o.tcp_port = static_cast<int>(u);
+    } else {
+      return fail("unknown option '" + a + "' (see --help)");
+    }
+  }
+  if (o.help || o.version) {
+    *out = o;
+    return true;
+  }
+  if (!have_modules) return fail("--modules N is required");
+  if (o.io == IoMode::none) return fail("choose one of --stdio, --pty, --tcp PORT");
+  o.world.spread.resistance *= spread_scale;
+  o.world.spread.ke *= spread_scale;
+  o.world.spread.coulomb *= spread_scale;
+  o.world.spread.viscous *= spread_scale;
+  o.world.spread.inertia *= spread_scale;
+  for (const ScheduledFault& f : o.faults) {
+    const bool encoder = f.fault >= proto::Fault::encoder_off;
+    const uint32_t limit = static_cast<uint32_t>(encoder ? 2 * o.world.modules : o.world.modules);
+    const bool needs_target = f.fault != proto::Fault::stall_coordinator && f.fault != proto::Fault::corrupt_serial &&
+                              f.fault != proto::Fault::reboot_coordinator;
+    if (needs_target && f.target >= limit) {
+      return fail("--fault: target " + std::to_string(f.target) + " outside 0.." + std::to_string(limit - 1));
+    }
+  }
+  *out = o;
+  return true;
+}
+
+}  // namespace sg::sim

@@ -1,0 +1,69 @@
+// Command-line parsing: good options land in the world options, bad ones are
+// refused with a message naming the option.
+#include <doctest/doctest.h>
+
+#include <string>
+#include <vector>
+
+#include "sg/sim/cli_options.hpp"
+
+using namespace sg::sim;
+
+namespace {
+bool parse(std::vector<const char*> args, EmuOptions* o, std::string* err) {
+  args.insert(args.begin(), "syncgraph-emu");
+  return parse_emu_options(static_cast<int>(args.size()), args.data(), o, err);
+}
+}  // namespace
+
+TEST_CASE("a full command line is parsed") {
+  EmuOptions o;
+  std::string err;
+  REQUIRE(parse({"--modules", "9", "--seed", "5", "--plant", "ideal", "--ideal-hz", "3.5", "--radio", "ideal",
+                 "--clock", "realtime", "--tick-ms", "40", "--loss", "0.05", "--burst", "3", "--latency-us", "2000",
+                 "--encoder", "quadrature:512", "--fault", "10:reboot_module:3", "--tcp", "0"},
+                &o, &err));
+  CHECK(o.world.modules == 9);
+  CHECK(o.world.seed == 5);
+  CHECK(o.world.plant == PlantKind::ideal);
+  CHECK(o.world.ideal_hz == 3.5);
+  CHECK(o.world.radio.ideal);
+  CHECK_FALSE(o.world.lockstep);
+  CHECK(o.world.tick_us == 40000);
+  CHECK(o.world.radio.loss == 0.05);
+  CHECK(o.world.radio.burst_len == 3);
+  CHECK(o.world.radio.latency_us == 2000);
+  CHECK(o.world.encoder.kind == EncoderKind::quadrature);
+  CHECK(o.world.encoder.counts_per_rev == 512);
+  REQUIRE(o.faults.size() == 1);
+  CHECK(o.faults[0].at_tick == 10);
+  CHECK(o.faults[0].fault == sg::proto::Fault::reboot_module);
+  CHECK(o.io == IoMode::tcp);
+}
+
+TEST_CASE("bad values are refused with the option's name") {
+  struct Case {
+    std::vector<const char*> args;
+    const char* names;
+  };
+  const Case cases[] = {
+      {{"--modules", "65", "--stdio"}, "--modules"},
+      {{"--modules", "0", "--stdio"}, "--modules"},
+      {{"--modules", "9", "--tick-ms", "2", "--stdio"}, "--tick-ms"},
+      {{"--modules", "9", "--loss", "1.5", "--stdio"}, "--loss"},
+      {{"--modules", "9", "--plant", "quantum", "--stdio"}, "--plant"},
+      {{"--modules", "9", "--fault", "1:melt:0", "--stdio"}, "--fault"},
+      {{"--modules", "3", "--fault", "1:reboot_module:5", "--stdio"}, "--fault"},
+      {{"--modules", "9", "--frobnicate", "--stdio"}, "--frobnicate"},
+      {{"--modules", "9", "--stdio", "--pty"}, "--stdio"},
+      {{"--modules", "9"}, "--stdio"},
+      {{"--stdio"}, "--modules"},
+      {{"--modules", "9", "--seed"}, "--seed"},
+  };
+  for (const Case& c : cases) {
+    EmuOptions o;
+    std::string err;
+    CHECK_FALSE(parse(c.args, &o, &err));
+    CHECK_MESSAGE(err.find(c.names) != std::string::npos, err);
+  }
+}

@@ -1,0 +1,197 @@
+// Radio channel: addressing, latency, loss (independent and bursty),
+// duplication, reordering, cuts, overflow and determinism.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+#include "sg/sim/radio_channel.hpp"
+
+using namespace sg::sim;
+using sg::Status;
+
+namespace {
+
+struct Rx {
+  uint32_t seq;
+  uint64_t at_us;
+};
+
+// Sends `count` numbered frames from module 0 to the coordinator, one every
+// `spacing_us`, and collects what arrives (sequence number, arrival time).
+std::vector<Rx> run_uplink(const RadioParams& p, uint64_t seed, uint32_t count, uint64_t spacing_us = 1000) {
+  uint64_t now = 0;
+  RadioChannel ch(1, p, seed, &now);
+  std::vector<Rx> got;
+  uint8_t buf[RadioChannel::kMaxFrame];
+  size_t len = 0;
+  auto drain = [&]() {
+    ch.deliver_due();
+    while (ch.coordinator().receive(buf, sizeof buf, &len) == Status::ok) {
+      uint32_t seq;
+      std::memcpy(&seq, buf, 4);
+      got.push_back(Rx{seq, now});
+    }
+  };
+  for (uint32_t i = 0; i < count; ++i) {
+    uint8_t f[8] = {};
+    std::memcpy(f, &i, 4);
+    REQUIRE(ch.module(0).send(f, sizeof f) == Status::ok);
+    for (uint64_t t = 0; t < spacing_us; t += 100) {
+      now += 100;
+      drain();
+    }
+  }
+  for (int i = 0; i < 5000; ++i) {
+    now += 100;
+    drain();
+  }
+  return got;
+}
+
+}  // namespace
+
+TEST_CASE("coordinator frames reach every module, module frames only the coordinator") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.ideal = true;
+  RadioChannel ch(3, p, 1, &now);
+  const uint8_t f[3] = {1, 2, 3};
+  REQUIRE(ch.coordinator().send(f, 3) == Status::ok);
+  uint8_t buf[250];
+  size_t len = 0;
+  for (size_t m = 0; m < 3; ++m) {
+    REQUIRE(ch.module(m).receive(buf, sizeof buf, &len) == Status::ok);
+    CHECK(len == 3);
+    CHECK(ch.module(m).receive(buf, sizeof buf, &len) == Status::not_found);
+  }
+  REQUIRE(ch.module(1).send(f, 3) == Status::ok);
+  CHECK(ch.coordinator().receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.module(0).receive(buf, sizeof buf, &len) == Status::not_found);
+  CHECK(ch.module(2).receive(buf, sizeof buf, &len) == Status::not_found);
+  // Oversize frames are refused, short buffers drop the frame.
+  static uint8_t big[251];
+  CHECK(ch.coordinator().send(big, sizeof big) == Status::bad_length);
+  REQUIRE(ch.module(0).send(f, 3) == Status::ok);
+  CHECK(ch.coordinator().receive(buf, 2, &len) == Status::buffer_too_small);
+  CHECK(ch.coordinator().receive(buf, sizeof buf, &len) == Status::not_found);
+}
+
+TEST_CASE("latency and jitter bound the arrival times") {
+  RadioParams p;
+  p.loss = 0;
+  p.latency_us = 3000;
+  p.jitter_us = 1000;
+  const auto got = run_uplink(p, 5, 500, 10000);
+  REQUIRE(got.size() == 500);
+  double sum = 0;
+  for (const Rx& r : got) {
+    const double lat = static_cast<double>(r.at_us) - 10000.0 * r.seq;
+    CHECK(lat >= 2000 - 1);
+    CHECK(lat <= 4000 + 100);  // +100: the test delivers on a 100 us grid
+    sum += lat;
+  }
+  CHECK(sum / got.size() == doctest::Approx(3050).epsilon(0.05));
+}
+
+TEST_CASE("independent loss matches its probability") {
+  RadioParams p;
+  p.loss = 0.1;
+  p.jitter_us = 0;
+  const auto got = run_uplink(p, 9, 20000);
+  const double loss = 1.0 - static_cast<double>(got.size()) / 20000.0;
+  CHECK(loss == doctest::Approx(0.1).epsilon(0.1));
+}
+
+TEST_CASE("Gilbert-Elliott loss has the mean loss and the mean burst length asked for") {
+  RadioParams p;
+  p.loss = 0.1;
+  p.burst_len = 5;
+  p.jitter_us = 0;
+  const uint32_t n = 50000;
+  const auto got = run_uplink(p, 11, n);
+  std::vector<bool> seen(n, false);
+  for (const Rx& r : got) seen[r.seq] = true;
+  uint32_t lost = 0, bursts = 0;
+  for (uint32_t i = 0; i < n; ++i) {
+    if (!seen[i]) {
+      ++lost;
+      if (i == 0 || seen[i - 1]) ++bursts;
+    }
+  }
+  CHECK(static_cast<double>(lost) / n == doctest::Approx(0.1).epsilon(0.15));
+  CHECK(static_cast<double>(lost) / bursts == doctest::Approx(5.0).epsilon(0.15));
+}
+
+TEST_CASE("duplication and reordering: extra copies, overtaken frames, nothing lost") {
+  RadioParams p;
+  p.loss = 0;
+  p.jitter_us = 0;
+  p.duplicate = 0.2;
+  p.reorder = 0.2;
+  const uint32_t n = 5000;
+  const auto got = run_uplink(p, 13, n);
+  std::vector<int> copies(n, 0);
+  int inversions = 0;
+  for (size_t i = 0; i < got.size(); ++i) {
+    ++copies[got[i].seq];
+    if (i > 0 && got[i].seq < got[i - 1].seq) ++inversions;
+  }
+  int dups = 0;
+  for (int c : copies) {
+    CHECK(c >= 1);
+    dups += c - 1;
+  }
+  CHECK(static_cast<double>(dups) / n == doctest::Approx(0.2).epsilon(0.15));
+  CHECK(inversions > static_cast<int>(n) / 20);
+}
+
+TEST_CASE("a cut link drops both ways, restoring it brings frames back") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.ideal = true;
+  RadioChannel ch(2, p, 1, &now);
+  ch.set_cut(1, true);
+  const uint8_t f[1] = {7};
+  uint8_t buf[250];
+  size_t len;
+  REQUIRE(ch.coordinator().send(f, 1) == Status::ok);
+  CHECK(ch.module(0).receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.module(1).receive(buf, sizeof buf, &len) == Status::not_found);
+  REQUIRE(ch.module(1).send(f, 1) == Status::ok);
+  CHECK(ch.coordinator().receive(buf, sizeof buf, &len) == Status::not_found);
+  ch.set_cut(1, false);
+  REQUIRE(ch.module(1).send(f, 1) == Status::ok);
+  CHECK(ch.coordinator().receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.stats().cut == 2);
+}
+
+TEST_CASE("inbox overflow drops new frames and counts them") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.ideal = true;
+  p.inbox_frames = 4;
+  RadioChannel ch(1, p, 1, &now);
+  const uint8_t f[1] = {1};
+  for (int i = 0; i < 6; ++i) REQUIRE(ch.module(0).send(f, 1) == Status::ok);
+  CHECK(ch.stats().overflow == 2);
+  CHECK(ch.stats().delivered == 4);
+}
+
+TEST_CASE("same seed, same channel behaviour; another seed, another one") {
+  RadioParams p;
+  p.loss = 0.2;
+  p.burst_len = 3;
+  p.duplicate = 0.05;
+  p.reorder = 0.05;
+  const auto a = run_uplink(p, 21, 2000), b = run_uplink(p, 21, 2000), c = run_uplink(p, 22, 2000);
+  REQUIRE(a.size() == b.size());
+  for (size_t i = 0; i < a.size(); ++i) {
+    CHECK(a[i].seq == b[i].seq);
+    CHECK(a[i].at_us == b[i].at_us);
+  }
+  bool differ = a.size() != c.size();
+  for (size_t i = 0; !differ && i < a.size(); ++i) differ = a[i].seq != c[i].seq || a[i].at_us != c[i].at_us;
+  CHECK(differ);
+}
