@@ -71,16 +71,24 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/faults", trial
                              f"max_deactivations counts max_deactivations + 1 (censored)"},
         "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
     }
+    results["rows"] = rows
+    write_outputs(out, results, plots, quiet)
+    return results
+
+
+def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet: bool = False) -> None:
+    """results.json, faults.csv, Fig. 4A/B and the inset, and the summary table."""
+    entries, censored = results["degrees"], results["censored"]
     write_results(out, results)
-    write_csv(out / "faults.csv", ["d", "trial", "graph_seed", "deactivations_to_failure", "t_fail_s", "order"], rows)
+    write_csv(out / "faults.csv", ["d", "trial", "graph_seed", "deactivations_to_failure", "t_fail_s", "order"],
+              results["rows"])
     if plots:
         from .plots import plot_faults
 
         plot_faults(out, results)
     print_table("faults (Fig. 4 inset)", ["d", "graphs", "mean", "ci95 low", "ci95 high", "survived all"],
                 [(e["d"], len(e["deactivations_to_failure"]), e["mean"], e["ci95"][0], e["ci95"][1],
-                  censored.get(e["d"], 0)) for e in entries], quiet)
-    return results
+                  censored.get(str(e["d"]), 0)) for e in entries], quiet)
 
 
 def filtered_order(trace: Trace) -> tuple[np.ndarray, np.ndarray]:

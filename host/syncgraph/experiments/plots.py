@@ -105,3 +105,91 @@ def plot_faults(out: Path, results: dict[str, Any]) -> list[Path]:
     ax.set(xlabel="degree d", ylabel="deactivations to failure", title="Fig. 4 inset: onset of failure")
     paths.append(_save(fig, out / "fig4_inset.png"))
     return paths
+
+
+def plot_gait(out: Path, results: dict[str, Any]) -> list[Path]:
+    """Fig. 3: gait diagram (stance per leg, shaded by legs on the ground) and mean sin(angle) per side."""
+    paths = []
+    for mode, tr in results.get("traces", {}).items():
+        t = np.asarray(tr["t_s"])
+        sl, sr = np.asarray(tr["stance_left"]), np.asarray(tr["stance_right"])
+        rows = np.vstack([sl, sr])
+        n = sl.shape[0]
+        fig, (a, b) = plt.subplots(2, 1, figsize=(7, 4.8), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+        a.imshow(np.asarray(tr["on_ground"])[None, :], aspect="auto", cmap="Greys", alpha=0.25,
+                 extent=(t[0], t[-1], rows.shape[0] - 0.5, -0.5))
+        for i, row in enumerate(rows):
+            a.fill_between(t, i - 0.4, i + 0.4, where=row.astype(bool), step="mid",
+                           color=LEFT if i < n else RIGHT, lw=0)
+        a.set_yticks(range(rows.shape[0]), [f"L{m}" for m in range(n)] + [f"R{m}" for m in range(n)])
+        a.set(title=f"Fig. 3: {mode} gait diagram (bars: stance; shade: legs on the ground)")
+        b.plot(t, tr["sin_left"], color=LEFT, label="left, mean sin(theta)")
+        b.plot(t, tr["sin_right"], color=RIGHT, label="right, mean sin(theta)")
+        b.set(xlabel="time (s)", ylabel="sin(theta)", ylim=(-1.1, 1.1))
+        b.legend(loc="upper right", fontsize=8)
+        paths.append(_save(fig, out / f"fig3_{mode}.png"))
+    return paths
+
+
+def plot_cbe(out: Path, results: dict[str, Any]) -> Path:
+    """Fig. 5: (A) phase difference, thick mean and thin per robot; (B) +/- links; (C) net links."""
+    tr = results["traces"]
+    t = np.asarray(tr["t_s"])
+    fig, (a, b, c) = plt.subplots(3, 1, figsize=(7.5, 6.5), sharex=True, gridspec_kw={"height_ratios": [3, 2, 1.5]})
+    for row in tr["robot_phase_diff_rad"]:
+        a.plot(t, np.abs(row), lw=0.5, alpha=0.35, color="grey")
+    a.plot(t, np.abs(tr["phase_diff_rad"]), lw=2.2, color="k", label="|mean phase difference| (0.9 Hz low-pass)")
+    for ax in (a, b, c):
+        for tt, _ in tr["targets"]:
+            ax.axvline(tt, ls="--", color="#2471a3", lw=1)
+        for tt, _ in tr["locks"]:
+            ax.axvline(tt, ls="--", color="#27ae60", lw=1)
+    for tt, v in tr["targets"]:
+        a.text(tt, np.pi + 0.15, "pi" if v else "0", color="#2471a3", fontsize=8)
+    a.set(ylabel="|psi_L - psi_R| (rad)", ylim=(0, np.pi + 0.4), title="Fig. 5: CBE learning alternating targets")
+    a.set_yticks([0, np.pi / 2, np.pi], ["0", "pi/2", "pi"])
+    links = tr["links"]
+    if links:
+        lt = np.asarray([x[0] for x in links])
+        pos = np.asarray([x[1] for x in links])
+        neg = np.asarray([x[2] for x in links])
+        b.step(lt, pos, where="post", color="#c0392b", label="positive")
+        b.step(lt, neg, where="post", color="#2471a3", label="negative")
+        c.step(lt, pos - neg, where="post", color="k")
+    b.set(ylabel="active links")
+    b.legend(loc="upper right", fontsize=8)
+    c.set(xlabel="time (s)", ylabel="net links")
+    return _save(fig, out / "fig5_cbe.png")
+
+
+def plot_lf(out: Path, results: dict[str, Any]) -> list[Path]:
+    """Fig. 6A/B star diagrams of m_i (dashed: all-active baseline) and Fig. 6C RMSE per robot."""
+    paths = []
+    ctrls = results["controllers"]
+    for tag, name in (("a", "leader-follower"), ("b", "cbe")):
+        v = ctrls[name]
+        m = np.asarray(v["m"], dtype=float)
+        ang = np.linspace(0, 2 * np.pi, m.size, endpoint=False)
+        close = lambda x: np.append(x, x[:1])  # noqa: E731
+        fig = plt.figure(figsize=(4, 4))
+        ax = fig.add_subplot(projection="polar")
+        base = results.get("details", {}).get(name, {}).get("baseline_m")
+        if base is not None:
+            ax.plot(close(ang), close(np.full(m.size, base)), "r--", lw=1.2, label="all active")
+        ax.fill(close(ang), close(m), alpha=0.35, color="#2471a3" if name == "cbe" else "#d35400")
+        ax.plot(close(ang), close(m), color="k", lw=0.8)
+        ax.set_xticks(ang, [f"robot {i + 1}" for i in range(m.size)])
+        ax.set_ylim(0, 2)
+        ax.set_title(f"Fig. 6{tag.upper()}: m_i, {name}", fontsize=10)
+        paths.append(_save(fig, out / f"fig6{tag}_star_{name}.png"))
+    fig, ax = plt.subplots(figsize=(5.5, 3.5))
+    n = len(ctrls["cbe"]["rmse"])
+    x = np.arange(n)
+    for off, (name, col) in zip((-0.2, 0.2), (("leader-follower", "#d35400"), ("cbe", "#2471a3"))):
+        ax.bar(x + off, ctrls[name]["rmse"], width=0.4, color=col,
+               label=f"{name}: worst {ctrls[name]['worst_rmse']:.2f}, mean {ctrls[name]['mean_rmse']:.2f} rad")
+    ax.set_xticks(x, [f"robot {i + 1}" for i in range(n)])
+    ax.set(ylabel="phase-error RMSE (rad)", title="Fig. 6C: error while a robot is deactivated")
+    ax.legend(fontsize=8)
+    paths.append(_save(fig, out / "fig6c_rmse.png"))
+    return paths

@@ -62,8 +62,16 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sparse", trial
                     "graphs": "left and right subgraphs drawn independently (seeds s and s+1)"},
         "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
     }
+    results["rows"] = rows
+    write_outputs(out, results, plots, quiet)
+    return results
+
+
+def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet: bool = False) -> None:
+    """results.json, sparse.csv, Fig. S3 and the summary table."""
+    entries = results["degrees"]
     write_results(out, results)
-    write_csv(out / "sparse.csv", ["d", "trial", "graph_seed", "r_left", "r_right"], rows)
+    write_csv(out / "sparse.csv", ["d", "trial", "graph_seed", "r_left", "r_right"], results["rows"])
     if plots:
         from .plots import plot_sparse
 
@@ -71,4 +79,3 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sparse", trial
     print_table("sparse (Fig. S3)", ["d", "graphs", "mean r", "min r"],
                 [(e["d"], len(e["r_steady"]), float(np.mean(e["r_steady"])), float(np.min(e["r_steady"])))
                  for e in entries], quiet)
-    return results

@@ -57,6 +57,13 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sweep", trials
         "quick": quick, "seed": seed, "device": device_url,
         "device_seconds": meter.device_seconds,
     }
+    write_outputs(out, results, plots, quiet)
+    return results
+
+
+def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet: bool = False) -> None:
+    """results.json, sweep.csv, critical.csv, Fig. 2A and S1, and the summary table."""
+    rows = results["trials"]
     write_results(out, results)
     _tables(out, rows)
     if plots:
@@ -64,7 +71,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sweep", trials
 
         plot_sweep(out, results)
     _summary(rows, quiet)
-    return results
 
 
 def _one_trial(rig: Any, n: int, trial: int, seed: int, ks: np.ndarray, hold_s: float, reset_s: float,
