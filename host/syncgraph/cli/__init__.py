@@ -2,36 +2,13 @@
 
 from __future__ import annotations
 
-import sys
-
-import click
-
 from syncgraph.cli.app import cli
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; expected failures print one line and exit non-zero, without a traceback."""
-    from syncgraph.errors import SyncgraphError
-    from syncgraph.proto.errors import ProtocolError
-
+    """Run the CLI. Expected failures print ``Error: <one line>`` and exit 1; usage errors exit 2."""
     try:
-        cli.main(args=argv, prog_name="syncgraph", standalone_mode=False)
-    except click.exceptions.Exit as e:
-        return int(e.exit_code)
-    except click.ClickException as e:
-        e.show()
-        return e.exit_code
-    except click.exceptions.Abort:
-        click.echo("aborted", err=True)
-        return 130
-    except (SyncgraphError, ProtocolError) as e:
-        click.echo(f"error: {e}", err=True)
-        return 1
-    except KeyboardInterrupt:
-        click.echo("interrupted", err=True)
-        return 130
+        cli.main(args=argv, prog_name="syncgraph")
+    except SystemExit as e:
+        return int(e.code or 0) if not isinstance(e.code, str) else 1
     return 0
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -7,7 +7,20 @@ import click
 import syncgraph
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+class SafeGroup(click.Group):
+    """A group that turns expected failures into one-line click errors (exit status 1, no traceback)."""
+
+    def invoke(self, ctx: click.Context) -> object:
+        from syncgraph.errors import SyncgraphError
+        from syncgraph.proto.errors import ProtocolError
+
+        try:
+            return super().invoke(ctx)
+        except (SyncgraphError, ProtocolError) as e:
+            raise click.ClickException(" ".join(str(e).split())) from None
+
+
+@click.group(cls=SafeGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(syncgraph.__version__, prog_name="syncgraph")
 def cli() -> None:
     """syncgraph: push synchronization graphs to a robot collective (or its emulator) and record it.

@@ -117,7 +117,12 @@ class Serial(SerialBase):
         return self._stderr.read().decode("utf-8", "replace").strip()
 
     def _gone(self) -> SerialException:
-        code = self._proc.poll() if self._proc else None
+        code = None
+        if self._proc is not None:
+            try:  # EOF usually comes a moment before the exit status
+                code = self._proc.wait(timeout=0.5)
+            except subprocess.TimeoutExpired:
+                code = None
         tail = self.stderr_tail()
         how = f"exited with code {code}" if code is not None else "closed its output"
         return SerialException(f"emulator {how}" + (f": {tail}" if tail else ""))
