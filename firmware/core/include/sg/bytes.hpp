@@ -31,3 +31,18 @@ inline void store_u32(uint8_t* p, uint32_t v) {
 }
 
 }  // namespace sg
+
+namespace sg {
+
+/// Copies a NUL-terminated text into a wire string, truncated to its capacity.
+template <class S>
+inline void set_text(S* out, const char* text) {
+  size_t n = 0;
+  while (text != nullptr && text[n] != '\0' && n < S::kCapacity) {
+    out->data[n] = text[n];
+    ++n;
+  }
+  out->size = static_cast<uint8_t>(n);
+}
+
+}  // namespace sg

@@ -20,6 +20,9 @@ inline constexpr size_t kKeyBytes = proto::kKeyBytes;
 inline constexpr uint8_t kCoordinatorId = proto::kCoordinatorId;
 inline constexpr uint8_t kBroadcastId = proto::kBroadcastId;
 
+/// NACK detail meaning "no particular item".
+inline constexpr uint16_t kNoDetail = 0xFFFF;
+
 /// Number of counters in the stats reply (entries of the schema's `stat` enum).
 inline constexpr size_t kStatCount = static_cast<size_t>(proto::Stat::tables_rejected) + 1;
 

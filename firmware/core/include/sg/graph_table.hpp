@@ -22,8 +22,6 @@
 
 namespace sg {
 
-inline constexpr uint16_t kNoDetail = 0xFFFF;
-
 /// Header facts of a validated blob.
 struct TableInfo {
   uint8_t modules = 0;

@@ -129,6 +129,7 @@ class Module {
   uint8_t radio_buf_[proto::kMaxRadio] = {};
 
   SerialDecoder decoder_;
+  bool serial_locked_ = false;  ///< a hello with another fingerprint was seen
   uint8_t body_[proto::kMaxBody] = {};
   uint8_t frame_[kMaxSerialFrame] = {};
 };
