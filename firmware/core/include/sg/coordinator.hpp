@@ -146,8 +146,6 @@ class Coordinator {
   void handle_frame(uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_t len);
   template <class M>
   Status reply(const M& m, uint16_t seq);
-  Status refuse(Status s, uint16_t detail, const char* reason);
-  Status emit_event_raw(uint8_t msg_id, const uint8_t* payload, size_t len);
   void send_telemetry();
   void send_learner_event(const proto::LearnerEvent& ev);
 
@@ -228,6 +226,11 @@ class Coordinator {
   OrderParams order_;
   uint32_t stats_[kStatCount] = {};
   uint8_t radio_buf_[proto::kMaxRadio] = {};
+  proto::Telemetry telemetry_;  // member, not stack: it is ~700 bytes
+
+  // calibration curves, one packed entry per node (the Store record's layout)
+  static constexpr size_t kCalibEntryBytes = 17;  // valid u8, c0 c1 c2 f32, cmp_min cmp_max u16
+  uint8_t calib_[1 + kMaxNodes * kCalibEntryBytes] = {};
 };
 
 }  // namespace sg
