@@ -75,6 +75,8 @@ def calibrate(dev: Device, modules: int, *, steps: int = 14, cmp_min: int = 300,
     """
     if steps < 3:
         raise CalibrationError("need at least 3 comparator steps")
+    if not 0 <= cmp_min < cmp_max <= g.TOP:
+        raise CalibrationError(f"sweep range {cmp_min}..{cmp_max} must satisfy 0 <= min < max <= {g.TOP}")
     previous = _active_table(dev)
     cmps = np.linspace(cmp_min, cmp_max, steps).round().astype(int)
     freqs = np.full((steps, 2 * modules), np.nan)

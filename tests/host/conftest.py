@@ -29,3 +29,20 @@ def fake_dev(fake: FakeDevice):  # noqa: ANN201
     dev = Device(fake, url="fake://", timeout_s=0.3, retries=0)
     yield dev
     dev.close()
+
+
+@pytest.fixture
+def fake_port_factory(monkeypatch):  # noqa: ANN201
+    """Make every connect() in the process get a fresh FakeDevice; returns the list of fakes made."""
+    import syncgraph.session.device as device
+
+    made: list[FakeDevice] = []
+
+    def _open(url, **kw):  # noqa: ANN001, ANN202
+        f = FakeDevice()
+        f.port = str(url)
+        made.append(f)
+        return f
+
+    monkeypatch.setattr(device, "open_link", _open)
+    return made

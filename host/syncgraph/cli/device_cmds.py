@@ -83,7 +83,7 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
         lost: DeviceLost | None = None
         with progress_bar("recording", seconds) as bar:
             try:
-                rec = dev.run_for(seconds, progress=bar)
+                rec = dev.run_for(seconds, progress=bar, keep_earlier=True)
             except DeviceLost as e:
                 lost, rec = e, e.recording  # type: ignore[attr-defined]
         if lost is None and not no_start:
@@ -130,13 +130,17 @@ def _module_cmd(name: str, doc: str) -> click.Command:
 @port_option
 @click.option("--modules", type=click.IntRange(1, 64), help="modules to calibrate (default: the active table's)")
 @click.option("--steps", type=click.IntRange(3, 200), default=14, show_default=True, help="comparator steps")
-@click.option("--cmp-min", type=int, default=300, show_default=True, help="lowest comparator of the sweep")
+@click.option("--cmp-min", type=click.IntRange(0, 2000), default=300, show_default=True,
+              help="lowest comparator of the sweep")
+@click.option("--cmp-max", type=click.IntRange(0, 2000), default=2000, show_default=True,
+              help="highest comparator of the sweep")
 @click.option("--settle", type=float, default=2.0, show_default=True, help="device seconds before measuring")
 @click.option("--measure", type=float, default=4.0, show_default=True, help="device seconds measured per step")
 @click.option("--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), default=Path("calibration.json"),
               show_default=True, help="host calibration file")
 @json_option
-def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, settle: float, measure: float,
+def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, cmp_max: int, settle: float,
+              measure: float,
               out_file: Path, as_json: bool) -> None:
     """Measure each leg's comparator -> frequency curve; store it on the device and in --out."""
     from syncgraph.calibrate import calibrate as run_cal, save_calibration
@@ -146,7 +150,7 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, s
         if not n:
             raise SyncgraphError("the device has no table, so the module count is unknown; pass --modules N")
         with progress_bar("calibrating", steps) as bar:
-            result = run_cal(dev, n, steps=steps, cmp_min=cmp_min, settle_s=settle, measure_s=measure,
+            result = run_cal(dev, n, steps=steps, cmp_min=cmp_min, cmp_max=cmp_max, settle_s=settle, measure_s=measure,
                              progress=bar)
     save_calibration(result, out_file)
     if as_json:

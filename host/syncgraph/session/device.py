@@ -78,7 +78,12 @@ class Device:
             return False
 
     def set_sink(self, sink: FrameSink | None) -> None:
-        """Log every frame from now on to ``sink`` (None stops logging)."""
+        """Log every frame from now on to ``sink`` (None stops logging).
+
+        Events collected so far are dropped, so a recording built with
+        ``run_for(..., keep_earlier=True)`` holds exactly the telemetry in the log.
+        """
+        self.conn.take_events()
         self.conn.sink = sink
 
     def request(self, msg: Any, expect: type | None = None, **kw: Any) -> Any:
@@ -274,16 +279,20 @@ class Device:
                                      duplicate=duplicate, reorder=reorder))
 
     # ---------------------------------------------------------------- waiting in device time
-    def run_for(self, seconds: float, progress: Progress | None = None, step_s: float = 1.0) -> Recording:
+    def run_for(self, seconds: float, progress: Progress | None = None, step_s: float = 1.0,
+                keep_earlier: bool = False) -> Recording:
         """Let ``seconds`` of device time pass and return the telemetry received meanwhile.
 
         Lockstep emulator: sim_step in batches of about ``step_s``; otherwise the
-        wall clock. Events received before the call are discarded.
+        wall clock. Events received before the call (e.g. the tick a push waited
+        for) are discarded unless ``keep_earlier``; call :meth:`collected` first to
+        choose where a recording begins.
 
         Raises:
             DeviceLost: the device vanished; the exception's ``recording`` holds what arrived.
         """
-        self.conn.take_events()
+        if not keep_earlier:
+            self.conn.take_events()
         ticks_total = max(0, int(round(seconds * 1e6 / self.tick_period_us)))
         try:
             if self.lockstep:

@@ -1,0 +1,154 @@
+"""CLI exit codes and outputs with click's CliRunner (device commands on the fake device)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+
+from syncgraph.cli.app import cli
+from syncgraph.proto import generated as g
+
+
+def run(*args: str):  # noqa: ANN201
+    return CliRunner().invoke(cli, list(args), catch_exceptions=False)
+
+
+def test_help_everywhere() -> None:
+    top = run("--help")
+    assert top.exit_code == 0
+    for cmd in ("info", "push", "record", "estop", "arm", "deactivate", "reactivate", "calibrate", "flash", "ports",
+                "topology", "replay", "plot", "demo"):
+        assert cmd in top.output
+        assert run(cmd, "--help").exit_code == 0, cmd
+    for sub in ("complete", "regular", "phase", "leader-follower", "expand", "show", "export", "import"):
+        assert run("topology", sub, "--help").exit_code == 0, sub
+
+
+def test_topology_family_expand_and_show(tmp_path: Path) -> None:
+    f = tmp_path / "p.toml"
+    r = run("topology", "phase", "--modules", "5", "--k", "120", "--g", "50", "--total", "4", "--positive", "1",
+            "-o", str(f), "--json")
+    assert r.exit_code == 0 and json.loads(r.output)["edges"] == 2 * 5 * 4 + 8
+    expanded = run("topology", "expand", str(f))
+    assert expanded.exit_code == 0 and expanded.output.startswith("modules = 5")
+    show = run("topology", "show", str(f), "--json")
+    d = json.loads(show.output)
+    assert d["inter_positive"] == 2 and d["inter_negative"] == 6
+    assert d["subgraphs"]["left"]["node_connectivity"] == 4 and d["subgraphs"]["left"]["connected"]
+    assert len(d["node_list"]) == 10
+    text = run("topology", "show", str(f))
+    assert "node connectivity 4" in text.output
+
+
+def test_topology_export_import(tmp_path: Path) -> None:
+    f = tmp_path / "r.toml"
+    assert run("topology", "regular", "--modules", "6", "--d", "3", "-o", str(f)).exit_code == 0
+    assert run("topology", "export", str(f), "--graphml", str(tmp_path / "r.graphml")).exit_code == 0
+    assert run("topology", "import", str(tmp_path / "r.graphml"), "-o", str(tmp_path / "back.toml")).exit_code == 0
+    a = json.loads(run("topology", "show", str(f), "--json").output)
+    b = json.loads(run("topology", "show", str(tmp_path / "back.toml"), "--json").output)
+    assert sorted(map(str, a["edge_list"])) == sorted(map(str, b["edge_list"]))
+
+
+def test_bad_family_option_is_a_one_line_error(tmp_path: Path) -> None:
+    r = run("topology", "regular", "--modules", "7", "--d", "3", "-o", str(tmp_path / "x.toml"))
+    assert r.exit_code == 1 and "modules*d must be even" in r.output and len(r.output.strip().splitlines()) == 1
+
+
+def test_info_push_record_replay_plot(tmp_path: Path, fake_port_factory) -> None:
+    info = run("info", "--port", "emu://x", "--json")
+    assert info.exit_code == 0 and json.loads(info.output)["role"] == "emulator"
+    topo = tmp_path / "t.toml"
+    run("topology", "complete", "--modules", "3", "--k", "300", "--tick-ms", "50", "-o", str(topo))
+    p = run("push", str(topo), "--port", "emu://x", "--json")
+    assert p.exit_code == 0 and json.loads(p.output)["table_hash"].startswith("0x")
+    out = tmp_path / "runs" / "r1"
+    rec = run("record", "--port", "emu://x", "--topology", str(topo), "--seconds", "2", "--out", str(out), "--json")
+    assert rec.exit_code == 0, rec.output
+    res = json.loads(rec.output)
+    assert res["samples"] >= 40  # 2 s at 50 ms, plus the tick the push waited for
+    for ext in ("sglog", "csv", "json"):
+        assert Path(res["files"][ext]).is_file()
+    rp = run("replay", str(out), "--json")
+    assert rp.exit_code == 0 and json.loads(rp.output)["samples"] == res["samples"]
+    pl = run("plot", str(out))
+    assert pl.exit_code == 0 and (tmp_path / "runs" / "r1.png").is_file()
+
+
+def test_record_saves_what_arrived_when_the_device_vanishes(tmp_path: Path, monkeypatch) -> None:
+    import syncgraph.session.device as device
+    from fake_device import FakeDevice
+
+    def _open(url, **kw):  # noqa: ANN001, ANN202
+        f = FakeDevice()
+        f.vanish_after_ticks = 25
+        return f
+
+    monkeypatch.setattr(device, "open_link", _open)
+    topo = tmp_path / "t.toml"
+    run("topology", "complete", "--modules", "2", "-o", str(topo))
+    r = run("record", "--port", "emu://x", "--topology", str(topo), "--seconds", "10", "--out", str(tmp_path / "lost"))
+    meta = json.loads((tmp_path / "lost.json").read_text())
+    assert r.exit_code == 1 and "device lost" in r.output and f"saved {meta['samples']} samples" in r.output
+    assert meta["status"] == "device lost" and 0 < meta["samples"] < 10 / 0.075
+    assert len((tmp_path / "lost.csv").read_text().splitlines()) == meta["samples"] + 1
+    _, back, _ = __import__("syncgraph.recording.replay", fromlist=["replay"]).replay(tmp_path / "lost.sglog")
+    assert len(back) == meta["samples"]
+
+
+def test_estop_arm_deactivate(fake_port_factory) -> None:
+    assert run("estop", "--port", "emu://x").exit_code == 0
+    assert isinstance(fake_port_factory[-1].requests[-1], g.RunControl)
+    assert fake_port_factory[-1].requests[-1].op == g.RunOp.estop
+    assert run("arm", "--port", "emu://x", "--json").exit_code == 0
+    r = run("deactivate", "3", "--port", "emu://x")  # the fresh fake has no table: the device refuses
+    assert r.exit_code == 1 and "bad_module" in r.output
+
+
+def test_missing_port_is_a_clear_error(monkeypatch) -> None:
+    from syncgraph.link import ports
+
+    monkeypatch.setattr(ports.list_ports, "comports", lambda: [])
+    monkeypatch.delenv("SYNCGRAPH_PORT", raising=False)
+    r = run("info")
+    assert r.exit_code == 1 and "no ESP32 serial device found" in r.output
+
+
+def test_flash_without_platformio_says_how_to_get_it(monkeypatch, tmp_path: Path) -> None:
+    import syncgraph.flash as fl
+
+    monkeypatch.setenv("PATH", str(tmp_path))
+    monkeypatch.setattr(fl.sys, "executable", str(tmp_path / "python"))
+    monkeypatch.setattr(fl, "firmware_dir", lambda: tmp_path)
+    r = run("flash", "module", "--port", "/dev/null", "--module-id", "2", "--network-file", str(tmp_path / "n.json"))
+    assert r.exit_code == 1
+    assert "PlatformIO" in r.output and "pip install platformio" in r.output and "network access" in r.output
+    key = json.loads((tmp_path / "n.json").read_text())["key"]
+    assert key not in r.output and oct((tmp_path / "n.json").stat().st_mode & 0o777) == "0o600"
+
+
+def test_flash_module_requires_an_id() -> None:
+    r = run("flash", "module", "--port", "/dev/null")
+    assert r.exit_code == 2 and "--module-id" in r.output
+
+
+def test_flash_provisions_over_serial_without_printing_the_key(fake_port_factory, tmp_path: Path) -> None:
+    r = run("flash", "module", "--port", "emu://x", "--module-id", "5", "--no-build", "--network-file",
+            str(tmp_path / "n.json"), "--json")
+    assert r.exit_code == 1 and "provision" in r.output  # the fake refuses provision: error names the request
+    net = json.loads((tmp_path / "n.json").read_text())
+    assert net["key"] not in r.output
+    sent = [m for m in fake_port_factory[-1].requests if isinstance(m, g.Provision)]
+    assert sent and sent[0].device_id == 5 and sent[0].key.hex() == net["key"]
+
+
+def test_main_returns_exit_codes(tmp_path: Path, capsys) -> None:
+    from syncgraph.cli import main
+
+    assert main(["topology", "complete", "--modules", "2", "-o", str(tmp_path / "c.toml")]) == 0
+    assert main(["push", str(tmp_path / "missing.toml")]) == 1
+    assert "cannot read file" in capsys.readouterr().err
+    assert main(["no-such-command"]) == 2
