@@ -20,6 +20,7 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import emit_cpp  # noqa: E402
+import emit_cpp_tests  # noqa: E402
 import emit_py  # noqa: E402
 import emit_spec  # noqa: E402
 from schema_model import SchemaError, load  # noqa: E402
@@ -31,6 +32,7 @@ def codec_outputs(schema, root: Path) -> dict[str, str]:
     out: dict[str, str] = {}
     out.update(emit_cpp.emit(schema))
     out.update(emit_py.emit(schema))
+    out.update(emit_cpp_tests.emit(schema))
     spec_path = root / "protocol" / "SPEC.md"
     if spec_path.exists():
         out["protocol/SPEC.md"] = emit_spec.splice(spec_path.read_text(encoding="utf-8"), schema)

@@ -57,7 +57,7 @@ def encode_table(modules: int, tick_period_us: int, bases: Sequence[int],
     """
     edges = list(edges)
     if not isinstance(modules, int) or not 0 <= modules <= 255:
-        raise ProtocolError(Status.table_capacity, f"modules = {modules!r} is not in 1..{g.MAX_MODULES}")
+        raise ProtocolError(Status.table_capacity, f"modules = {modules!r} is not in 0..{g.MAX_MODULES}")
     if len(bases) != 2 * modules:
         raise ProtocolError(Status.table_bad_format, f"{len(bases)} base comparators given, {2 * modules} needed "
                             f"(two per module)")
@@ -90,21 +90,19 @@ def decode_table(blob: bytes) -> GraphTable:
     fmt, modules, reserved, tick, edge_count = _HEADER.unpack_from(blob, 0)
     if fmt != g.TABLE_FORMAT:
         raise ProtocolError(Status.table_bad_format, f"format byte {fmt}, expected {g.TABLE_FORMAT}")
-    if reserved != 0:
-        raise ProtocolError(Status.table_bad_format, f"reserved field is {reserved}, must be 0")
-    if modules == 0:
-        raise ProtocolError(Status.table_bad_format, "table has 0 modules")
     if modules > g.MAX_MODULES:
         raise ProtocolError(Status.table_capacity, f"{modules} modules, at most {g.MAX_MODULES}")
+    if reserved != 0:
+        raise ProtocolError(Status.table_bad_format, f"reserved field is {reserved}, must be 0")
+    if tick != 0 and not g.TICK_MIN_US <= tick <= g.TICK_MAX_US:
+        raise ProtocolError(Status.bad_tick_period,
+                            f"tick_period_us {tick} outside {g.TICK_MIN_US}..{g.TICK_MAX_US} (0 keeps the current)")
     if edge_count > g.MAX_EDGES:
         raise ProtocolError(Status.table_capacity, f"{edge_count} edges, at most {g.MAX_EDGES}")
     want = blob_size(modules, edge_count)
     if n != want:
         raise ProtocolError(Status.table_bad_format,
                             f"blob of {n} bytes, {modules} modules and {edge_count} edges need {want}")
-    if tick != 0 and not g.TICK_MIN_US <= tick <= g.TICK_MAX_US:
-        raise ProtocolError(Status.bad_tick_period,
-                            f"tick_period_us {tick} outside {g.TICK_MIN_US}..{g.TICK_MAX_US} (0 keeps the current)")
     nodes = 2 * modules
     bases = struct.unpack_from(f"<{nodes}H", blob, HEADER_SIZE)
     for i, b in enumerate(bases):
