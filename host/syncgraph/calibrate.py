@@ -102,11 +102,18 @@ def calibrate(dev: Device, modules: int, *, steps: int = 14, cmp_min: int = 300,
             curves[node_name(i)] = fit_curve(cmps, freqs[:, i])
         except CalibrationError as e:
             failed[node_name(i)] = str(e)
+    result = CalibrationResult(cmps, freqs, curves, failed)
     if store:
-        for i in range(2 * modules):
-            if node_name(i) in curves:
-                dev.calib_set(i, curves[node_name(i)])
-    return CalibrationResult(cmps, freqs, curves, failed)
+        store_curves(dev, result)
+    return result
+
+
+def store_curves(dev: Device, result: CalibrationResult) -> None:
+    """Write every fitted curve to the device (calib_set per leg)."""
+    from syncgraph.topology.model import node_index
+
+    for name, curve in result.curves.items():
+        dev.calib_set(node_index(name, g.MAX_MODULES), curve)
 
 
 def _start(dev: Device) -> None:

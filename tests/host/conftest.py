@@ -14,7 +14,20 @@ from fake_device import FakeDevice  # noqa: E402
 REPO = Path(__file__).resolve().parents[2]
 EMU = REPO / "build" / "sim_harness" / "syncgraph-emu"
 
-needs_emulator = pytest.mark.skipif(not EMU.is_file(), reason=f"emulator not built ({EMU} is absent; run make build)")
+
+def _emulator_present() -> bool:
+    from syncgraph.errors import EmulatorNotFound
+    from syncgraph.link.emu_binary import find_emulator
+
+    try:
+        find_emulator()
+        return True
+    except EmulatorNotFound:
+        return False
+
+
+needs_emulator = pytest.mark.skipif(not _emulator_present(),
+                                    reason=f"emulator not built ({EMU} is absent; run `make build`)")
 
 
 @pytest.fixture

@@ -143,16 +143,21 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
               measure: float,
               out_file: Path, as_json: bool) -> None:
     """Measure each leg's comparator -> frequency curve; store it on the device and in --out."""
-    from syncgraph.calibrate import calibrate as run_cal, save_calibration
+    from syncgraph.calibrate import calibrate as run_cal, save_calibration, store_curves
+    from syncgraph.errors import DeviceError
 
     with _connect(port) as dev:
         n = modules or dev.modules
         if not n:
             raise SyncgraphError("the device has no table, so the module count is unknown; pass --modules N")
         with progress_bar("calibrating", steps) as bar:
-            result = run_cal(dev, n, steps=steps, cmp_min=cmp_min, cmp_max=cmp_max, settle_s=settle, measure_s=measure,
-                             progress=bar)
-    save_calibration(result, out_file)
+            result = run_cal(dev, n, steps=steps, cmp_min=cmp_min, cmp_max=cmp_max, settle_s=settle,
+                             measure_s=measure, progress=bar, store=False)
+        save_calibration(result, out_file)  # first, so a refusing device does not cost the measurement
+        try:
+            store_curves(dev, result)
+        except DeviceError as e:
+            raise SyncgraphError(f"curves saved to {out_file}, but the device did not store them: {e}") from None
     if as_json:
         emit_json(result.to_json() | {"file": str(out_file)})
         return
@@ -194,8 +199,8 @@ def flash(firmware: str, port: str, module_id: int | None, network_file: Path | 
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), required=True)
 @click.option("--port", default=None, metavar="URL", help="device (default: a 9-module emulator)")
 @click.option("--seconds", type=float, default=30.0, show_default=True, help="device seconds in total")
-@click.option("--k", type=float, default=150.0, show_default=True, help="intra-subgraph coupling")
-@click.option("--g", "g_", type=float, default=100.0, show_default=True, help="inter-link strength")
+@click.option("--k", type=float, default=200.0, show_default=True, help="intra-subgraph coupling")
+@click.option("--g", "g_", type=float, default=400.0, show_default=True, help="inter-link strength")
 @json_option
 def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, as_json: bool) -> None:
     """Emulator + 9-module two-subgraph topology, inter links negative then positive; writes to --out."""

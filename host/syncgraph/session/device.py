@@ -152,12 +152,18 @@ class Device:
         """Wait until the committed table is active (it swaps at a tick boundary), then compare bytes."""
         deadline = time.monotonic() + max(2.0, 4 * self.tick_period_us / 1e6)
         while True:
-            first = self.conn.request(g.TableRead(offset=0, max_len=16), g.TableData)
-            if first.hash == h:
+            try:
+                active: int | None = self.conn.request(g.TableRead(offset=0, max_len=16), g.TableData).hash
+            except DeviceError as e:
+                if e.status != "not_found":  # not_found: no table yet, the first one is still pending
+                    raise
+                active = None
+            if active == h:
                 break
             if time.monotonic() > deadline:
-                raise DeviceError("table_commit", f"device acknowledged the commit but its active table hash "
-                                                  f"is 0x{first.hash:08X}, not the pushed 0x{h:08X}")
+                now = "no active table" if active is None else f"active table hash 0x{active:08X}"
+                raise DeviceError("table_commit", f"device acknowledged the commit but still has {now}, "
+                                                  f"not the pushed 0x{h:08X}")
             if self.lockstep:
                 self.sim_step(1)
             else:
