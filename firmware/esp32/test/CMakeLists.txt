@@ -45,7 +45,8 @@ function(sg_esp32_variant name target minor)
   target_compile_options(sg_esp32_fake_${name} PRIVATE ${SG_WARNINGS})
 
   add_executable(sg_esp32_tests_${name} ${SG_ESP32_TESTS})
-  target_link_libraries(sg_esp32_tests_${name} PRIVATE sg_esp32_glue_${name} sg_esp32_fake_${name} sg_doctest)
+  # sg_core for the protocol runtime (sealing radio frames in the round-trip test).
+  target_link_libraries(sg_esp32_tests_${name} PRIVATE sg_esp32_glue_${name} sg_esp32_fake_${name} sg_core sg_doctest)
   target_compile_options(sg_esp32_tests_${name} PRIVATE ${SG_WARNINGS})
   add_test(NAME esp32_glue_${name} COMMAND sg_esp32_tests_${name})
 
