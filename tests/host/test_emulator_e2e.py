@@ -135,3 +135,31 @@ def test_demo_writes_everything_and_programs_the_phase(tmp_path: Path) -> None:
         assert Path(res["files"][k]).is_file()
     s = res["summary"]
     assert s["negative"]["phase_diff_rad"] > s["positive"]["phase_diff_rad"] + 1.0
+
+
+def test_learner_events_are_recorded() -> None:
+    with connect("emu://?modules=5&seed=2") as dev:
+        dev.push(build_family("complete", modules=5, k=200.0))
+        dev.start()
+        dev.learner_config(target_rad=float(np.pi), weight=60.0)
+        dev.learner_candidates([(2 * m, 2 * m + 1, s) for m in range(5) for s in (1, -1)])
+        dev.learner_control("start")
+        rec = dev.run_for(10.0)
+        st = dev.learner_status()
+    assert st.running == 1 and st.candidates == 10
+    assert len(rec.learner_events) == st.decisions > 0
+    assert rec.learner_events[0]["action"] in {a.name for a in g.LearnerAction}
+    assert (rec.state & int(g.StateFlag.learner)).all()
+
+
+def test_realtime_clock_waits_on_the_wall_clock() -> None:
+    import time
+
+    with connect("emu://?modules=2&seed=1&clock=realtime") as dev:
+        assert not dev.lockstep
+        dev.push(build_family("complete", modules=2, k=100.0))
+        dev.start()
+        t0 = time.monotonic()
+        rec = dev.run_for(1.0)
+        wall = time.monotonic() - t0
+    assert wall >= 1.0 and len(rec) >= 1.0 / 0.075 - 2
