@@ -17,13 +17,9 @@ add_library(sg_sim_world STATIC
 target_link_libraries(sg_sim_world PUBLIC sg_sim_models sg_core)
 target_compile_options(sg_sim_world PRIVATE ${SG_WARNINGS})
 
-# The executable links the core's coordinator and module; while those land in
-# parallel, it is only built once their sources exist.
-if(EXISTS ${CMAKE_SOURCE_DIR}/firmware/core/src/coordinator.cpp AND EXISTS ${CMAKE_SOURCE_DIR}/firmware/core/src/module.cpp)
-  add_executable(syncgraph-emu src/emu_main.cpp)
-  target_link_libraries(syncgraph-emu PRIVATE sg_sim_world)
-  target_compile_options(syncgraph-emu PRIVATE ${SG_WARNINGS})
-endif()
+add_executable(syncgraph-emu src/emu_main.cpp)
+target_link_libraries(syncgraph-emu PRIVATE sg_sim_world)
+target_compile_options(syncgraph-emu PRIVATE ${SG_WARNINGS})
 
 # Calibration tools: the free-running frequency curve and the Fig. 2A sweep on the plant alone.
 add_executable(sg-plant-curve tools/plant_curve.cpp)

@@ -82,6 +82,7 @@ const char* emu_usage() {
          "  --encoder abs12|quadrature[:CPR]|ideal   leg encoder (default abs12; quadrature 1024)\n"
          "  --encoder-noise RAD      encoder noise standard deviation\n"
          "  --spread-scale X         multiply the per-leg parameter spread (0 = identical legs)\n"
+         "  --initial-angles random|zero  legs' angles at power-on (default random, seeded)\n"
          "  --floor                  floor contact: stance-arc load on every leg\n"
          "  --backbone NM            torsion spring between neighbouring modules' same-side legs\n"
          "  --clock-offset-us US     devices power on at random clock offsets up to US (default 20000)\n"
@@ -198,6 +199,11 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
       if (!need("a factor")) return false;
       if (!parse_double(v, 0, 10, &d)) return bad("0..10");
       spread_scale = d;
+    } else if (a == "--initial-angles") {
+      if (!need("random or zero")) return false;
+      if (!std::strcmp(v, "random")) o.world.random_initial_angles = true;
+      else if (!std::strcmp(v, "zero")) o.world.random_initial_angles = false;
+      else return bad("random or zero");
     } else if (a == "--floor") {
       o.world.floor.enabled = true;
     } else if (a == "--backbone") {

@@ -142,12 +142,15 @@ uint64_t World::next_tick_world_us() const {
 }
 
 void World::step() {
-  const uint64_t h = opt_.physics_step_us;
-  uint64_t t = (now_us_ / h + 1) * h;
   const uint64_t tick_at = next_tick_world_us();
-  if (tick_at > now_us_ && tick_at < t) t = tick_at;  // land exactly on the tick instant
-  integrate(static_cast<double>(t - now_us_) * 1e-6);
-  now_us_ = t;
+  if (tick_at > now_us_) {
+    const uint64_t h = opt_.physics_step_us;
+    uint64_t t = (now_us_ / h + 1) * h;
+    if (tick_at < t) t = tick_at;  // land exactly on the tick instant
+    integrate(static_cast<double>(t - now_us_) * 1e-6);
+    now_us_ = t;
+  }
+  // else: a tick is already due (e.g. just started): run it at this very instant, not a step late.
   if (stall_until_us_ != 0 && !stalled()) {
     stall_until_us_ = 0;
     radio_->set_coordinator_cut(false);

@@ -60,7 +60,7 @@ struct FloorContact {
   bool enabled = false;
   double stance_center_rad = 3.141592653589793;  ///< leg pointing down
   double stance_width_rad = 2.0943951023931953;  ///< 120 degrees
-  double load_nm = 0.004;                        ///< at the leg (stall is ~0.025 N*m)
+  double load_nm = 0.002;                        ///< at the leg (full-duty stall is ~0.025 N*m)
 };
 
 LegParams nominal_leg_params(const MotorDesign& design);
