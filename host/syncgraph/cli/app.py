@@ -36,3 +36,7 @@ for _mod in (device_cmds, offline_cmds):
     for _cmd in _mod.COMMANDS:
         cli.add_command(_cmd)
 cli.add_command(topology_cmds.topology)
+
+from syncgraph import experiments as _experiments  # noqa: E402
+
+_experiments.register(cli)
