@@ -52,8 +52,10 @@ function(sg_esp32_variant name target minor)
 
   if(SG_CORE_HAS_APPS AND TARGET sg_core AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_apps.cpp)
     add_executable(sg_esp32_app_tests_${name} ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_apps.cpp
-                   ${SG_ESP32_DIR}/main/app_support.cpp ${SG_ESP32_DIR}/main/module_main.cpp)
+                   ${SG_ESP32_DIR}/main/app_support.cpp ${SG_ESP32_DIR}/main/module_main.cpp
+                   ${SG_ESP32_DIR}/main/coordinator_main.cpp)
     target_compile_definitions(sg_esp32_app_tests_${name} PRIVATE SG_APP_UNDER_TEST=1)
+    target_include_directories(sg_esp32_app_tests_${name} PRIVATE ${SG_ESP32_DIR}/main)
     target_link_libraries(sg_esp32_app_tests_${name} PRIVATE sg_esp32_glue_${name} sg_esp32_fake_${name}
                           sg_core sg_doctest)
     target_compile_options(sg_esp32_app_tests_${name} PRIVATE ${SG_WARNINGS})

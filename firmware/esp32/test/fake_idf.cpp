@@ -14,6 +14,7 @@
 #include "driver/usb_serial_jtag.h"
 #endif
 #include "esp_event.h"
+#include "esp_heap_caps.h"
 #include "esp_log.h"
 #include "esp_netif.h"
 #include "esp_system.h"
@@ -168,6 +169,15 @@ void sg_model_log(esp_log_level_t level, const char* tag, const char* format, ..
 }
 
 void esp_restart(void) { std::abort(); }
+
+size_t heap_caps_get_largest_free_block(uint32_t caps) {
+  (void)caps;
+  return 110 * 1024;
+}
+size_t heap_caps_get_free_size(uint32_t caps) {
+  (void)caps;
+  return 200 * 1024;
+}
 
 // ---------------------------------------------------------------- GPIO
 esp_err_t gpio_config(const gpio_config_t* cfg) {
