@@ -9,7 +9,7 @@ namespace sg {
 /// result of every core call, and the code carried by a NACK
 enum class Status : uint8_t {
   ok = 0,  ///< success
-  bad_frame = 1,  ///< COBS decoding failed or frame empty
+  bad_frame = 1,  ///< COBS decoding failed (a lone 0x00 between frames is idle, not an error)
   bad_crc = 2,  ///< CRC-32C of the body does not match
   bad_length = 3,  ///< frame or payload too short, too long, or with trailing bytes
   bad_version = 4,  ///< version byte is not the one this peer speaks
