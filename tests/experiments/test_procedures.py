@@ -84,7 +84,8 @@ def test_phase_points_cover_every_n_in_range(tmp_path):
 
 def test_faults_deactivates_in_a_seeded_random_order_until_failure(tmp_path):
     Recorder.log = []
-    res = faults.run("rec://", tmp_path, trials=2, degrees=(3,), settle_s=3.0, interval_s=1.5, quiet=True, plots=False)
+    res = faults.run("rec://", tmp_path, trials=2, degrees=(5,), k=800, settle_s=3.0, interval_s=1.5, quiet=True,
+                      plots=False)
     graphs: list[list[int]] = []
     for e in Recorder.log:
         if e[0] == "push":
@@ -99,7 +100,7 @@ def test_faults_deactivates_in_a_seeded_random_order_until_failure(tmp_path):
     counts = entry["deactivations_to_failure"]
     assert len(counts) == 2 and all(1 <= c <= 7 for c in counts)
     assert entry["mean"] == pytest.approx(np.mean(counts))
-    assert "d3" in res["traces"]
+    assert "d5" in res["traces"]
 
 
 def test_sparse_and_gait_results_shapes(tmp_path):

@@ -25,8 +25,9 @@ from .trace import Trace
 NAME = "cbe"
 PAPER = "Fig. 5"
 K_DEFAULT = 200.0
-WEIGHT_DEFAULT = 25.0
-"""|g| of a learned link as an edge weight (comparator units), unstated in the paper."""
+WEIGHT_DEFAULT = 60.0
+"""|g| of a learned link as an edge weight (comparator units), unstated in the paper. 15..60 all lock
+to both targets on the emulator; 60 also gives the lf-compare network the lowest worst-case error."""
 
 
 def candidates(modules: int, target_rad: float, rng: np.random.Generator, n_major: int = 25,
@@ -49,22 +50,41 @@ def candidates(modules: int, target_rad: float, rng: np.random.Generator, n_majo
 
 
 def learn(rig: Rig, target_rad: float, settings: LearnerSettings, cands: Sequence[Candidate], timeout_s: float,
-          chunk_s: float = 2.7) -> tuple[Trace, dict[str, Any]]:
-    """One episode: clear links, configure, start, run until the learner locks or ``timeout_s`` passes."""
+          chunk_s: float = 2.7, verify_s: float = 0.0) -> tuple[Trace, dict[str, Any]]:
+    """One episode: clear links, configure, start, run until the learner locks or ``timeout_s`` passes.
+
+    With ``verify_s`` > 0 a lock must also hold: if the low-passed phase error leaves epsilon
+    within ``verify_s`` after the lock (a lock on a passing coincidence with too few links), the
+    learner is started again with its links and statistics kept, and the episode goes on.
+    """
     rig.learner_stop()
     rig.learner_clear()
     rig.learner_configure(settings, cands)
     rig.learner_start()
     trace = rig.run(chunk_s)
     t0 = float(trace.t_s[0]) if len(trace) else 0.0
-    lock = None
-    while lock is None:
-        lock = next((e for e in trace.events if e.action == "lock"), None)
-        if lock is not None or float(trace.t_s[-1]) - t0 >= timeout_s:
+    relocks = 0
+    checked_until = -np.inf
+    while True:
+        lock = next((e for e in trace.events if e.action == "lock" and e.t_s > checked_until), None)
+        if lock is not None:
+            if verify_s <= 0:
+                break
+            seg = rig.run(verify_s)
+            trace.extend(seg)
+            if _holds(seg, target_rad, settings.epsilon_rad):
+                break
+            relocks += 1
+            checked_until = lock.t_s
+            trace.marks.append((lock.t_s, "false_lock", float(target_rad)))
+            rig.learner_start()
+            lock = None
+            continue
+        if float(trace.t_s[-1]) - t0 >= timeout_s:
             break
         trace.extend(rig.run(chunk_s))
-    last = lock if lock is not None else (trace.events[-1] if trace.events else None)
     upto = [e for e in trace.events if lock is None or e.t_s <= lock.t_s]
+    last = lock if lock is not None else (trace.events[-1] if trace.events else None)
     return trace, {
         "target_rad": float(target_rad),
         "locked": lock is not None,
@@ -72,13 +92,21 @@ def learn(rig: Rig, target_rad: float, settings: LearnerSettings, cands: Sequenc
         "decisions": len(upto),
         "positive_links": 0 if last is None else last.positive,
         "negative_links": 0 if last is None else last.negative,
+        "false_locks": relocks,
     }
+
+
+def _holds(seg: Trace, target_rad: float, epsilon_rad: float) -> bool:
+    """Whether the low-passed (0.9 Hz) mean phase error stays within epsilon over a window."""
+    d = pr.subgraphs(seg, active_only=False).delta_signed
+    err = an.wrap_pi(an.lowpass_angle(d, 0.9, an.sample_rate(seg.t_s)) - target_rad)
+    return bool(np.max(np.abs(err)) < epsilon_rad)
 
 
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: int | None = None,
         seed: int = 1, quick: bool = False, *, modules: int = 5, k: float = K_DEFAULT,
         weight: float = WEIGHT_DEFAULT, settle_s: float = 5.0, hold_s: float | None = None,
-        timeout_s: float | None = None, frequencies: str = "plant", quiet: bool = False,
+        timeout_s: float | None = None, verify_s: float = 5.0, frequencies: str = "plant", quiet: bool = False,
         plots: bool = True) -> dict[str, Any]:
     """``trials`` episodes (default 6) alternating pi, 0, pi, ...; results.json, cbe.csv and Fig. 5."""
     out = Path(out_dir)
@@ -90,13 +118,15 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
     rng = np.random.default_rng(s)
     targets = [np.pi if i % 2 == 0 else 0.0 for i in range(episodes)]
     rows: list[dict[str, Any]] = []
+    false_locks: list[int] = []
     with Steps("cbe", episodes, quiet) as steps, rig_for(device_url, modules, s, meter) as rig:
         rig.push(pr.topology(modules, pr.bases_for(modules, frequencies, s), pr.complete_both(modules, k)))
         full = rig.run(settle_s)
         for target in targets:
             full.mark("target", float(target))
             settings = LearnerSettings(target_rad=float(target), weight=weight)
-            tr, row = learn(rig, target, settings, candidates(modules, target, rng), timeout_s)
+            tr, row = learn(rig, target, settings, candidates(modules, target, rng), timeout_s, verify_s=verify_s)
+            false_locks.append(row.pop("false_locks"))
             if row["locked"]:
                 full.marks.append((float(tr.t_s[0]) + row["time_to_lock_s"], "lock", float(target)))
             full.extend(tr)
@@ -107,8 +137,13 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
         "experiment": NAME,
         "episodes": rows,
         "traces": _traces(full),
+        "false_locks": false_locks,
         "choices": {"k": k, "weight": weight, "period_ms": 1350, "epsilon_rad": 0.5, "ucb_c": 0.5, "lock_cycles": 2,
                     "candidates": "25 with the target's sign (every pair) + 15 random pairs with the other, per episode",
+                    "verify_s": verify_s,
+                    "lock_rule": "the learner's lock (2 decisions within epsilon); with verify_s > 0 the lock must "
+                                 "also hold for verify_s (0.9 Hz low-passed error within epsilon), else the learner "
+                                 "resumes with its links kept (false_locks counts these)",
                     "hold_after_lock_s": hold_s, "timeout_s": timeout_s, "frequencies": frequencies,
                     "lowpass_hz": 0.9},
         "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,

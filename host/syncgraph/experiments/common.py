@@ -8,7 +8,7 @@ import math
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
-from urllib.parse import parse_qsl, urlencode, urlsplit, urlunsplit
+from urllib.parse import parse_qsl, urlencode, urlsplit
 
 import numpy as np
 from rich.console import Console
@@ -35,7 +35,9 @@ def emulator_url(url: str, modules: int, seed: int) -> str:
     query = dict(parse_qsl(parts.query, keep_blank_values=True))
     query.setdefault("modules", str(modules))
     query.setdefault("seed", str(seed))
-    return urlunsplit((parts.scheme, parts.netloc, parts.path, urlencode(query), parts.fragment))
+    # urlunsplit would drop the "//" of an empty authority (emu://?...), which pyserial needs
+    frag = f"#{parts.fragment}" if parts.fragment else ""
+    return f"{parts.scheme}://{parts.netloc}{parts.path}?{urlencode(query)}{frag}"
 
 
 def open_rig(url: str, modules: int, seed: int) -> Rig:

@@ -25,8 +25,9 @@ from .trace import Trace
 
 NAME = "faults"
 PAPER = "Fig. 4 and inset"
-K_DEFAULT = 200.0
-"""Intra coupling (weight k/N per edge), the top of the sweep's range."""
+K_DEFAULT = 400.0
+"""Intra coupling (weight k/N per edge), unstated in the paper; the same as sparse (Fig. S3), the
+smallest k at which 3-regular graphs start synchronised (at k = 200 none of twenty did)."""
 BAND_HZ = (1.7, 3.5)
 ARM, FAIL = 0.8, 0.6
 
@@ -43,7 +44,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/faults", trial
     interval_s = interval_s if interval_s is not None else 3.0
     max_deact = max_deactivations if max_deactivations is not None else modules - 2
     meter = Meter()
-    entries, rows, traces, censored = [], [], {}, {}
+    entries, rows, traces, censored, unsynced = [], [], {}, {}, {}
     with Steps("faults", len(degrees) * trials, quiet) as steps:
         for d in degrees:
             counts = []
@@ -53,7 +54,8 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/faults", trial
                 counts.append(res["count"])
                 rows.append((d, trial, s, res["count"], res["t_fail"], " ".join(map(str, res["order"]))))
                 censored[d] = censored.get(d, 0) + int(res["t_fail"] is None)
-                if trial == 0 and d in (3, 5):
+                unsynced[d] = unsynced.get(d, 0) + int(not res["synchronised"])
+                if d in (3, 5) and f"d{d}" not in traces and res["synchronised"]:
                     traces[f"d{d}"] = res["trace"]
                 steps.advance()
             iv = mt.t_interval(counts)
@@ -63,6 +65,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/faults", trial
         "degrees": entries,
         "traces": traces,
         "censored": {str(d): c for d, c in censored.items()},
+        "unsynchronised_at_start": {str(d): c for d, c in unsynced.items()},
         "choices": {"k": k, "edge_weight": k / modules, "settle_s": settle_s, "interval_s": interval_s,
                     "max_deactivations": max_deact, "frequencies": frequencies, "band_hz": list(BAND_HZ),
                     "rolling_samples": 10, "arm": ARM, "fail": FAIL,
@@ -106,14 +109,32 @@ def failure_time(trace: Trace) -> float | None:
     return None if i is None else float(trace.t_s[i])
 
 
+def _armed(trace: Trace) -> bool:
+    """Both subgraphs above the arming level at the end of a window (filtered as in Fig. 4)."""
+    rl, rr = filtered_order(trace)
+    tail = max(1, len(trace) // 4)
+    return bool(np.all(rl[-tail:] > ARM) and np.all(rr[-tail:] > ARM))
+
+
 def _one_graph(url: str, modules: int, d: int, k: float, seed: int, settle_s: float, interval_s: float,
                max_deact: int, frequencies: str, meter: Meter) -> dict[str, Any]:
     order = [int(m) for m in np.random.default_rng(seed).permutation(modules)[:max_deact]]
     with rig_for(url, modules, seed, meter) as rig:
         rig.push(pr.topology(modules, pr.bases_for(modules, frequencies, seed), families.regular(modules, d, k, seed=seed)))
         # The transient from random phases is not a failure: analysis starts 2 s before the first loss.
+        # The paper deactivated synchronised networks, so settle (up to three times) until both
+        # subgraphs are above the arming level; a graph that never gets there fails with no loss.
         rig.run(max(settle_s - 2.0, 0.0))
         trace = rig.run(min(2.0, settle_s))
+        for _ in range(2):
+            if _armed(trace):
+                break
+            rig.run(max(settle_s - 2.0, 0.0))
+            trace = rig.run(min(2.0, settle_s))
+        if not _armed(trace):
+            return {"count": 0, "t_fail": 0.0, "order": [], "synchronised": False,
+                    "trace": {"d": d, "t_s": [], "r_left": [], "r_right": [], "deactivation_s": [], "modules": [],
+                              "failure_s": 0.0, "edges_left": []}}
         times: list[float] = []
         for m in order:
             rig.deactivate(m)
@@ -128,7 +149,7 @@ def _one_graph(url: str, modules: int, d: int, k: float, seed: int, settle_s: fl
     rl, rr = filtered_order(trace)
     step = max(1, len(trace) // 400)
     return {
-        "count": count, "t_fail": None if t_fail is None else t_fail - t0, "order": order,
+        "count": count, "t_fail": None if t_fail is None else t_fail - t0, "order": order, "synchronised": True,
         "trace": {"d": d, "t_s": (trace.t_s[::step] - t0).tolist(), "r_left": rl[::step].tolist(),
                   "r_right": rr[::step].tolist(), "deactivation_s": [t - t0 for t in times],
                   "modules": order[:len(times)], "failure_s": None if t_fail is None else t_fail - t0,

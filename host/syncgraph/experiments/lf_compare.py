@@ -29,9 +29,9 @@ NAME = "lf-compare"
 PAPER = "Fig. 6"
 TARGET = np.pi
 K_DEFAULT = 200.0
-LF_G_DEFAULT = 400.0
-"""Leader-follower g (weight g/N = 80 per edge), unstated in the paper: strong enough for every
-follower to track the leader, weak enough that a stale leader angle cannot pin a follower's leg."""
+LF_G_DEFAULT = 200.0
+"""Leader-follower g (weight g/N = 40 per edge, the CBE network's intra weight), unstated in the
+paper: followers track the leader within a few tenths of a radian while it is active."""
 
 
 def window_metrics(trace: Trace, t0: float, duration_s: float, lowpass_hz: float = 1.5) -> tuple[float, float]:
@@ -50,13 +50,20 @@ def window_metrics(trace: Trace, t0: float, duration_s: float, lowpass_hz: float
     return m, mt.rmse(mt.phase_error(smooth, TARGET))
 
 
-def _deactivation_cycle(rig: Rig, modules: int, down_s: float, up_s: float, baseline_s: float) -> dict[str, Any]:
-    """Baseline window, then each robot down for ``down_s`` and back for ``up_s``."""
+def _deactivation_cycle(rig: Rig, modules: int, down_s: float, up_s: float, baseline_s: float,
+                        relearn: bool = False) -> dict[str, Any]:
+    """Baseline window, then each robot down for ``down_s`` and back for ``up_s``.
+
+    With ``relearn`` the onboard learner is restarted at each loss (links and statistics kept), so
+    it can add or drop links while the robot is out; it stops again by itself once it locks.
+    """
     trace = rig.run(baseline_s)
     base_m, base_rmse = window_metrics(trace, float(trace.t_s[0]), baseline_s - 0.1)
     ms, rmses = [], []
     for robot in range(modules):
         rig.deactivate(robot)
+        if relearn:
+            rig.learner_start()
         seg = rig.run(down_s)
         trace.extend(seg)
         m, e = window_metrics(seg, float(seg.t_s[0]), down_s - 0.1)
@@ -70,8 +77,8 @@ def _deactivation_cycle(rig: Rig, modules: int, down_s: float, up_s: float, base
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", trials: int | None = None,
         seed: int = 1, quick: bool = False, *, modules: int = 5, k: float = K_DEFAULT, lf_g: float = LF_G_DEFAULT,
         weight: float = WEIGHT_DEFAULT, down_s: float | None = None, up_s: float | None = None,
-        settle_s: float = 8.0, learn_timeout_s: float = 90.0, relearn_each_repetition: bool = True,
-        learn_during_deactivation: bool = False, frequencies: str = "plant", quiet: bool = False,
+        settle_s: float = 8.0, learn_timeout_s: float = 90.0, verify_s: float = 5.0, relearn_each_repetition: bool = True,
+        learn_during_deactivation: bool = True, frequencies: str = "plant", quiet: bool = False,
         plots: bool = True) -> dict[str, Any]:
     """``trials`` repetitions (paper: 10) of both controllers; results.json, lf_compare.csv, Fig. 6."""
     out = Path(out_dir)
@@ -97,11 +104,13 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", t
             for rep in range(reps):
                 if rep == 0 or relearn_each_repetition:
                     settings = LearnerSettings(target_rad=TARGET, weight=weight)
-                    _, row = learn(rig, TARGET, settings, candidates(modules, TARGET, rng), learn_timeout_s)
+                    _, row = learn(rig, TARGET, settings, candidates(modules, TARGET, rng), learn_timeout_s,
+                                   verify_s=verify_s)
                     learned.append(row)
                     if not learn_during_deactivation:
                         rig.learner_stop()  # links stay; the network is fixed during the test
-                per["cbe"].append(_deactivation_cycle(rig, modules, down_s, up_s, down_s))
+                per["cbe"].append(_deactivation_cycle(rig, modules, down_s, up_s, down_s,
+                                                      relearn=learn_during_deactivation))
                 steps.advance()
     controllers, details = {}, {}
     for name, runs in per.items():
@@ -125,7 +134,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", t
         "traces": {name: _trace(runs[0]["trace"]) for name, runs in per.items()},
         "choices": {"k": k, "lf_g": lf_g, "lf_edge_weight": lf_g / modules, "cbe_weight": weight,
                     "leader": "robot 1 (module 0)", "down_s": down_s, "up_s": up_s, "settle_s": settle_s,
-                    "relearn_each_repetition": relearn_each_repetition,
+                    "relearn_each_repetition": relearn_each_repetition, "verify_s": verify_s,
                     "learn_during_deactivation": learn_during_deactivation, "frequencies": frequencies,
                     "nodes": "active nodes only in m and the phase error", "lowpass_hz": 1.5,
                     "repetitions": "sequential in one session per controller, so each starts from another state",

@@ -61,7 +61,7 @@ def merge(name: str, parts: list[dict[str, Any]]) -> dict[str, Any]:
     else:
         items.sort(key=lambda e: e["d"])
     out[list_key] = items
-    for key in ("traces", "censored"):
+    for key in ("traces", "censored", "unsynchronised_at_start"):
         if key in out:
             out[key] = {k: v for p in parts for k, v in p.get(key, {}).items()}
     if "rows" in out:

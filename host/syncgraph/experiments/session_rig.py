@@ -10,7 +10,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from syncgraph.errors import SyncgraphError
+from syncgraph.errors import DeviceError, SyncgraphError
 from syncgraph.proto import generated as g
 from syncgraph.session import connect
 from syncgraph.topology.model import Topology
@@ -43,10 +43,28 @@ class SessionRig:
         return cls(dev, modules)
 
     def push(self, topology: Topology) -> None:
-        self.dev.push(topology)
         if not self._started:
             self.dev.start()
             self._started = True
+        try:
+            self.dev.push(topology)
+        except DeviceError as e:
+            # The very first table is only pending until the next tick boundary, and a device with
+            # no active table answers the session's read-back with not_found. Let one tick pass and
+            # verify the read-back ourselves; anything else is a real refusal.
+            if not (e.request == "table_read" and e.status == "not_found"):
+                raise
+            self._one_tick()
+            got, _ = self.dev.read_table()
+            if got != topology.table_hash():
+                raise DeviceError("table_commit", f"active table hash 0x{got:08X} is not the pushed "
+                                                  f"0x{topology.table_hash():08X}") from None
+
+    def _one_tick(self) -> None:
+        if self.dev.lockstep:
+            self.dev.sim_step(1)
+        else:
+            self.dev.run_for(self.dev.tick_period_us / 1e6)
 
     def run(self, seconds: float) -> Trace:
         rec = self.dev.run_for(seconds)

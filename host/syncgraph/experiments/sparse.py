@@ -20,8 +20,10 @@ from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed,
 
 NAME = "sparse"
 PAPER = "Fig. S3"
-K_DEFAULT = 200.0
-"""Intra coupling (weight k/N per edge): the strongest k of the sweep."""
+K_DEFAULT = 400.0
+"""Intra coupling (weight k/N per edge), unstated for this experiment. With k/N per edge a 3-regular
+subgraph carries 3/7 of the all-to-all coupling; k = 400 is the smallest of 200/300/350/400 at which
+the emulator's 3-regular graphs synchronise (mean r 0.88; 0.60 at k = 200)."""
 
 
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sparse", trials: int | None = None,
