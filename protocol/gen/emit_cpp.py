@@ -164,6 +164,16 @@ def messages_hpp(s: Schema) -> str:
                  f"      const Status st = decode(body, len, &m);\n      if (st != Status::ok) return st;\n"
                  f"      return h.on(static_cast<const {m.type_name}&>(m), hdr);\n    }}\n")
     o.append("    default:\n      return Status::unknown_message;\n  }\n}\n\n")
+    for fn, msgs, var in (("visit_serial", s.serial(), "msg_id"), ("visit_radio", s.radio(), "kind")):
+        o.append(f"/// Decodes any {fn[6:]} message by {var} (every kind) and calls `v(const M&)`;\n"
+                 "/// unknown ids give unknown_message, decode errors are returned unchanged.\n"
+                 f"template <class Visitor>\n[[nodiscard]] Status {fn}(uint8_t {var}, const uint8_t* data, size_t len, "
+                 f"Visitor& v) {{\n  switch ({var}) {{\n")
+        for m in msgs:
+            o.append(f"    case {m.type_name}::kId: {{\n      {m.type_name} m;\n"
+                     f"      const Status st = decode(data, len, &m);\n      if (st != Status::ok) return st;\n"
+                     f"      v(static_cast<const {m.type_name}&>(m));\n      return Status::ok;\n    }}\n")
+        o.append("    default:\n      return Status::unknown_message;\n  }\n}\n\n")
     o.append("}  // namespace proto\n}  // namespace sg\n")
     return "".join(o)
 

@@ -1150,5 +1150,277 @@ template <class Handler>
   }
 }
 
+/// Decodes any serial message by msg_id (every kind) and calls `v(const M&)`;
+/// unknown ids give unknown_message, decode errors are returned unchanged.
+template <class Visitor>
+[[nodiscard]] Status visit_serial(uint8_t msg_id, const uint8_t* data, size_t len, Visitor& v) {
+  switch (msg_id) {
+    case Hello::kId: {
+      Hello m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Hello&>(m));
+      return Status::ok;
+    }
+    case Info::kId: {
+      Info m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Info&>(m));
+      return Status::ok;
+    }
+    case Ack::kId: {
+      Ack m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Ack&>(m));
+      return Status::ok;
+    }
+    case Nack::kId: {
+      Nack m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Nack&>(m));
+      return Status::ok;
+    }
+    case TableBegin::kId: {
+      TableBegin m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const TableBegin&>(m));
+      return Status::ok;
+    }
+    case TableChunk::kId: {
+      TableChunk m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const TableChunk&>(m));
+      return Status::ok;
+    }
+    case TableCommit::kId: {
+      TableCommit m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const TableCommit&>(m));
+      return Status::ok;
+    }
+    case TableAbort::kId: {
+      TableAbort m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const TableAbort&>(m));
+      return Status::ok;
+    }
+    case TableRead::kId: {
+      TableRead m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const TableRead&>(m));
+      return Status::ok;
+    }
+    case TableData::kId: {
+      TableData m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const TableData&>(m));
+      return Status::ok;
+    }
+    case SetBases::kId: {
+      SetBases m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const SetBases&>(m));
+      return Status::ok;
+    }
+    case SetTick::kId: {
+      SetTick m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const SetTick&>(m));
+      return Status::ok;
+    }
+    case RunControl::kId: {
+      RunControl m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RunControl&>(m));
+      return Status::ok;
+    }
+    case ModuleControl::kId: {
+      ModuleControl m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const ModuleControl&>(m));
+      return Status::ok;
+    }
+    case Provision::kId: {
+      Provision m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Provision&>(m));
+      return Status::ok;
+    }
+    case GetStats::kId: {
+      GetStats m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const GetStats&>(m));
+      return Status::ok;
+    }
+    case Stats::kId: {
+      Stats m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Stats&>(m));
+      return Status::ok;
+    }
+    case CalibSet::kId: {
+      CalibSet m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const CalibSet&>(m));
+      return Status::ok;
+    }
+    case CalibGet::kId: {
+      CalibGet m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const CalibGet&>(m));
+      return Status::ok;
+    }
+    case CalibData::kId: {
+      CalibData m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const CalibData&>(m));
+      return Status::ok;
+    }
+    case LearnerConfig::kId: {
+      LearnerConfig m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const LearnerConfig&>(m));
+      return Status::ok;
+    }
+    case LearnerCandidates::kId: {
+      LearnerCandidates m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const LearnerCandidates&>(m));
+      return Status::ok;
+    }
+    case LearnerControl::kId: {
+      LearnerControl m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const LearnerControl&>(m));
+      return Status::ok;
+    }
+    case LearnerStatus::kId: {
+      LearnerStatus m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const LearnerStatus&>(m));
+      return Status::ok;
+    }
+    case LearnerState::kId: {
+      LearnerState m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const LearnerState&>(m));
+      return Status::ok;
+    }
+    case Telemetry::kId: {
+      Telemetry m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Telemetry&>(m));
+      return Status::ok;
+    }
+    case LearnerEvent::kId: {
+      LearnerEvent m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const LearnerEvent&>(m));
+      return Status::ok;
+    }
+    case Log::kId: {
+      Log m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const Log&>(m));
+      return Status::ok;
+    }
+    case SimStep::kId: {
+      SimStep m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const SimStep&>(m));
+      return Status::ok;
+    }
+    case SimFault::kId: {
+      SimFault m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const SimFault&>(m));
+      return Status::ok;
+    }
+    case SimPlant::kId: {
+      SimPlant m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const SimPlant&>(m));
+      return Status::ok;
+    }
+    case SimRadio::kId: {
+      SimRadio m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const SimRadio&>(m));
+      return Status::ok;
+    }
+    default:
+      return Status::unknown_message;
+  }
+}
+
+/// Decodes any radio message by kind (every kind) and calls `v(const M&)`;
+/// unknown ids give unknown_message, decode errors are returned unchanged.
+template <class Visitor>
+[[nodiscard]] Status visit_radio(uint8_t kind, const uint8_t* data, size_t len, Visitor& v) {
+  switch (kind) {
+    case RadioCommand::kId: {
+      RadioCommand m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RadioCommand&>(m));
+      return Status::ok;
+    }
+    case RadioReport::kId: {
+      RadioReport m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RadioReport&>(m));
+      return Status::ok;
+    }
+    case RadioControl::kId: {
+      RadioControl m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RadioControl&>(m));
+      return Status::ok;
+    }
+    case RadioHeartbeat::kId: {
+      RadioHeartbeat m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RadioHeartbeat&>(m));
+      return Status::ok;
+    }
+    default:
+      return Status::unknown_message;
+  }
+}
+
 }  // namespace proto
 }  // namespace sg
