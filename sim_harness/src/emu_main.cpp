@@ -164,7 +164,10 @@ int main(int argc, char** argv) {
       accept_client(&ep, &link, opt.world.lockstep ? 200 : 0);
       if (opt.world.lockstep) continue;
     }
-    if (link.attached() && link.peer_closed() && !link.has_frame()) {
+    // The host is gone: finish what it asked for (a piped script may close stdin right after a sim_step),
+    // unless nobody can read the result any more.
+    const bool busy = opt.world.lockstep && world.ticks_pending() > 0 && !link.output_failed();
+    if (link.attached() && link.peer_closed() && !link.has_frame() && !busy) {
       if (!tcp) break;  // stdin closed: the host is gone
       link.detach();
       close(ep.client);

@@ -21,7 +21,7 @@ void FdSerialLink::attach(int in_fd, int out_fd) {
     out_flags_ = fcntl(out_fd, F_GETFL);
     if (out_flags_ >= 0) (void)fcntl(out_fd, F_SETFL, out_flags_ | O_NONBLOCK);
   }
-  closed_ = false;
+  in_closed_ = out_closed_ = false;
   in_.clear();
   in_pos_ = 0;
   out_.clear();
@@ -63,15 +63,15 @@ size_t FdSerialLink::read(uint8_t* buf, size_t cap) {
 }
 
 Status FdSerialLink::write(const uint8_t* data, size_t len) {
-  if (in_fd_ < 0 || closed_) {
+  if (in_fd_ < 0 || out_closed_) {
     dropped_ += len;
     return Status::io_error;  // nobody listening: the bytes are gone, say so
   }
   if (pending_output() + len > kMaxBufferedOutput) {
     if (block_when_full_) {
-      while (!closed_ && pending_output() + len > kMaxBufferedOutput) pump(100);
+      while (!out_closed_ && pending_output() + len > kMaxBufferedOutput) pump(100);
     }
-    if (closed_ || pending_output() + len > kMaxBufferedOutput) {
+    if (out_closed_ || pending_output() + len > kMaxBufferedOutput) {
       dropped_ += len;
       return Status::io_error;
     }
@@ -91,7 +91,7 @@ void FdSerialLink::corrupt_next(uint32_t n, uint64_t seed) {
 }
 
 void FdSerialLink::read_available() {
-  if (in_fd_ < 0 || closed_) return;
+  if (in_fd_ < 0 || in_closed_) return;
   uint8_t tmp[4096];
   for (;;) {
     const ssize_t n = ::read(in_fd_, tmp, sizeof tmp);
@@ -105,17 +105,17 @@ void FdSerialLink::read_available() {
       continue;
     }
     if (n == 0) {
-      closed_ = true;
+      in_closed_ = true;
       return;
     }
     if (errno == EINTR) continue;
-    if (errno != EAGAIN && errno != EWOULDBLOCK) closed_ = true;  // EIO: pty slave closed
+    if (errno != EAGAIN && errno != EWOULDBLOCK) in_closed_ = true;  // EIO: pty slave closed
     return;
   }
 }
 
 void FdSerialLink::flush_available() {
-  while (out_fd_ >= 0 && !closed_ && out_pos_ < out_.size()) {
+  while (out_fd_ >= 0 && !out_closed_ && out_pos_ < out_.size()) {
     const ssize_t n = ::write(out_fd_, out_.data() + out_pos_, out_.size() - out_pos_);
     if (n > 0) {
       out_pos_ += static_cast<size_t>(n);
@@ -123,7 +123,7 @@ void FdSerialLink::flush_available() {
     }
     if (n < 0 && errno == EINTR) continue;
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) break;
-    closed_ = true;  // EPIPE and friends
+    out_closed_ = true;  // EPIPE and friends
   }
   if (out_pos_ == out_.size()) {
     out_.clear();
@@ -135,30 +135,43 @@ void FdSerialLink::flush_available() {
 }
 
 void FdSerialLink::pump(int timeout_ms) {
-  if (in_fd_ < 0 || closed_) return;
+  if (in_fd_ < 0 || peer_closed()) return;
   flush_available();
   pollfd fds[2];
-  int nfds = 0;
-  fds[nfds++] = pollfd{in_fd_, POLLIN, 0};
-  if (pending_output() > 0) {
-    if (out_fd_ == in_fd_) fds[0].events |= POLLOUT;
-    else fds[nfds++] = pollfd{out_fd_, POLLOUT, 0};
+  nfds_t nfds = 0;
+  int in_index = -1, out_index = -1;
+  if (!in_closed_) {
+    in_index = static_cast<int>(nfds);
+    fds[nfds++] = pollfd{in_fd_, POLLIN, 0};
   }
-  const int r = ::poll(fds, static_cast<nfds_t>(nfds), timeout_ms);
-  if (r <= 0) return;
-  for (int i = 0; i < nfds; ++i) {
-    if (fds[i].revents & POLLIN) read_available();
-    if (fds[i].revents & POLLOUT) flush_available();
-    if ((fds[i].revents & (POLLHUP | POLLERR | POLLNVAL)) && !(fds[i].revents & POLLIN)) {
-      if (fds[i].fd == in_fd_) read_available();  // collects the last bytes, then sees EOF
-      if (fds[i].revents & (POLLERR | POLLNVAL)) closed_ = true;
-      if (fds[i].revents & POLLHUP) closed_ = true;
+  if (pending_output() > 0 && !out_closed_) {
+    if (out_fd_ == in_fd_ && in_index >= 0) {
+      fds[in_index].events |= POLLOUT;
+      out_index = in_index;
+    } else {
+      out_index = static_cast<int>(nfds);
+      fds[nfds++] = pollfd{out_fd_, POLLOUT, 0};
     }
+  }
+  if (nfds == 0) return;
+  if (::poll(fds, nfds, timeout_ms) <= 0) return;
+  if (in_index >= 0 && (fds[in_index].revents & (POLLIN | POLLHUP | POLLERR | POLLNVAL))) {
+    read_available();  // collects the last bytes, then sees EOF
+    if (fds[in_index].revents & (POLLERR | POLLNVAL)) in_closed_ = true;
+  }
+  if (out_index >= 0) {
+    if (fds[out_index].revents & POLLOUT) flush_available();
+    if (fds[out_index].revents & (POLLERR | POLLNVAL)) out_closed_ = true;
   }
 }
 
 void FdSerialLink::drain_output() {
-  while (!closed_ && in_fd_ >= 0 && pending_output() > 0) pump(100);
+  while (!out_closed_ && out_fd_ >= 0 && pending_output() > 0) {
+    flush_available();
+    if (pending_output() == 0) break;
+    pollfd p{out_fd_, POLLOUT, 0};
+    if (::poll(&p, 1, 1000) <= 0 || (p.revents & (POLLERR | POLLNVAL | POLLHUP))) break;
+  }
 }
 
 }  // namespace sg::sim

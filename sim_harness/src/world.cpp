@@ -205,6 +205,9 @@ void World::idle_poll() {
   if (fd_link_ != nullptr) fd_link_->set_gate(true);
   coordinator_->poll();
   after_coordinator_poll();
+  // Frames the request caused (control, arm) reach the modules at this instant, not a step later.
+  radio_->deliver_due();
+  for (auto& s : slots_) s->module->poll();
 }
 
 bool World::send_due_acks() {

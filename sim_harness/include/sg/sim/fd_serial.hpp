@@ -30,8 +30,9 @@ class FdSerialLink final : public SerialLink {
   /// Forgets the peer (closing fds is the owner's job); buffered bytes are dropped.
   void detach();
   bool attached() const { return in_fd_ >= 0; }
-  /// True once the peer closed its side (EOF or hang-up).
-  bool peer_closed() const { return closed_; }
+  /// True once the peer is gone: its input reached EOF or our output failed.
+  bool peer_closed() const { return in_closed_ || out_closed_; }
+  bool output_failed() const { return out_closed_; }
 
   size_t read(uint8_t* buf, size_t cap) override;
   [[nodiscard]] Status write(const uint8_t* data, size_t len) override;
@@ -63,7 +64,8 @@ class FdSerialLink final : public SerialLink {
   int out_fd_ = -1;
   int in_flags_ = 0;
   int out_flags_ = 0;
-  bool closed_ = false;
+  bool in_closed_ = false;   // EOF or error reading
+  bool out_closed_ = false;  // EPIPE or error writing
   bool gate_open_ = true;
   bool block_when_full_ = true;
   std::vector<uint8_t> in_;

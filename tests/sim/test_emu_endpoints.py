@@ -1,0 +1,105 @@
+"""The other serial endpoints: a pseudo-terminal any serial program can open,
+a TCP socket on 127.0.0.1 (pyserial's socket:// URL), and the realtime clock."""
+from __future__ import annotations
+
+import os
+import socket
+import subprocess
+import time
+
+import serial
+
+from emu_client import emulator_path
+from syncgraph.proto import framing
+from syncgraph.proto import generated as g
+from syncgraph.proto import table_blob
+
+
+def hello_frame(seq: int = 1) -> bytes:
+    return framing.encode_frame(g.Hello(protocol_version=g.PROTOCOL_VERSION, fingerprint=g.FINGERPRINT), seq)
+
+
+def read_frames(read, want: int, timeout: float = 10.0) -> list:
+    dec = framing.FrameDecoder()
+    out: list = []
+    deadline = time.monotonic() + timeout
+    while len(out) < want and time.monotonic() < deadline:
+        data = read()
+        if data:
+            out += [f for f in dec.feed(data) if isinstance(f, framing.Frame)]
+    return out
+
+
+def start(*args: str) -> tuple[subprocess.Popen, str]:
+    p = subprocess.Popen([str(emulator_path()), "--modules", "3", *args], stdout=subprocess.PIPE,
+                         stderr=subprocess.DEVNULL, text=True)
+    assert p.stdout is not None
+    line = p.stdout.readline().strip()
+    assert line, "the emulator printed no endpoint"
+    return p, line
+
+
+def test_pty_speaks_the_protocol_to_pyserial() -> None:
+    p, path = start("--pty")
+    try:
+        assert path.startswith("/dev/")
+        with serial.Serial(path, 115200, timeout=0.2) as port:
+            port.write(hello_frame())
+            frames = read_frames(lambda: port.read(4096), 1)
+        assert isinstance(frames[0].message, g.Info)
+        assert frames[0].message.role == g.Role.emulator
+    finally:
+        p.terminate()
+        p.wait(10)
+
+
+def test_tcp_on_loopback_and_reconnect() -> None:
+    p, endpoint = start("--tcp", "0")
+    try:
+        host, port = endpoint.rsplit(":", 1)
+        assert host == "127.0.0.1"
+        for attempt in range(2):  # a second client after the first hung up
+            with socket.create_connection((host, int(port)), timeout=5) as s:
+                s.settimeout(0.2)
+                s.sendall(hello_frame(attempt + 1))
+
+                def recv() -> bytes:
+                    try:
+                        return s.recv(4096)
+                    except TimeoutError:
+                        return b""
+                frames = read_frames(recv, 1)
+            assert frames and isinstance(frames[0].message, g.Info)
+            assert frames[0].seq == attempt + 1
+    finally:
+        p.terminate()
+        p.wait(10)
+
+
+def test_realtime_clock_paces_ticks_and_refuses_sim_step() -> None:
+    p = subprocess.Popen([str(emulator_path()), "--modules", "2", "--clock", "realtime", "--stdio"],
+                         stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
+    try:
+        blob = table_blob.encode_table(2, 75000, [1000] * 4, [])
+        h = table_blob.table_hash(blob)
+        msgs = [g.Hello(protocol_version=g.PROTOCOL_VERSION, fingerprint=g.FINGERPRINT),
+                g.TableBegin(total_len=len(blob), hash=h), g.TableChunk(offset=0, data=blob),
+                g.TableCommit(hash=h), g.RunControl(op=g.RunOp.start), g.SimStep(ticks=5)]
+        assert p.stdin is not None and p.stdout is not None
+        for i, m in enumerate(msgs):
+            p.stdin.write(framing.encode_frame(m, i + 1))
+        t0 = time.monotonic()
+        frames = []
+        dec = framing.FrameDecoder()
+        while time.monotonic() - t0 < 1.2:
+            data = os.read(p.stdout.fileno(), 65536)
+            frames += [f for f in dec.feed(data) if isinstance(f, framing.Frame)]
+        elapsed = time.monotonic() - t0
+        replies = {f.seq: f.message for f in frames if f.message.KIND == "reply"}
+        telemetry = [f.message for f in frames if isinstance(f.message, g.Telemetry)]
+        assert isinstance(replies[6], g.Nack) and replies[6].status == g.Status.bad_state
+        # paced by the wall clock: about elapsed / 75 ms ticks, certainly not thousands
+        assert 0.5 * elapsed / 0.075 <= len(telemetry) <= elapsed / 0.075 + 3
+    finally:
+        p.terminate()
+        p.wait(10)
