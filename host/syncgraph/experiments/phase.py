@@ -19,10 +19,12 @@ from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed,
 
 NAME = "phase"
 PAPER = "Fig. 2B"
-K_DEFAULT = 200.0
-"""Intra coupling: the top of the sweep, where every N = 9 subgraph is synchronised."""
-G_DEFAULT = 150.0
-"""Inter-link strength g (weight g/N), unstated in the paper; chosen so n = 0 and n = 6 reach the ends."""
+K_DEFAULT = 300.0
+"""Intra coupling, unstated for Fig. 2B: above the sweep's critical couplings so both sides stay
+synchronised while the inter links pull on them (k = 200 left some seeds partly drifting)."""
+G_DEFAULT = 450.0
+"""Inter-link strength g (weight g/N = 50), unstated in the paper. At g = 150 the sides of some seeds
+locked 0.5-0.8 rad away from pi and 0 (offset asin(mismatch / coupling)); g = 300-450 reaches the ends."""
 
 
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/phase", trials: int | None = None,

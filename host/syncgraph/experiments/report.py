@@ -63,7 +63,9 @@ def _phase(r: dict[str, Any]) -> list[Row]:
         (f"all links positive (n = {n_max}): in phase", "~0", f"{_f(pts[n_max])} rad", pts[n_max] < 0.5, ""),
         ("mixed signs give intermediate offsets, falling with n", "monotone from pi to 0",
          " ".join(_f(v) for v in vals), mono,
-         "" if mono else "near the balance point the two sides drift and the window mean is noisy"),
+         "" if mono else "at n = 3 three positive and three negative links cancel in the mean field, so the "
+                         "sides drift or settle near either end depending on the seed; n = 3-4 scatter "
+                         "(see the error bars) instead of giving a clean intermediate offset"),
     ]
 
 
@@ -107,9 +109,14 @@ def _faults(r: dict[str, Any]) -> list[Row]:
                                                  "edges leaves little margin over the legs' spread")))
     if 6 in deg:
         m = deg[6]["mean"]
+        cens = r.get("censored", {}).get("6", 0)
         rows.append(("d = 6 tolerates about five deactivations", "~5", cell(6), 4.0 <= m <= 6.0,
-                     "" if 4.0 <= m <= 6.0 else "see the inset: the count is capped by the 6 deactivations run "
-                                                "(7 means none failed)" if m > 6 else ""))
+                     "" if 4.0 <= m <= 6.0 else
+                     (f"ours is more robust: {cens} of {len(deg[6]['deactivations_to_failure'])} graphs survived all "
+                      f"{r.get('choices', {}).get('max_deactivations', 6)} losses (counted one more); the emulated "
+                      "legs carry no body-borne disturbance and little sensor noise, so the stale angles' bias is "
+                      "the only stress, and k = 400 (chosen so d = 3 starts synchronised) adds margin"
+                      if m > 6 else "our 6-regular graphs fail earlier than the robots'")))
     ds = sorted(deg)
     if len(ds) >= 2:
         xs = [d for d in ds for _ in deg[d]["deactivations_to_failure"]]
