@@ -8,6 +8,9 @@ namespace {
 constexpr double kTwoPi = 6.283185307179586;
 
 double wrap_angle(double a) {
+  // Steps move a leg by far less than a turn: a subtraction is enough (and exact); fmod for the rest.
+  if (a >= 0.0 && a < kTwoPi) return a;
+  if (a >= kTwoPi && a < 2 * kTwoPi) return a - kTwoPi;
   a = std::fmod(a, kTwoPi);
   if (a < 0) a += kTwoPi;
   if (a >= kTwoPi) a = 0.0;  // fmod of a value just below 2*pi rounding up

@@ -25,10 +25,35 @@ void RadioChannel::set_cut(size_t module, bool c) {
 }
 
 void RadioChannel::clear_inbox_of_module(size_t module) {
-  if (module + 1 < inbox_.size()) inbox_[module + 1].clear();
+  if (module + 1 >= inbox_.size()) return;
+  for (uint32_t f : inbox_[module + 1]) unref(f);
+  inbox_[module + 1].clear();
 }
 
-void RadioChannel::clear_inbox_of_coordinator() { inbox_[0].clear(); }
+void RadioChannel::clear_inbox_of_coordinator() {
+  for (uint32_t f : inbox_[0]) unref(f);
+  inbox_[0].clear();
+}
+
+uint32_t RadioChannel::store_frame(const uint8_t* data, size_t len) {
+  uint32_t i;
+  if (!free_.empty()) {
+    i = free_.back();
+    free_.pop_back();
+  } else {
+    i = static_cast<uint32_t>(pool_.size());
+    pool_.emplace_back();
+  }
+  Frame& f = pool_[i];
+  f.len = static_cast<uint16_t>(len);
+  f.refs = 0;
+  std::memcpy(f.data, data, len);
+  return i;
+}
+
+void RadioChannel::unref(uint32_t frame) {
+  if (--pool_[frame].refs == 0) free_.push_back(frame);
+}
 
 Status RadioChannel::transmit(uint32_t src, const uint8_t* frame, size_t len) {
   if (frame == nullptr || len == 0 || len > kMaxFrame) {
@@ -36,11 +61,14 @@ Status RadioChannel::transmit(uint32_t src, const uint8_t* frame, size_t len) {
     return Status::bad_length;
   }
   ++stats_.sent;
+  const uint32_t f = store_frame(frame, len);
+  pool_[f].refs = 1;  // held by this call until every link has taken its reference
   if (src == 0) {
-    for (uint32_t m = 0; m < cut_.size(); ++m) send_on_link(2 * m, m + 1, frame, len);
+    for (uint32_t m = 0; m < cut_.size(); ++m) send_on_link(2 * m, m + 1, f);
   } else {
-    send_on_link(2 * (src - 1) + 1, 0, frame, len);
+    send_on_link(2 * (src - 1) + 1, 0, f);
   }
+  unref(f);
   return Status::ok;
 }
 
@@ -56,20 +84,14 @@ bool RadioChannel::lose(Link& l) {
   return l.bad;
 }
 
-void RadioChannel::send_on_link(uint32_t link, uint32_t dst, const uint8_t* frame, size_t len) {
+void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
   const uint32_t module_endpoint = (link / 2) + 1;
   if (endpoint_cut(module_endpoint) || coordinator_cut_) {
     ++stats_.cut;
     return;
   }
-  Delivery d;
-  d.order = order_++;
-  d.dst = dst;
-  d.link = link;
-  d.frame.len = static_cast<uint16_t>(len);
-  std::memcpy(d.frame.data, frame, len);
   if (params_.ideal) {
-    push_inbox(dst, d.frame);
+    push_inbox(dst, frame);
     return;
   }
   Link& l = links_[link];
@@ -84,24 +106,28 @@ void RadioChannel::send_on_link(uint32_t link, uint32_t dst, const uint8_t* fram
     return;
   }
   const double lat = std::max(0.0, static_cast<double>(params_.latency_us) + jitter);
-  d.due_us = *now_us_ + static_cast<uint64_t>(lat);
+  Delivery d{*now_us_ + static_cast<uint64_t>(lat), order_++, dst, frame};
   if (l.has_held) {
     // The held frame is overtaken by this one: deliver it just after.
     l.has_held = false;
+    --held_count_;
     Delivery h = l.held;
     h.due_us = std::max(h.due_us, d.due_us + 1);
-    schedule(h);
+    schedule(h);  // its reference was taken when it was held
   }
   if (dup) {
     ++stats_.duplicated;
     Delivery c = d;
     c.order = order_++;
     c.due_us += static_cast<uint64_t>(dup_extra);
+    ++pool_[frame].refs;
     schedule(c);
   }
+  ++pool_[frame].refs;
   if (hold) {
     ++stats_.reordered;
     l.has_held = true;
+    ++held_count_;
     l.held_since_us = *now_us_;
     l.held = d;
     return;
@@ -114,7 +140,7 @@ void RadioChannel::schedule(Delivery d) {
   std::push_heap(heap_.begin(), heap_.end(), Later{});
 }
 
-void RadioChannel::push_inbox(uint32_t dst, const Frame& f) {
+void RadioChannel::push_inbox(uint32_t dst, uint32_t frame) {
   if (endpoint_cut(dst)) {
     ++stats_.cut;
     return;
@@ -124,18 +150,22 @@ void RadioChannel::push_inbox(uint32_t dst, const Frame& f) {
     ++stats_.overflow;
     return;
   }
-  q.push_back(f);
+  ++pool_[frame].refs;
+  q.push_back(frame);
   ++stats_.delivered;
 }
 
 void RadioChannel::deliver_due() {
   const uint64_t now = *now_us_;
-  for (Link& l : links_) {
-    if (l.has_held && now >= l.held_since_us + kHoldTimeoutUs) {
-      l.has_held = false;
-      Delivery h = l.held;
-      h.due_us = now;
-      schedule(h);
+  if (held_count_ > 0) {
+    for (Link& l : links_) {
+      if (l.has_held && now >= l.held_since_us + kHoldTimeoutUs) {
+        l.has_held = false;
+        --held_count_;
+        Delivery h = l.held;
+        h.due_us = now;
+        schedule(h);
+      }
     }
   }
   while (!heap_.empty() && heap_.front().due_us <= now) {
@@ -143,13 +173,16 @@ void RadioChannel::deliver_due() {
     const Delivery d = heap_.back();
     heap_.pop_back();
     push_inbox(d.dst, d.frame);
+    unref(d.frame);
   }
 }
 
 uint64_t RadioChannel::next_due_us() const {
   uint64_t t = heap_.empty() ? UINT64_MAX : heap_.front().due_us;
-  for (const Link& l : links_) {
-    if (l.has_held) t = std::min(t, l.held_since_us + kHoldTimeoutUs);
+  if (held_count_ > 0) {
+    for (const Link& l : links_) {
+      if (l.has_held) t = std::min(t, l.held_since_us + kHoldTimeoutUs);
+    }
   }
   return t;
 }
@@ -157,15 +190,18 @@ uint64_t RadioChannel::next_due_us() const {
 Status RadioChannel::take(uint32_t endpoint, uint8_t* buf, size_t cap, size_t* len) {
   auto& q = inbox_[endpoint];
   if (q.empty()) return Status::not_found;
-  const Frame& f = q.front();
-  if (f.len > cap) {
-    q.pop_front();
-    return Status::buffer_too_small;
-  }
-  std::memcpy(buf, f.data, f.len);
-  *len = f.len;
+  const uint32_t fi = q.front();
   q.pop_front();
-  return Status::ok;
+  const Frame& f = pool_[fi];
+  Status s = Status::ok;
+  if (f.len > cap) {
+    s = Status::buffer_too_small;
+  } else {
+    std::memcpy(buf, f.data, f.len);
+    *len = f.len;
+  }
+  unref(fi);
+  return s;
 }
 
 }  // namespace sg::sim

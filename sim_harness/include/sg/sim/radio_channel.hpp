@@ -91,14 +91,16 @@ class RadioChannel {
   friend class SimRadio;
   struct Frame {
     uint16_t len = 0;
+    uint32_t refs = 0;  // deliveries and inbox entries still pointing here
     uint8_t data[kMaxFrame];
   };
+  // Frames live once in a pool (a broadcast to 64 modules is one copy); the
+  // delivery heap and the inboxes hold pool indices.
   struct Delivery {
     uint64_t due_us;
     uint64_t order;  // tie-break: equal due times keep send order (determinism)
     uint32_t dst;    // endpoint
-    uint32_t link;
-    Frame frame;
+    uint32_t frame;  // pool index
   };
   struct Link {
     Rng rng;
@@ -115,16 +117,21 @@ class RadioChannel {
 
   Status transmit(uint32_t src, const uint8_t* frame, size_t len);
   Status take(uint32_t endpoint, uint8_t* buf, size_t cap, size_t* len);
-  void send_on_link(uint32_t link, uint32_t dst, const uint8_t* frame, size_t len);
+  void send_on_link(uint32_t link, uint32_t dst, uint32_t frame);
+  uint32_t store_frame(const uint8_t* data, size_t len);
+  void unref(uint32_t frame);
   bool lose(Link& l);
   bool endpoint_cut(uint32_t endpoint) const { return endpoint == 0 ? coordinator_cut_ : cut_[endpoint - 1]; }
-  void push_inbox(uint32_t dst, const Frame& f);
+  void push_inbox(uint32_t dst, uint32_t frame);
   void schedule(Delivery d);
 
   RadioParams params_;
   const uint64_t* now_us_;
   std::vector<std::unique_ptr<SimRadio>> radios_;
-  std::vector<std::deque<Frame>> inbox_;
+  std::vector<std::deque<uint32_t>> inbox_;
+  std::vector<Frame> pool_;
+  std::vector<uint32_t> free_;
+  size_t held_count_ = 0;
   std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator
   std::vector<bool> cut_;
   bool coordinator_cut_ = false;
