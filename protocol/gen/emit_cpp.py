@@ -348,15 +348,19 @@ def _eq_field(f: Field) -> str:
     if t.kind in ("scalar", "enum"):
         return f"a.{n} == b.{n}"
     if t.kind == "fixed_bytes":
-        return f"std::memcmp(a.{n}, b.{n}, {t.count}) == 0"
+        return f"same_bytes(a.{n}, b.{n}, {t.count})"
     if t.kind in ("var_bytes", "str"):
-        return f"(a.{n}.size == b.{n}.size && (a.{n}.size == 0 || std::memcmp(a.{n}.data, b.{n}.data, a.{n}.size) == 0))"
+        return f"(a.{n}.size == b.{n}.size && same_bytes(a.{n}.data, b.{n}.data, a.{n}.size))"
     return f"same(a.{n}, b.{n})"
 
 
 def messages_cpp(s: Schema) -> str:
     o = [BANNER, "#include \"sg/proto/messages.hpp\"\n\n#include <cstring>\n\nnamespace sg {\nnamespace proto {\n",
          _RUNTIME,
+         "\n// A byte loop rather than memcmp: the core may need only memcpy/memset/memmove\n"
+         "// from a C library (tools/cross_check.sh enforces it).\n"
+         "template <typename B>\nstatic bool same_bytes(const B* a, const B* b, size_t n) {\n"
+         "  for (size_t i = 0; i < n; ++i) {\n    if (a[i] != b[i]) return false;\n  }\n  return true;\n}\n"
          "\ntemplate <typename T, size_t N>\nstatic bool same(const Array<T, N>& a, const Array<T, N>& b) {\n"
          "  if (a.size != b.size) return false;\n"
          "  for (size_t i = 0; i < a.size && i < N; ++i) {\n    if (!(a.data[i] == b.data[i])) return false;\n  }\n"

@@ -117,6 +117,16 @@ using wire::Reader;
 using wire::valid_utf8;
 using wire::Writer;
 
+// A byte loop rather than memcmp: the core may need only memcpy/memset/memmove
+// from a C library (tools/cross_check.sh enforces it).
+template <typename B>
+static bool same_bytes(const B* a, const B* b, size_t n) {
+  for (size_t i = 0; i < n; ++i) {
+    if (a[i] != b[i]) return false;
+  }
+  return true;
+}
+
 template <typename T, size_t N>
 static bool same(const Array<T, N>& a, const Array<T, N>& b) {
   if (a.size != b.size) return false;
@@ -226,7 +236,7 @@ Status decode(const uint8_t* in, size_t len, Info* m) {
 bool operator==(const Info& a, const Info& b) {
   return a.protocol_version == b.protocol_version
       && a.fingerprint == b.fingerprint
-      && (a.firmware_version.size == b.firmware_version.size && (a.firmware_version.size == 0 || std::memcmp(a.firmware_version.data, b.firmware_version.data, a.firmware_version.size) == 0))
+      && (a.firmware_version.size == b.firmware_version.size && same_bytes(a.firmware_version.data, b.firmware_version.data, a.firmware_version.size))
       && a.role == b.role
       && a.modules == b.modules
       && a.max_nodes == b.max_nodes
@@ -300,7 +310,7 @@ Status decode(const uint8_t* in, size_t len, Nack* m) {
 bool operator==(const Nack& a, const Nack& b) {
   return a.status == b.status
       && a.detail == b.detail
-      && (a.reason.size == b.reason.size && (a.reason.size == 0 || std::memcmp(a.reason.data, b.reason.data, a.reason.size) == 0));
+      && (a.reason.size == b.reason.size && same_bytes(a.reason.data, b.reason.data, a.reason.size));
 }
 
 Status encode(const TableBegin& m, uint8_t* out, size_t cap, size_t* len) {
@@ -362,7 +372,7 @@ Status decode(const uint8_t* in, size_t len, TableChunk* m) {
 
 bool operator==(const TableChunk& a, const TableChunk& b) {
   return a.offset == b.offset
-      && (a.data.size == b.data.size && (a.data.size == 0 || std::memcmp(a.data.data, b.data.data, a.data.size) == 0));
+      && (a.data.size == b.data.size && same_bytes(a.data.data, b.data.data, a.data.size));
 }
 
 Status encode(const TableCommit& m, uint8_t* out, size_t cap, size_t* len) {
@@ -471,7 +481,7 @@ bool operator==(const TableData& a, const TableData& b) {
   return a.total_len == b.total_len
       && a.hash == b.hash
       && a.offset == b.offset
-      && (a.data.size == b.data.size && (a.data.size == 0 || std::memcmp(a.data.data, b.data.data, a.data.size) == 0));
+      && (a.data.size == b.data.size && same_bytes(a.data.data, b.data.data, a.data.size));
 }
 
 Status encode(const SetBases& m, uint8_t* out, size_t cap, size_t* len) {
@@ -619,7 +629,7 @@ Status decode(const uint8_t* in, size_t len, Provision* m) {
 bool operator==(const Provision& a, const Provision& b) {
   return a.device_id == b.device_id
       && a.network_id == b.network_id
-      && std::memcmp(a.key, b.key, 16) == 0;
+      && same_bytes(a.key, b.key, 16);
 }
 
 Status encode(const GetStats& /*m*/, uint8_t* out, size_t cap, size_t* len) {
@@ -1157,7 +1167,7 @@ Status decode(const uint8_t* in, size_t len, Log* m) {
 
 bool operator==(const Log& a, const Log& b) {
   return a.level == b.level
-      && (a.text.size == b.text.size && (a.text.size == 0 || std::memcmp(a.text.data, b.text.data, a.text.size) == 0));
+      && (a.text.size == b.text.size && same_bytes(a.text.data, b.text.data, a.text.size));
 }
 
 Status encode(const SimStep& m, uint8_t* out, size_t cap, size_t* len) {
