@@ -34,7 +34,7 @@ def _steady(rec: Recording, frac: float = 0.4) -> dict[str, float]:
 
 
 def run_demo(out: str | Path, *, url: str = DEFAULT_URL, modules: int = 9, seconds: float = 30.0,
-             k: float = 200.0, g: float = 400.0, progress: Callable[[float, float], None] | None = None
+             k: float = 300.0, g: float = 450.0, progress: Callable[[float, float], None] | None = None
              ) -> dict[str, Any]:
     """Run the demo and return a summary (paths and steady-state numbers)."""
     from syncgraph.plots import plot_run

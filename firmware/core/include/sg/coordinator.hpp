@@ -231,6 +231,8 @@ class Coordinator {
   // calibration curves, one packed entry per node (the Store record's layout)
   static constexpr size_t kCalibEntryBytes = 17;  // valid u8, c0 c1 c2 f32, cmp_min cmp_max u16
   uint8_t calib_[1 + kMaxNodes * kCalibEntryBytes] = {};
+  static_assert(sizeof(uint8_t[1 + kMaxNodes * kCalibEntryBytes]) <= kMaxStoreRecordBytes,
+                "calibration record must fit every Store");
 };
 
 }  // namespace sg

@@ -78,6 +78,10 @@ enum class StoreKey : uint8_t {
   estop = 5,        ///< latched emergency stop survives reboots
 };
 
+/// Largest record the core ever stores (the calibration record is 2177 bytes);
+/// every Store implementation must accept records up to this size.
+inline constexpr size_t kMaxStoreRecordBytes = 4096;
+
 /// Small persistent key-value store (NVS on hardware).
 class Store {
  public:

@@ -31,7 +31,7 @@ class SimPwm final : public PwmOutput {
 /// construction); the object outlives reboots of the device that uses it.
 class SimStore final : public Store {
  public:
-  static constexpr size_t kMaxRecord = 2048;
+  static constexpr size_t kMaxRecord = kMaxStoreRecordBytes;
   [[nodiscard]] Status load(StoreKey key, uint8_t* buf, size_t cap, size_t* len) override;
   [[nodiscard]] Status save(StoreKey key, const uint8_t* data, size_t len) override;
   /// Fault injection: the next save fails with store_error and changes nothing.
