@@ -8,8 +8,6 @@
 
 namespace sg::esp {
 
-uint64_t EspClock::now_us() const { return static_cast<uint64_t>(esp_timer_get_time()); }
-
 struct TickTimer {
   esp_timer_handle_t timer = nullptr;
   TaskHandle_t task = nullptr;

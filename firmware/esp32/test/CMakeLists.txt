@@ -47,7 +47,9 @@ function(sg_esp32_variant name target minor)
   add_executable(sg_esp32_tests_${name} ${SG_ESP32_TESTS})
   # sg_core for the protocol runtime (sealing radio frames in the round-trip test).
   target_link_libraries(sg_esp32_tests_${name} PRIVATE sg_esp32_glue_${name} sg_esp32_fake_${name} sg_core sg_doctest)
-  target_compile_options(sg_esp32_tests_${name} PRIVATE ${SG_WARNINGS})
+  # Same RTTI setting as the glue: the tests call virtuals of objects built
+  # with -fno-rtti, which UBSan's vptr check (test-asan) cannot verify.
+  target_compile_options(sg_esp32_tests_${name} PRIVATE ${SG_WARNINGS} -fno-rtti)
   add_test(NAME esp32_glue_${name} COMMAND sg_esp32_tests_${name})
 
   if(SG_CORE_HAS_APPS AND TARGET sg_core AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/apps/test_apps.cpp)
@@ -58,7 +60,7 @@ function(sg_esp32_variant name target minor)
     target_include_directories(sg_esp32_app_tests_${name} PRIVATE ${SG_ESP32_DIR}/main)
     target_link_libraries(sg_esp32_app_tests_${name} PRIVATE sg_esp32_glue_${name} sg_esp32_fake_${name}
                           sg_core sg_doctest)
-    target_compile_options(sg_esp32_app_tests_${name} PRIVATE ${SG_WARNINGS})
+    target_compile_options(sg_esp32_app_tests_${name} PRIVATE ${SG_WARNINGS} -fno-rtti)
     add_test(NAME esp32_apps_${name} COMMAND sg_esp32_app_tests_${name})
   endif()
 endfunction()

@@ -494,7 +494,7 @@ int uart_read_bytes(uart_port_t port, void* buf, uint32_t length, TickType_t tic
   if (ticks_to_wait != 0) world().calls.emplace_back("uart_read_bytes:BLOCKING");
   auto& rx = world().serial_rx;
   const size_t n = std::min<size_t>(length, rx.size());
-  std::memcpy(buf, rx.data(), n);
+  if (n > 0) std::memcpy(buf, rx.data(), n);
   rx.erase(rx.begin(), rx.begin() + static_cast<long>(n));
   return static_cast<int>(n);
 }
@@ -526,7 +526,7 @@ int usb_serial_jtag_read_bytes(void* buf, uint32_t length, TickType_t ticks_to_w
   (void)ticks_to_wait;
   auto& rx = world().serial_rx;
   const size_t n = std::min<size_t>(length, rx.size());
-  std::memcpy(buf, rx.data(), n);
+  if (n > 0) std::memcpy(buf, rx.data(), n);
   rx.erase(rx.begin(), rx.begin() + static_cast<long>(n));
   return static_cast<int>(n);
 }

@@ -15,8 +15,9 @@ using namespace sg::esp;
 namespace {
 
 std::vector<uint8_t> frame_of(size_t len, uint8_t tag) {
-  std::vector<uint8_t> f(len);
-  for (size_t i = 0; i < len; ++i) f[i] = static_cast<uint8_t>(tag + i);
+  std::vector<uint8_t> f;
+  f.reserve(len);  // push_back: GCC 12 -O3 misreports indexed writes here (stringop-overflow)
+  for (size_t i = 0; i < len; ++i) f.push_back(static_cast<uint8_t>(tag + i));
   return f;
 }
 

@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "esp_err.h"
+#include "esp_timer.h"
 #include "freertos/FreeRTOS.h"
 #include "freertos/task.h"
 #include "sg/hal.hpp"
@@ -13,9 +14,12 @@
 namespace sg::esp {
 
 /// esp_timer_get_time: microseconds since boot, monotonic, 1 us resolution.
+/// Defined inline (no key function), so code built with RTTI, such as a
+/// sanitizer build of the tests, gets its type info although the glue
+/// itself is built with -fno-rtti like ESP-IDF.
 class EspClock final : public Clock {
  public:
-  uint64_t now_us() const override;
+  uint64_t now_us() const override { return static_cast<uint64_t>(esp_timer_get_time()); }
 };
 
 struct TickTimerConfig {
