@@ -19,10 +19,16 @@ Coordinator::Coordinator(const CoordinatorConfig& cfg, Clock& clock, Radio& radi
 }
 
 Status Coordinator::begin() {
+  // Every problem found here is reported as a log event and answered with the
+  // safe choice: no radio without a trustworthy identity and epoch, a latched
+  // stop when the stop record is unreadable, no calibration when it is corrupt.
   Status result = Status::ok;
   const Status id = load_identity(store_, &identity_);
   provisioned_ = id == Status::ok;
-  if (id != Status::ok && id != Status::not_found) result = Status::store_error;
+  if (id != Status::ok && id != Status::not_found) {
+    result = Status::store_error;
+    send_log(3, "identity record corrupt: radio off, provision again");
+  }
 
   uint32_t latched = 0;
   const Status es = load_u32(store_, StoreKey::estop, &latched);
@@ -30,22 +36,40 @@ Status Coordinator::begin() {
   if (es == Status::store_error) {
     estop_ = true;  // cannot tell whether a stop was latched: assume it was
     result = Status::store_error;
+    send_log(3, "estop record corrupt: emergency stop latched, arm to clear");
   }
 
   size_t len = 0;
   const Status cs = store_.load(StoreKey::calibration, calib_, sizeof calib_, &len);
   if (cs != Status::ok || len != sizeof calib_ || calib_[0] != 1) {
+    if (cs != Status::not_found) send_log(2, "calibration record corrupt: every curve cleared");
     fill_bytes(calib_, 0, sizeof calib_);
     calib_[0] = 1;  // record version; every entry invalid
   }
 
+  floors_ok_ = load_module_epochs() == Status::ok;
+  if (!floors_ok_) {
+    result = Status::store_error;
+    send_log(3, "module epoch record corrupt: radio off until provisioned again");
+  }
+
   uint32_t boot = 0;
   const Status be = load_u32(store_, StoreKey::boot_epoch, &boot);
-  if (be == Status::store_error) result = Status::store_error;
+  if (be == Status::store_error) {
+    result = Status::store_error;
+    send_log(3, "boot epoch record corrupt: radio off this boot");
+  }
   epoch_ = boot + 1;
-  counter_ = 0;
-  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) result = Status::store_error;
-  if (result != Status::ok) provisioned_ = false;  // never transmit with an epoch that may repeat
+  counter_ = cfg_.first_counter;
+  epoch_ok_ = be != Status::store_error;
+  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
+    epoch_ok_ = false;
+    result = Status::store_error;
+    send_log(3, "boot epoch not saved: radio off this boot");
+  }
+  // The radio stays silent without an identity, a persisted fresh epoch and
+  // the replay floors (send_radio, drain_radio): an epoch that may repeat or
+  // unknown floors would let recordings be replayed.
 
   running_ = false;
   next_tick_us_ = clock_.now_us();

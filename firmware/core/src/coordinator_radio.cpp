@@ -11,7 +11,62 @@ constexpr size_t kMaxFramesPerPoll = 4 * kMaxModules;  // bounds one poll()
 void Coordinator::bump_epoch() {
   ++epoch_;
   counter_ = 0;
-  (void)save_u32(store_, StoreKey::boot_epoch, epoch_);
+  // An epoch that is not persisted could be used again after a reboot, which
+  // would let recordings of it be replayed: stay silent instead (modules go
+  // to their fail-safe) until the next begin().
+  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
+    epoch_ok_ = false;
+    send_log(3, "epoch not saved: radio off until reboot");
+  }
+}
+
+// Record: version u8 (1), then u32 per module slot (kMaxModules). A module
+// never heard has 0; after a reboot its floor is the stored epoch + 1, so
+// every report recorded before the reboot is refused (the module moves to a
+// new epoch when it sees our new one, see Module::on_frame).
+namespace {
+constexpr uint8_t kModuleEpochsVersion = 1;
+constexpr size_t kModuleEpochsBytes = 1 + 4 * kMaxModules;
+}  // namespace
+
+Status Coordinator::load_module_epochs() {
+  uint8_t rec[kModuleEpochsBytes + 1];
+  size_t len = 0;
+  const Status s = store_.load(StoreKey::module_epochs, rec, sizeof rec, &len);
+  for (size_t m = 0; m < kMaxModules; ++m) {
+    module_epoch_[m] = 0;
+    guard_[m] = ReplayGuard{};
+  }
+  if (s == Status::not_found) return Status::ok;
+  if (s != Status::ok || len != kModuleEpochsBytes || rec[0] != kModuleEpochsVersion) return Status::store_error;
+  for (size_t m = 0; m < kMaxModules; ++m) {
+    module_epoch_[m] = load_u32(rec + 1 + 4 * m);
+    if (module_epoch_[m] != 0) guard_[m].reset_floor(module_epoch_[m] + 1);
+  }
+  return Status::ok;
+}
+
+Status Coordinator::clear_module_epochs() {
+  uint8_t rec[kModuleEpochsBytes] = {};
+  rec[0] = kModuleEpochsVersion;
+  if (store_.save(StoreKey::module_epochs, rec, sizeof rec) != Status::ok) return Status::store_error;
+  for (size_t m = 0; m < kMaxModules; ++m) {
+    module_epoch_[m] = 0;
+    guard_[m] = ReplayGuard{};
+    track_[m] = ModuleTrack{};
+  }
+  floors_ok_ = true;
+  return Status::ok;
+}
+
+Status Coordinator::raise_module_epoch(uint8_t module, uint32_t epoch) {
+  if (epoch <= module_epoch_[module]) return Status::ok;
+  uint8_t rec[kModuleEpochsBytes];
+  rec[0] = kModuleEpochsVersion;
+  for (size_t m = 0; m < kMaxModules; ++m) store_u32(rec + 1 + 4 * m, m == module ? epoch : module_epoch_[m]);
+  if (store_.save(StoreKey::module_epochs, rec, sizeof rec) != Status::ok) return Status::store_error;
+  module_epoch_[module] = epoch;
+  return Status::ok;
 }
 
 void Coordinator::next_counter() {
@@ -25,6 +80,7 @@ void Coordinator::next_counter() {
 template <class M>
 Status Coordinator::send_radio(const M& m) {
   if (!provisioned_) return Status::not_provisioned;
+  if (!epoch_ok_ || !floors_ok_) return Status::store_error;
   proto::RadioHeader h;
   h.version = proto::kRadioVersion;
   h.network_id = identity_.network_id;
@@ -92,7 +148,7 @@ void Coordinator::run_bursts(uint64_t now_us) {
 }
 
 void Coordinator::send_commands() {
-  if (!provisioned_) return;
+  if (!provisioned_ || !epoch_ok_ || !floors_ok_) return;
   const size_t nodes = table_.nodes();
   const uint8_t state = state_flags();
   if (estop_) send_control(proto::RadioOp::estop, kBroadcastId, 0, 0);
@@ -127,7 +183,7 @@ void Coordinator::drain_radio() {
       continue;
     }
     if (s != Status::ok) break;
-    if (!provisioned_) continue;
+    if (!provisioned_ || !floors_ok_) continue;  // no floors: every report could be a recording
     proto::RadioHeader h{};
     const uint8_t* body = nullptr;
     size_t body_len = 0;
@@ -152,6 +208,12 @@ void Coordinator::drain_radio() {
       count(proto::Stat::radio_replayed);
       continue;
     }
+    // The floor must be on flash before the frame counts: a reboot right
+    // after accepting an unpersisted epoch would reopen it to replays.
+    if (raise_module_epoch(h.sender, h.epoch) != Status::ok) {
+      count(proto::Stat::radio_malformed);
+      continue;
+    }
     g.accept(h.epoch, h.counter);
     count(proto::Stat::radio_rx);
     on_report(h, r);
@@ -160,9 +222,13 @@ void Coordinator::drain_radio() {
 
 void Coordinator::on_report(const proto::RadioHeader& h, const proto::RadioReport& r) {
   ModuleTrack& t = track_[h.sender];
-  if (t.heard && h.epoch > t.epoch_seen) {
+  const uint32_t late = cfg_.missing_ticks;
+  const bool hearing = r.tick <= tick_index_ && tick_index_ - r.tick <= late + 1u;
+  if (t.heard && h.epoch > t.epoch_seen && !hearing && t.bumped_for_epoch != h.epoch) {
     // The module rebooted: it now trusts only coordinator epochs above the
-    // one it persisted, i.e. above ours. Start a new session for it.
+    // one it persisted, i.e. above ours. Start a new session for it. A module
+    // that moved to a new epoch because it saw our new epoch still echoes our
+    // recent ticks: no bump then, or the two would bump each other forever.
     bump_epoch();
     t.bumped_for_epoch = h.epoch;
   }

@@ -123,6 +123,7 @@ struct Coordinator::Handler {
     switch (m.op) {
       case proto::RunOp::start:
         if (!c.provisioned_) return refuse(Status::not_provisioned, kNoDetail, "no network key: provision first");
+        if (!c.epoch_ok_) return refuse(Status::store_error, kNoDetail, "radio epoch not persisted: radio off until reboot");
         if (c.estop_) return refuse(Status::estop_latched, kNoDetail, "emergency stop latched: arm first");
         c.running_ = true;
         break;
@@ -157,12 +158,18 @@ struct Coordinator::Handler {
     id.device_id = m.device_id;
     id.network_id = m.network_id;
     copy_bytes(id.key, m.key, kKeyBytes);
-    const Status s = save_identity(c.store_, id);
+    // Replay windows and floors belong to a (network, key): kept when the
+    // same identity is provisioned again (clearing them would let recordings
+    // of the running session be replayed), cleared for a new network. The
+    // identity is saved first: a power cut before the floors are cleared
+    // leaves the new key with stale floors, which is safe (at worst deaf
+    // until the modules' epochs pass them), never the reverse.
+    const bool same = c.provisioned_ && c.same_network(id);
+    Status s = save_identity(c.store_, id);
+    if (s == Status::ok && (!same || !c.floors_ok_)) s = c.clear_module_epochs();  // corrupt floors: the operator's reset
     if (s == Status::ok) {
       c.identity_ = id;
       c.provisioned_ = true;
-      for (ReplayGuard& g : c.guard_) g = ReplayGuard{};  // a new network: no module sessions yet
-      for (ModuleTrack& t : c.track_) t = ModuleTrack{};
     }
     wipe_identity(&id);
     if (s != Status::ok) return refuse(s, kNoDetail, "could not store the identity");
@@ -328,6 +335,23 @@ void Coordinator::handle_frame(uint8_t msg_id, uint16_t seq, const uint8_t* payl
     if (s == Status::bad_field && nack_reason_[0] == '\0') nack_reason_ = "field value not allowed";
   }
   if (s != Status::ok) (void)send_nack(seq, s, nack_detail_, nack_reason_);
+}
+
+bool Coordinator::same_network(const Identity& id) const {
+  uint8_t diff = 0;
+  for (size_t i = 0; i < kKeyBytes; ++i) diff |= static_cast<uint8_t>(id.key[i] ^ identity_.key[i]);
+  return diff == 0 && id.network_id == identity_.network_id;
+}
+
+void Coordinator::send_log(uint8_t level, const char* text) {
+  // Log lines are static texts chosen in the core: they never carry key bytes.
+  proto::Log lg;
+  lg.level = level;
+  set_text(&lg.text, text);
+  size_t len = 0;
+  if (serial_encode_msg(lg, event_seq_, frame_, sizeof frame_, &len) != Status::ok) return;
+  ++event_seq_;
+  if (serial_.write(frame_, len) == Status::ok) count(proto::Stat::serial_frames_tx);
 }
 
 void Coordinator::send_telemetry() {

@@ -34,10 +34,18 @@ Status Module::begin() {
   applied_[0] = applied_[1] = 0xFFFF;  // force the first write
   set_output(0, 0);
 
+  // Every problem is answered with the safe choice (legs at 0, disarmed;
+  // silent and deaf when identity, epoch or replay floor cannot be trusted)
+  // and named in boot_note().
   Status result = Status::ok;
+  boot_note_ = "";
+  boot_note_sent_ = false;
   const Status id = load_identity(store_, &identity_);
   provisioned_ = id == Status::ok;
-  if (id != Status::ok && id != Status::not_found) result = Status::store_error;
+  if (id != Status::ok && id != Status::not_found) {
+    result = Status::store_error;
+    note_boot("identity record corrupt: radio off, provision again");
+  }
 
   uint32_t latched = 0;
   const Status es = load_u32(store_, StoreKey::estop, &latched);
@@ -45,23 +53,39 @@ Status Module::begin() {
   if (es == Status::store_error) {
     estop_ = true;  // cannot tell: stay stopped until armed
     result = Status::store_error;
+    note_boot("estop record corrupt: emergency stop latched");
   }
 
+  guard_ = ReplayGuard{};
+  floor_ok_ = true;
   const Status pe = load_u32(store_, StoreKey::peer_epoch, &peer_epoch_);
   if (pe == Status::ok) {
     guard_.reset_floor(peer_epoch_ + 1);  // only strictly newer coordinator sessions
   } else {
     peer_epoch_ = 0;
-    if (pe != Status::not_found) result = Status::store_error;
+    if (pe != Status::not_found) {
+      result = Status::store_error;
+      floor_ok_ = false;
+      note_boot("peer epoch record corrupt: radio off, replay floor unknown");
+    }
   }
 
   uint32_t boot = 0;
   const Status be = load_u32(store_, StoreKey::boot_epoch, &boot);
-  if (be == Status::store_error) result = Status::store_error;
+  if (be == Status::store_error) {
+    result = Status::store_error;
+    note_boot("boot epoch record corrupt: radio off this boot");
+  }
   epoch_ = boot + 1;
-  counter_ = 0;
-  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) result = Status::store_error;
-  if (result != Status::ok) provisioned_ = false;  // never transmit with an epoch that may repeat
+  counter_ = cfg_.first_counter;
+  epoch_ok_ = be != Status::store_error;
+  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
+    epoch_ok_ = false;
+    result = Status::store_error;
+    note_boot("boot epoch not saved: radio off this boot");
+  }
+  // Never transmit with an epoch that may repeat, never listen without a floor.
+  if (!epoch_ok_ || !floor_ok_) provisioned_ = false;
 
   const uint64_t now = clock_.now_us();
   last_valid_us_ = now;
@@ -84,6 +108,18 @@ uint32_t Module::stat(proto::Stat s) const {
 }
 
 void Module::count(proto::Stat s) { ++stats_[static_cast<size_t>(s)]; }
+
+void Module::note_boot(const char* text) {
+  if (boot_note_[0] == '\0') boot_note_ = text;  // the first problem is the one to fix first
+}
+
+void Module::start_epoch() {
+  ++epoch_;
+  counter_ = 0;
+  // Persisted before the first frame of the new epoch; if that fails the
+  // epoch could repeat after a reboot, so the radio goes silent instead.
+  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) epoch_ok_ = false;
+}
 
 uint64_t Module::failsafe_deadline_us() const {
   uint64_t hold = static_cast<uint64_t>(period_us_) * cfg_.hold_ticks_x2 / 2;
@@ -170,12 +206,19 @@ void Module::on_frame(const uint8_t* frame, size_t len) {
     count(proto::Stat::radio_malformed);
     return;
   }
+  if (h.epoch > peer_epoch_) {
+    // The floor goes to flash before the frame counts: after a reboot every
+    // frame of this epoch must be refused, which needs it persisted.
+    if (save_u32(store_, StoreKey::peer_epoch, h.epoch) != Status::ok) {
+      count(proto::Stat::radio_malformed);
+      return;
+    }
+    peer_epoch_ = h.epoch;
+  }
+  const bool new_session = guard_.has_last() && h.epoch > guard_.last_epoch();
   guard_.accept(h.epoch, h.counter);
   count(proto::Stat::radio_rx);
-  if (h.epoch > peer_epoch_) {
-    peer_epoch_ = h.epoch;
-    (void)save_u32(store_, StoreKey::peer_epoch, peer_epoch_);
-  }
+  if (new_session) start_epoch();  // see module.hpp: lets a rebooted coordinator refuse old reports
   switch (h.kind) {
     case proto::RadioKind::command: on_command(cmd); break;
     case proto::RadioKind::control: on_control(ctl); break;
@@ -254,6 +297,7 @@ void Module::update() {
 }
 
 void Module::send_report() {
+  if (!epoch_ok_) return;
   bool fault = false;
   for (size_t side = 0; side < 2; ++side) {
     float a = 0.0f;
@@ -278,10 +322,8 @@ void Module::send_report() {
   h.counter = counter_;
   size_t len = 0;
   if (radio_seal_msg(h, r, identity_.key, radio_buf_, sizeof radio_buf_, &len) != Status::ok) return;
-  if (counter_ == 0xFFFFFFFFu) {  // wrap: a new epoch, persisted before it is used
-    ++epoch_;
-    counter_ = 0;
-    if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) provisioned_ = false;
+  if (counter_ == 0xFFFFFFFFu) {
+    start_epoch();  // wrap: a new epoch, persisted before it is used
   } else {
     ++counter_;
   }

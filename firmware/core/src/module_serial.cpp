@@ -44,12 +44,26 @@ struct Module::SerialHandler {
     id.device_id = p.device_id;
     id.network_id = p.network_id;
     copy_bytes(id.key, p.key, kKeyBytes);
-    const Status s = save_identity(m.store_, id);
+    // The same identity again keeps the replay window (else recordings of
+    // the running session could be replayed); a new network starts from no
+    // floor, or a coordinator with lower epochs would never be heard. The
+    // identity is saved first: a cut before the floor is cleared leaves a
+    // floor that is too high (deaf for a while), never one too low.
+    uint8_t diff = 0;
+    for (size_t i = 0; i < kKeyBytes; ++i) diff |= static_cast<uint8_t>(id.key[i] ^ m.identity_.key[i]);
+    const bool same = m.provisioned_ && diff == 0 && id.network_id == m.identity_.network_id;
+    Status s = save_identity(m.store_, id);
+    if (s == Status::ok && !same) {
+      s = save_u32(m.store_, StoreKey::peer_epoch, 0);
+      if (s == Status::ok) {
+        m.peer_epoch_ = 0;
+        m.guard_ = ReplayGuard{};
+        m.floor_ok_ = true;
+      }
+    }
     if (s == Status::ok) {
       m.identity_ = id;
-      m.provisioned_ = true;
-      m.guard_ = ReplayGuard{};  // a new network: no coordinator session known yet
-      m.guard_.reset_floor(m.peer_epoch_ + 1);
+      m.provisioned_ = m.epoch_ok_ && m.floor_ok_;  // an untrusted epoch or floor still needs a reboot
     }
     wipe_identity(&id);
     if (s != Status::ok) return s;
@@ -79,6 +93,17 @@ Status Module::serial_reply_raw(SerialLink& link, uint8_t msg_id, uint16_t seq, 
 }
 
 void Module::on_serial(SerialLink& link) {
+  if (!boot_note_sent_ && boot_note_[0] != '\0') {
+    // The module has no link at begin(): the boot problem goes out with the first service.
+    boot_note_sent_ = true;
+    proto::Log lg;
+    lg.level = 3;
+    set_text(&lg.text, boot_note_);
+    size_t len = 0;
+    if (proto::encode(lg, body_, sizeof body_, &len) == Status::ok) {
+      (void)serial_reply_raw(link, proto::Log::kId, 0, body_, len);
+    }
+  }
   uint8_t in[64];
   bool locked = serial_locked_;
   for (;;) {

@@ -41,6 +41,9 @@ struct CoordinatorConfig {
   uint32_t estop_burst_us = 200000;             ///< estop frames repeated from poll() this long
   uint8_t control_repeats = 6;                  ///< deactivate/reactivate/arm frames per request
   bool telemetry = true;                        ///< emit a telemetry event every tick
+  /// Radio counter of the first frame after begin(). The protocol starts at 0;
+  /// reliability tests start near 2^32 to exercise the epoch bump at the wrap.
+  uint32_t first_counter = 0;
 };
 
 /// Simulation-only requests, implemented by the emulator's world. On
@@ -65,11 +68,13 @@ class Coordinator {
   Coordinator(const Coordinator&) = delete;
   Coordinator& operator=(const Coordinator&) = delete;
 
-  /// Loads identity, estop latch and calibration from the store and starts a
-  /// new radio epoch (persisted +1). Without an identity the coordinator
-  /// still answers serial requests (so it can be provisioned) but keeps the
-  /// radio silent and refuses start. store_error if a record is corrupt or
-  /// the epoch cannot be saved.
+  /// Loads identity, estop latch, calibration and the per-module replay
+  /// floors from the store and starts a new radio epoch (persisted +1).
+  /// Without an identity the coordinator still answers serial requests (so it
+  /// can be provisioned) but keeps the radio silent and refuses start.
+  /// store_error if a record is corrupt or the epoch cannot be saved; each
+  /// such problem is also sent to the host as a `log` event naming the
+  /// record and what the coordinator does instead (safe defaults).
   [[nodiscard]] Status begin();
   /// Drains serial and radio input, answers requests, repeats urgent frames.
   void poll();
@@ -106,6 +111,13 @@ class Coordinator {
   uint8_t module_status(size_t m) const { return m < kMaxModules ? track_[m].status : 0; }
   uint32_t stat(proto::Stat s) const;
   uint32_t epoch() const { return epoch_; }
+  /// False once an epoch could not be persisted: the radio stays silent (an
+  /// unpersisted epoch could repeat after a reboot) until the next begin().
+  bool epoch_persisted() const { return epoch_ok_; }
+  /// False when the module epoch record was corrupt at boot: radio off until provisioned again.
+  bool replay_floors_known() const { return floors_ok_; }
+  /// Highest radio epoch accepted from module m and persisted (0: never heard).
+  uint32_t module_epoch_floor(size_t m) const { return m < kMaxModules ? module_epoch_[m] : 0; }
   const OrderParams& order() const { return order_; }
   const Learner& learner() const { return learner_; }
 
@@ -170,6 +182,11 @@ class Coordinator {
 
   void enter_estop();
   void count(proto::Stat s, uint32_t n = 1);
+  void send_log(uint8_t level, const char* text);
+  Status load_module_epochs();
+  Status raise_module_epoch(uint8_t module, uint32_t epoch);
+  Status clear_module_epochs();
+  bool same_network(const Identity& id) const;
 
   CoordinatorConfig cfg_;
   Clock& clock_;
@@ -183,6 +200,9 @@ class Coordinator {
   bool fingerprint_locked_ = false;
   uint32_t epoch_ = 0;
   uint32_t counter_ = 0;
+  bool epoch_ok_ = true;
+  bool floors_ok_ = true;
+  uint32_t module_epoch_[kMaxModules] = {};  ///< persisted replay floors (StoreKey::module_epochs)
 
   // serial
   SerialDecoder decoder_;

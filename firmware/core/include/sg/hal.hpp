@@ -76,6 +76,7 @@ enum class StoreKey : uint8_t {
   peer_epoch = 3,   ///< highest coordinator epoch a module has accepted
   calibration = 4,  ///< per-leg comparator -> frequency curves
   estop = 5,        ///< latched emergency stop survives reboots
+  module_epochs = 6,///< coordinator: highest radio epoch accepted from each module (replay floor after a reboot)
 };
 
 /// Largest record the core ever stores (the calibration record is 2177 bytes);

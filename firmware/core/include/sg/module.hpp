@@ -17,7 +17,12 @@
 //    still count as liveness for the fail-safe.
 //  - Replay protection: the coordinator's (epoch, counter) must increase;
 //    after a reboot only coordinator epochs strictly greater than the one
-//    persisted (StoreKey::peer_epoch) are trusted.
+//    persisted (StoreKey::peer_epoch) are trusted, and that floor is on flash
+//    before a frame of a newer epoch is acted on. When the coordinator moves
+//    to a new epoch (it rebooted, wrapped or restarted a session), the module
+//    starts a new epoch of its own too, so that the coordinator, whose floor
+//    for this module is the highest epoch it persisted, can refuse every
+//    report recorded before its reboot.
 #pragma once
 
 #include <cstddef>
@@ -40,6 +45,9 @@ struct ModuleConfig {
   uint32_t default_period_us = proto::kTickDefaultUs;  ///< tick assumed before the first command
   const char* firmware_version = "sg-core 0.1";
   proto::Role role = proto::Role::module;
+  /// Radio counter of the first frame after begin(). The protocol starts at 0;
+  /// reliability tests start near 2^32 to exercise the epoch bump at the wrap.
+  uint32_t first_counter = 0;
 };
 
 class Module {
@@ -79,6 +87,11 @@ class Module {
   uint32_t peer_epoch() const { return peer_epoch_; }
   /// Device time at which the fail-safe trips if no valid frame arrives.
   uint64_t failsafe_deadline_us() const;
+  /// Why begin() chose safe defaults ("" if every record was sound): a static
+  /// text, also sent once as a `log` event by the first on_serial().
+  const char* boot_note() const { return boot_note_; }
+  /// False once an epoch could not be persisted: the radio stays silent.
+  bool epoch_persisted() const { return epoch_ok_; }
 
  private:
   struct SerialHandler;
@@ -93,6 +106,8 @@ class Module {
   void send_report();
   void latch_estop();
   void count(proto::Stat s);
+  void start_epoch();
+  void note_boot(const char* text);
   Status serial_reply_raw(SerialLink& link, uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_t len);
 
   ModuleConfig cfg_;
@@ -124,6 +139,10 @@ class Module {
   uint32_t epoch_ = 0;
   uint32_t counter_ = 0;
   uint32_t peer_epoch_ = 0;     ///< highest coordinator epoch accepted (persisted)
+  bool epoch_ok_ = true;
+  bool floor_ok_ = true;        ///< peer_epoch record was readable
+  const char* boot_note_ = "";
+  bool boot_note_sent_ = false;
   ReplayGuard guard_;
   uint32_t stats_[kStatCount] = {};
   uint8_t radio_buf_[proto::kMaxRadio] = {};
