@@ -1,0 +1,313 @@
+// A coordinator and N real modules on the lossy bus, with a fake clock,
+// ideal legs (angle speed proportional to the comparator: enough for the
+// reports to move; check 4 uses the emulator's plant instead), comparator
+// checking PWMs and stores that can lose power in the middle of a write.
+#pragma once
+
+#include <doctest/doctest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "fakes.hpp"
+#include "lossy_bus.hpp"
+#include "sg/coordinator.hpp"
+#include "sg/crc32c.hpp"
+#include "sg/module.hpp"
+#include "table_builder.hpp"
+
+namespace rel {
+
+namespace proto = sg::proto;
+using sg::Status;
+using sgtest::Bytes;
+
+/// Records every comparator written; never refuses, so a bad value is seen, not hidden.
+class CheckPwm final : public sg::PwmOutput {
+ public:
+  uint16_t cmp[2] = {0, 0};
+  uint64_t writes = 0;
+  uint64_t out_of_range = 0;
+  Status set_comparator(sg::Side side, uint16_t value) override {
+    ++writes;
+    if (value > proto::kTop) ++out_of_range;
+    cmp[static_cast<int>(side)] = value;
+    return Status::ok;
+  }
+};
+
+/// Leg angle integrated by the rig from the comparator.
+class LegEncoder final : public sg::EncoderInput {
+ public:
+  float angle[2] = {0, 0};
+  Status read_angle(sg::Side side, float* a) override {
+    *a = angle[static_cast<int>(side)];
+    return Status::ok;
+  }
+};
+
+/// Counts saves across every store of a rig, so a power cut can be placed at
+/// any one of them ("swept over every write").
+struct SaveCounter {
+  uint64_t saves = 0;
+  uint64_t cut_at = UINT64_MAX;  ///< index of the save during which power fails
+  bool torn = false;             ///< true: that record is left corrupt; false: old value kept (atomic store)
+  int cut_device = -2;           ///< -1 coordinator, m module, -2 none yet
+};
+
+/// In-memory store; with a SaveCounter it can lose power during a save.
+class CutStore final : public sg::Store {
+ public:
+  CutStore(SaveCounter* counter, int device) : counter_(counter), device_(device) {}
+  std::map<sg::StoreKey, Bytes> rec;
+  bool powered = true;
+  Status load(sg::StoreKey key, uint8_t* buf, size_t cap, size_t* len) override {
+    auto it = rec.find(key);
+    if (it == rec.end()) return Status::not_found;
+    if (it->second.size() > cap) return Status::buffer_too_small;
+    std::copy(it->second.begin(), it->second.end(), buf);
+    *len = it->second.size();
+    return Status::ok;
+  }
+  Status save(sg::StoreKey key, const uint8_t* data, size_t len) override {
+    if (!powered) return Status::store_error;
+    if (counter_ != nullptr && counter_->saves++ == counter_->cut_at) {
+      powered = false;  // the device is dead from here; the rig reboots it after this call
+      counter_->cut_device = device_;
+      if (counter_->torn) {
+        Bytes half(data, data + len / 2);  // a non-atomic store: half a record
+        rec[key] = half;
+      }
+      return Status::store_error;
+    }
+    rec[key] = Bytes(data, data + len);
+    return Status::ok;
+  }
+
+ private:
+  SaveCounter* counter_;
+  int device_;
+};
+
+struct RigOptions {
+  size_t modules = 9;
+  uint64_t seed = 1;
+  uint32_t tick_us = 75000;
+  uint32_t first_counter = 0;
+  double ideal_hz = 4.0;  ///< leg revolutions per second at cmp = TOP
+  bool telemetry = true;
+};
+
+inline Bytes complete_two_subgraph_table(size_t modules, float k, uint16_t base, uint32_t tick_us) {
+  std::vector<uint16_t> bases(2 * modules, base);
+  std::vector<sgtest::TestEdge> edges;
+  const float w = k / static_cast<float>(modules);
+  for (size_t side = 0; side < 2; ++side)
+    for (size_t a = 0; a < modules; ++a)
+      for (size_t b = 0; b < modules; ++b)
+        if (a != b) edges.push_back({static_cast<uint8_t>(2 * a + side), static_cast<uint8_t>(2 * b + side), w});
+  return sgtest::make_table(static_cast<uint8_t>(modules), tick_us, bases, edges);
+}
+
+class Rig {
+ public:
+  struct Mod {
+    CheckPwm pwm;
+    LegEncoder enc;
+    std::unique_ptr<CutStore> store;
+    std::unique_ptr<sg::Module> m;
+  };
+
+  explicit Rig(const RigOptions& o, SaveCounter* saves = nullptr)
+      : opt(o), bus(o.modules, o.seed), cstore(saves, -1), saves_(saves) {
+    clock.t = 1000000 + (o.seed * 7919) % 50000;  // random phase between runs
+    REQUIRE(sg::save_identity(cstore, sgtest::test_identity(0)) == Status::ok);
+    for (size_t i = 0; i < o.modules; ++i) {
+      auto md = std::make_unique<Mod>();
+      md->store = std::make_unique<CutStore>(saves, static_cast<int>(i));
+      REQUIRE(sg::save_identity(*md->store, sgtest::test_identity(static_cast<uint8_t>(i))) == Status::ok);
+      Rng r(o.seed * 31 + i);
+      md->enc.angle[0] = static_cast<float>(r.uniform() * 6.283185307179586);
+      md->enc.angle[1] = static_cast<float>(r.uniform() * 6.283185307179586);
+      mods.push_back(std::move(md));
+    }
+    if (saves_ != nullptr) saves_->saves = 0;  // provisioning is not part of the sweep
+    boot_coordinator();
+    for (size_t i = 0; i < o.modules; ++i) boot_module(i);
+  }
+
+  sg::CoordinatorConfig coordinator_config() const {
+    sg::CoordinatorConfig c;
+    c.tick_period_us = opt.tick_us;
+    c.first_counter = opt.first_counter;
+    c.telemetry = opt.telemetry;
+    return c;
+  }
+  sg::ModuleConfig module_config() const {
+    sg::ModuleConfig c;
+    c.default_period_us = opt.tick_us;
+    c.first_counter = opt.first_counter;
+    return c;
+  }
+
+  Status boot_coordinator() {
+    coord.reset();
+    bus.clear_inbox(0);
+    bus.dead[0] = false;
+    cstore.powered = true;
+    decoder_.reset();
+    coord = std::make_unique<sg::Coordinator>(coordinator_config(), clock, bus.coordinator(), serial, cstore);
+    const Status s = coord->begin();
+    ++coordinator_boots;
+    return s;
+  }
+  Status boot_module(size_t i) {
+    Mod& md = *mods[i];
+    md.m.reset();
+    bus.clear_inbox(i + 1);
+    bus.dead[i + 1] = false;
+    md.store->powered = true;
+    md.m = std::make_unique<sg::Module>(module_config(), clock, md.pwm, md.enc, bus.module(i), *md.store);
+    return md.m->begin();
+  }
+
+  /// Reboots whichever device lost power in a save during the last call.
+  void reboot_cut_devices() {
+    if (saves_ == nullptr || saves_->cut_device == -2) return;
+    const int d = saves_->cut_device;
+    saves_->cut_device = -2;
+    saves_->cut_at = UINT64_MAX;  // one power cut per run
+    if (d == -1) {
+      (void)boot_coordinator();
+    } else {
+      (void)boot_module(static_cast<size_t>(d));
+    }
+  }
+  void mark_dead_if_cut() {
+    if (saves_ != nullptr && saves_->cut_device != -2) bus.dead[saves_->cut_device == -1 ? 0 : saves_->cut_device + 1] = true;
+  }
+
+  /// Advances device time, running every device the way the emulator does.
+  void run_us(uint64_t us, uint32_t step_us = 1000) {
+    const double dt = step_us * 1e-6;
+    for (uint64_t t = 0; t < us; t += step_us) {
+      clock.t += step_us;
+      for (auto& md : mods) {
+        for (int s = 0; s < 2; ++s) {
+          const double w = 6.283185307179586 * opt.ideal_hz * md->pwm.cmp[s] / proto::kTop;
+          md->enc.angle[s] = static_cast<float>(std::fmod(md->enc.angle[s] + w * dt, 6.283185307179586));
+        }
+      }
+      bus.step();
+      for (size_t i = 0; i < mods.size(); ++i) {
+        mods[i]->m->poll();
+        mark_dead_if_cut();
+        mods[i]->m->update();
+        mark_dead_if_cut();
+        reboot_cut_devices();
+      }
+      coord->poll();
+      mark_dead_if_cut();
+      if (clock.t >= coord->next_tick_us()) {
+        coord->tick();
+        mark_dead_if_cut();
+        ++ticks_run;
+        if (on_tick) on_tick();
+      }
+      reboot_cut_devices();
+      if (on_step) on_step();
+    }
+  }
+
+  // ---- serial requests
+  template <class M>
+  void send(const M& m) {
+    sgtest::send_request(serial, m, seq++);
+  }
+  /// Sends a request, polls, and returns the status of its reply (ok for ack or a reply message).
+  template <class M>
+  Status request(const M& m) {
+    const uint16_t s = seq;
+    serial.out.clear();
+    send(m);
+    coord->poll();
+    Status result = Status::timeout;
+    for (const sgtest::OutFrame& f : sgtest::drain_frames(serial)) {
+      if (f.seq != s || f.msg_id == proto::Telemetry::kId || f.msg_id == proto::Log::kId ||
+          f.msg_id == proto::LearnerEvent::kId)
+        continue;
+      if (f.msg_id == proto::Nack::kId) {
+        proto::Nack n;
+        REQUIRE(proto::decode(f.payload.data(), f.payload.size(), &n) == Status::ok);
+        result = n.status;
+      } else {
+        result = Status::ok;
+      }
+    }
+    return result;
+  }
+  Status push_table(const Bytes& blob) {
+    proto::TableBegin b;
+    b.total_len = static_cast<uint32_t>(blob.size());
+    b.hash = sg::crc32c(blob.data(), blob.size());
+    Status s = request(b);
+    if (s != Status::ok) return s;
+    for (size_t off = 0; off < blob.size(); off += proto::kMaxChunk) {
+      proto::TableChunk c;
+      c.offset = static_cast<uint32_t>(off);
+      const size_t n = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
+      c.data.size = static_cast<uint16_t>(n);
+      std::copy(blob.begin() + off, blob.begin() + off + n, c.data.data);
+      s = request(c);
+      if (s != Status::ok) return s;
+    }
+    proto::TableCommit cm;
+    cm.hash = b.hash;
+    return request(cm);
+  }
+  Status run_op(proto::RunOp op) {
+    proto::RunControl rc;
+    rc.op = op;
+    return request(rc);
+  }
+  /// Pushes the two-subgraph table, starts, and runs until every module is armed.
+  void start_default(float k = 300.0f, uint16_t base = 1000) {
+    REQUIRE(push_table(complete_two_subgraph_table(opt.modules, k, base, opt.tick_us)) == Status::ok);
+    REQUIRE(run_op(proto::RunOp::start) == Status::ok);
+  }
+  bool all_armed() const {
+    for (auto& md : mods)
+      if (!md->m->armed()) return false;
+    return true;
+  }
+
+  RigOptions opt;
+  sgtest::FakeClock clock;
+  sgtest::FakeSerial serial;
+  LossyBus bus;
+  CutStore cstore;
+  std::unique_ptr<sg::Coordinator> coord;
+  std::vector<std::unique_ptr<Mod>> mods;
+  uint16_t seq = 1;
+  uint64_t ticks_run = 0;
+  int coordinator_boots = 0;
+  std::function<void()> on_tick;
+  std::function<void()> on_step;
+
+ private:
+  SaveCounter* saves_;
+  sg::SerialDecoder decoder_;
+};
+
+/// Reads the radio header of a frame (no verification): for bookkeeping in tests.
+inline proto::RadioHeader peek_header(const uint8_t* f, size_t len) {
+  proto::RadioHeader h{};
+  if (len >= proto::kRadioHeaderSize) (void)proto::decode(f, proto::kRadioHeaderSize, &h);
+  return h;
+}
+
+}  // namespace rel

@@ -1,0 +1,188 @@
+// Checks 1 and 2 of issue 8: loss of command (fail-safe) and emergency stop
+// under loss, with the real Coordinator and Modules on the lossy bus.
+#include <doctest/doctest.h>
+
+#include "rel_rig.hpp"
+
+using namespace rel;
+
+namespace {
+
+bool legs_at_zero(const Rig::Mod& md) { return md.pwm.cmp[0] == 0 && md.pwm.cmp[1] == 0; }
+
+bool is_control(const BusFrame& f) { return f.len > 1 && f.data[1] == static_cast<uint8_t>(proto::RadioKind::control); }
+
+}  // namespace
+
+TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks, 0 by 500 ms, 0 until a fresh arm") {
+  const uint64_t n = trials(12, 1000);
+  uint64_t worst_missed_ticks = 0;
+  double worst_zero_ms = 0;
+  uint64_t held_other_value = 0;  // outputs that changed to anything but the held command or 0
+  uint64_t woke_without_fresh_arm = 0;
+  uint64_t not_rearmed = 0;
+  uint64_t replayed_arms = 0;
+  for (uint64_t trial = 0; trial < n; ++trial) {
+    Rng rng(seed_base() * 7777 + trial);
+    RigOptions o;
+    o.seed = seed_base() * 1000 + trial;
+    Rig r(o);
+    std::vector<Bytes> recorded_arms;
+    r.bus.filter = [&](size_t, const BusFrame& f) {
+      if (is_control(f) && recorded_arms.size() < 64) recorded_arms.emplace_back(f.data, f.data + f.len);
+      return false;
+    };
+    r.start_default();
+    r.run_us(1500000);
+    REQUIRE(r.all_armed());
+    r.run_us(100 * (1 + rng.below(750)), 100);  // a random phase within a tick
+    const size_t m_count = r.mods.size();
+    std::vector<uint16_t> held(2 * m_count);
+    for (size_t m = 0; m < m_count; ++m) {
+      held[2 * m] = r.mods[m]->pwm.cmp[0];
+      held[2 * m + 1] = r.mods[m]->pwm.cmp[1];
+      REQUIRE((held[2 * m] != 0 || held[2 * m + 1] != 0));
+    }
+    for (size_t m = 0; m < m_count; ++m) r.bus.cut_down[m] = true;
+    const uint64_t cut_us = r.clock.t;
+    const uint64_t ticks_at_cut = r.ticks_run;
+    std::vector<int64_t> zero_at(m_count, -1);
+    std::vector<uint64_t> missed(m_count, 0);
+    r.on_tick = [&] {
+      for (size_t m = 0; m < m_count; ++m)
+        if (zero_at[m] < 0) missed[m] = r.ticks_run - ticks_at_cut;  // commands sent while this module still held
+    };
+    r.on_step = [&] {
+      for (size_t m = 0; m < m_count; ++m) {
+        const Rig::Mod& md = *r.mods[m];
+        for (int s = 0; s < 2; ++s)
+          if (md.pwm.cmp[s] != 0 && md.pwm.cmp[s] != held[2 * m + s]) ++held_other_value;
+        if (zero_at[m] < 0 && legs_at_zero(md)) zero_at[m] = static_cast<int64_t>(r.clock.t - cut_us);
+      }
+    };
+    r.run_us(600000, 500);
+    for (size_t m = 0; m < m_count; ++m) {
+      REQUIRE(zero_at[m] >= 0);
+      worst_zero_ms = std::max(worst_zero_ms, zero_at[m] / 1000.0);
+      worst_missed_ticks = std::max(worst_missed_ticks, missed[m]);
+    }
+    // Frames return, but fresh control frames are held back and only old
+    // recorded arms are replayed: the legs must stay at 0.
+    r.on_tick = nullptr;
+    r.on_step = nullptr;
+    for (size_t m = 0; m < m_count; ++m) r.bus.cut_down[m] = false;
+    r.bus.filter = [](size_t dst, const BusFrame& f) { return dst != 0 && is_control(f); };
+    std::vector<uint32_t> replayed_before(m_count);
+    for (size_t m = 0; m < m_count; ++m) replayed_before[m] = r.mods[m]->m->stat(proto::Stat::radio_replayed);
+    for (int k = 0; k < 10; ++k) {
+      for (const Bytes& f : recorded_arms)
+        for (size_t m = 0; m < m_count; ++m) r.bus.inject(m + 1, f.data(), f.size());
+      r.run_us(100000);
+      for (size_t m = 0; m < m_count; ++m)
+        if (!legs_at_zero(*r.mods[m]) || r.mods[m]->m->armed()) ++woke_without_fresh_arm;
+    }
+    for (size_t m = 0; m < m_count; ++m)
+      replayed_arms += r.mods[m]->m->stat(proto::Stat::radio_replayed) - replayed_before[m];
+    // Now the coordinator's own (fresh) arm frames get through: legs run again.
+    r.bus.filter = nullptr;
+    r.run_us(500000);
+    for (size_t m = 0; m < m_count; ++m)
+      if (!r.mods[m]->m->armed() || legs_at_zero(*r.mods[m])) ++not_rearmed;
+  }
+  const double tick_ms = 75.0;
+  figure(1, "most coordinator ticks a module kept its last comparator after the cut", static_cast<double>(worst_missed_ticks),
+         "ticks", "<= 3", worst_missed_ticks <= 3, n);
+  figure(1, "latest time from the cut to both legs at comparator 0", worst_zero_ms, "ms", "<= 500", worst_zero_ms <= 500, n);
+  figure(1, "latest time to 0 in tick periods", worst_zero_ms / tick_ms, "ticks", "(3.5-tick hold)", true, n);
+  figure(1, "output changes to a value other than the held command or 0", static_cast<double>(held_other_value), "writes",
+         "0", held_other_value == 0, n);
+  figure(1, "module-100ms samples not at 0 or armed while only recorded arms were replayed",
+         static_cast<double>(woke_without_fresh_arm), "samples", "0", woke_without_fresh_arm == 0, n);
+  figure(1, "recorded arm frames refused as replays", static_cast<double>(replayed_arms), "frames", "> 0", replayed_arms > 0, n);
+  figure(1, "modules not running again 500 ms after fresh arms were let through", static_cast<double>(not_rearmed),
+         "modules", "0", not_rearmed == 0, n);
+  CHECK(worst_missed_ticks <= 3);
+  CHECK(worst_zero_ms <= 500.0);
+  CHECK(held_other_value == 0);
+  CHECK(woke_without_fresh_arm == 0);
+  CHECK(replayed_arms > 0);
+  CHECK(not_rearmed == 0);
+}
+
+TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched through a coordinator reboot until arm") {
+  const uint64_t n = trials(8, 1000);
+  std::vector<double> stop_ms;
+  uint64_t never_stopped = 0;
+  uint64_t unlatched_after_reboot = 0;
+  uint64_t start_accepted_while_latched = 0;
+  uint64_t not_running_after_arm = 0;
+  for (uint64_t trial = 0; trial < n; ++trial) {
+    Rng rng(seed_base() * 5555 + trial);
+    RigOptions o;
+    o.seed = seed_base() * 2000 + trial;
+    Rig r(o);
+    r.bus.down.loss = r.bus.up.loss = 0.3;
+    r.start_default();
+    for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
+    REQUIRE(r.all_armed());
+    r.run_us(100 * (1 + rng.below(750)), 100);
+    const size_t m_count = r.mods.size();
+    const uint64_t t0 = r.clock.t;
+    REQUIRE(r.run_op(proto::RunOp::estop) == Status::ok);
+    std::vector<int64_t> at(m_count, -1);
+    r.on_step = [&] {
+      for (size_t m = 0; m < m_count; ++m)
+        if (at[m] < 0 && legs_at_zero(*r.mods[m]) && r.mods[m]->m->estopped()) at[m] = static_cast<int64_t>(r.clock.t - t0);
+    };
+    for (size_t m = 0; m < m_count; ++m)  // the request itself may already have reached them
+      if (legs_at_zero(*r.mods[m]) && r.mods[m]->m->estopped()) at[m] = 0;
+    r.run_us(600000);
+    r.on_step = nullptr;
+    for (size_t m = 0; m < m_count; ++m) {
+      if (at[m] < 0) {
+        ++never_stopped;
+        stop_ms.push_back(1e9);
+      } else {
+        stop_ms.push_back(at[m] / 1000.0);
+      }
+    }
+    // The coordinator reboots (store kept) and a module reboots: the stop holds.
+    REQUIRE(r.boot_coordinator() == Status::ok);
+    REQUIRE(r.boot_module(rng.below(static_cast<uint32_t>(m_count))) == Status::ok);
+    REQUIRE(r.push_table(complete_two_subgraph_table(m_count, 300.0f, 1000, o.tick_us)) == Status::ok);
+    if (r.run_op(proto::RunOp::start) == Status::ok) ++start_accepted_while_latched;
+    r.run_us(1000000);
+    if (!r.coord->estopped()) ++unlatched_after_reboot;
+    for (size_t m = 0; m < m_count; ++m)
+      if (!legs_at_zero(*r.mods[m]) || !r.mods[m]->m->estopped()) ++unlatched_after_reboot;
+    // The host clears it: arm, start, and the modules run again.
+    REQUIRE(r.run_op(proto::RunOp::arm) == Status::ok);
+    REQUIRE(r.run_op(proto::RunOp::start) == Status::ok);
+    for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
+    r.run_us(200000);
+    for (size_t m = 0; m < m_count; ++m)
+      if (!r.mods[m]->m->armed() || legs_at_zero(*r.mods[m])) ++not_running_after_arm;
+  }
+  std::sort(stop_ms.begin(), stop_ms.end());
+  const double within150 =
+      static_cast<double>(std::count_if(stop_ms.begin(), stop_ms.end(), [](double v) { return v <= 150.0; })) /
+      static_cast<double>(stop_ms.size());
+  const double worst = stop_ms.back();
+  const double p999 = stop_ms[static_cast<size_t>(0.999 * static_cast<double>(stop_ms.size() - 1))];
+  figure(2, "modules at 0 within 150 ms of the estop request", 100.0 * within150, "%", ">= 99.9", within150 >= 0.999, n);
+  figure(2, "latest module at 0", worst, "ms", "<= 500", worst <= 500.0, n);
+  figure(2, "99.9th percentile time to 0", p999, "ms", "(info)", true, n);
+  figure(2, "module stops measured", static_cast<double>(stop_ms.size()), "modules", "= 9 x trials", stop_ms.size() == 9 * n, n);
+  figure(2, "stop not latched after the coordinator and a module rebooted", static_cast<double>(unlatched_after_reboot),
+         "devices", "0", unlatched_after_reboot == 0, n);
+  figure(2, "start accepted while the stop was latched", static_cast<double>(start_accepted_while_latched), "requests", "0",
+         start_accepted_while_latched == 0, n);
+  figure(2, "modules not running after the host armed and started", static_cast<double>(not_running_after_arm), "modules",
+         "0", not_running_after_arm == 0, n);
+  CHECK(never_stopped == 0);
+  CHECK(within150 >= 0.999);
+  CHECK(worst <= 500.0);
+  CHECK(unlatched_after_reboot == 0);
+  CHECK(start_accepted_while_latched == 0);
+  CHECK(not_running_after_arm == 0);
+}
