@@ -125,6 +125,8 @@ class Rig {
   explicit Rig(const RigOptions& o, SaveCounter* saves = nullptr)
       : opt(o), bus(o.modules, o.seed), cstore(saves, -1), saves_(saves) {
     clock.t = 1000000 + (o.seed * 7919) % 50000;  // random phase between runs
+    const uint64_t cut_at = saves_ != nullptr ? saves_->cut_at : 0;
+    if (saves_ != nullptr) saves_->cut_at = UINT64_MAX;  // provisioning is not part of the sweep
     REQUIRE(sg::save_identity(cstore, sgtest::test_identity(0)) == Status::ok);
     for (size_t i = 0; i < o.modules; ++i) {
       auto md = std::make_unique<Mod>();
@@ -135,9 +137,16 @@ class Rig {
       md->enc.angle[1] = static_cast<float>(r.uniform() * 6.283185307179586);
       mods.push_back(std::move(md));
     }
-    if (saves_ != nullptr) saves_->saves = 0;  // provisioning is not part of the sweep
-    boot_coordinator();
-    for (size_t i = 0; i < o.modules; ++i) boot_module(i);
+    if (saves_ != nullptr) {
+      saves_->saves = 0;
+      saves_->cut_at = cut_at;
+    }
+    (void)boot_coordinator();
+    reboot_cut_devices();
+    for (size_t i = 0; i < o.modules; ++i) {
+      (void)boot_module(i);
+      reboot_cut_devices();
+    }
   }
 
   sg::CoordinatorConfig coordinator_config() const {

@@ -50,19 +50,22 @@ Status Coordinator::begin() {
   floors_ok_ = load_module_epochs() == Status::ok;
   if (!floors_ok_) {
     result = Status::store_error;
-    send_log(3, "module epoch record corrupt: radio off until provisioned again");
+    send_log(3, "module epoch record corrupt: radio off until provisioned with a new key");
   }
 
   uint32_t boot = 0;
   const Status be = load_u32(store_, StoreKey::boot_epoch, &boot);
   if (be == Status::store_error) {
     result = Status::store_error;
-    send_log(3, "boot epoch record corrupt: radio off this boot");
+    send_log(3, "boot epoch record corrupt: radio off until provisioned with a new key");
   }
   epoch_ = boot + 1;
   counter_ = cfg_.first_counter;
+  // A corrupt epoch is not replaced by a guess: a low guess would reuse old
+  // epochs (their recordings would replay). The radio stays off until the
+  // device is provisioned with a new identity, which restarts the count.
   epoch_ok_ = be != Status::store_error;
-  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
+  if (epoch_ok_ && save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
     epoch_ok_ = false;
     result = Status::store_error;
     send_log(3, "boot epoch not saved: radio off this boot");

@@ -166,7 +166,11 @@ struct Coordinator::Handler {
     // until the modules' epochs pass them), never the reverse.
     const bool same = c.provisioned_ && c.same_network(id);
     Status s = save_identity(c.store_, id);
-    if (s == Status::ok && (!same || !c.floors_ok_)) s = c.clear_module_epochs();  // corrupt floors: the operator's reset
+    // A new identity makes every recording under the old one useless, so the
+    // floors and a corrupt epoch count can start again; under the same key a
+    // corrupt record stays refused (old recordings would verify).
+    if (s == Status::ok && !same) s = c.clear_module_epochs();
+    if (s == Status::ok && !same && !c.epoch_ok_) s = save_u32(c.store_, StoreKey::boot_epoch, 0);
     if (s == Status::ok) {
       c.identity_ = id;
       c.provisioned_ = true;

@@ -66,7 +66,7 @@ Status Module::begin() {
     if (pe != Status::not_found) {
       result = Status::store_error;
       floor_ok_ = false;
-      note_boot("peer epoch record corrupt: radio off, replay floor unknown");
+      note_boot("peer epoch record corrupt: radio off until provisioned with a new key");
     }
   }
 
@@ -74,12 +74,14 @@ Status Module::begin() {
   const Status be = load_u32(store_, StoreKey::boot_epoch, &boot);
   if (be == Status::store_error) {
     result = Status::store_error;
-    note_boot("boot epoch record corrupt: radio off this boot");
+    note_boot("boot epoch record corrupt: radio off until provisioned with a new key");
   }
   epoch_ = boot + 1;
   counter_ = cfg_.first_counter;
+  // A corrupt epoch is not replaced by a guess (a low guess reuses old
+  // epochs): radio off until provisioned with a new identity.
   epoch_ok_ = be != Status::store_error;
-  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
+  if (epoch_ok_ && save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
     epoch_ok_ = false;
     result = Status::store_error;
     note_boot("boot epoch not saved: radio off this boot");

@@ -53,6 +53,7 @@ struct Module::SerialHandler {
     for (size_t i = 0; i < kKeyBytes; ++i) diff |= static_cast<uint8_t>(id.key[i] ^ m.identity_.key[i]);
     const bool same = m.provisioned_ && diff == 0 && id.network_id == m.identity_.network_id;
     Status s = save_identity(m.store_, id);
+    if (s == Status::ok && !same && !m.epoch_ok_) s = save_u32(m.store_, StoreKey::boot_epoch, 0);  // see begin()
     if (s == Status::ok && !same) {
       s = save_u32(m.store_, StoreKey::peer_epoch, 0);
       if (s == Status::ok) {
@@ -63,7 +64,7 @@ struct Module::SerialHandler {
     }
     if (s == Status::ok) {
       m.identity_ = id;
-      m.provisioned_ = m.epoch_ok_ && m.floor_ok_;  // an untrusted epoch or floor still needs a reboot
+      m.provisioned_ = m.epoch_ok_ && m.floor_ok_;  // a repaired epoch is used from the next boot
     }
     wipe_identity(&id);
     if (s != Status::ok) return s;
