@@ -84,7 +84,7 @@ class CutStore final : public sg::Store {
       }
       return Status::store_error;
     }
-    rec[key] = Bytes(data, data + len);
+    rec[key].assign(data, data + len);  // reuses the record's buffer: no heap once a key exists
     return Status::ok;
   }
 
