@@ -25,6 +25,7 @@ Status Coordinator::begin() {
   Status result = Status::ok;
   const Status id = load_identity(store_, &identity_);
   provisioned_ = id == Status::ok;
+  if (id == Status::not_found) send_log(1, "not provisioned: radio off until provisioned");
   if (id != Status::ok && id != Status::not_found) {
     result = Status::store_error;
     send_log(3, "identity record corrupt: radio off, provision again");

@@ -123,7 +123,8 @@ struct Coordinator::Handler {
     switch (m.op) {
       case proto::RunOp::start:
         if (!c.provisioned_) return refuse(Status::not_provisioned, kNoDetail, "no network key: provision first");
-        if (!c.epoch_ok_) return refuse(Status::store_error, kNoDetail, "radio epoch not persisted: radio off until reboot");
+        if (!c.epoch_ok_) return refuse(Status::store_error, kNoDetail, "radio epoch not trusted: radio off (see log)");
+        if (!c.floors_ok_) return refuse(Status::store_error, kNoDetail, "replay floors corrupt: radio off (see log)");
         if (c.estop_) return refuse(Status::estop_latched, kNoDetail, "emergency stop latched: arm first");
         c.running_ = true;
         break;
@@ -296,17 +297,17 @@ struct Coordinator::Handler {
 template <class M>
 Status Coordinator::reply(const M& m, uint16_t seq) {
   size_t len = 0;
-  const Status s = serial_encode_msg(m, seq, frame_, sizeof frame_, &len);
+  const Status s = serial_encode_msg(m, seq, frame_ + 1, sizeof frame_ - 1, &len);
   if (s != Status::ok) return s;
-  if (serial_.write(frame_, len) == Status::ok) count(proto::Stat::serial_frames_tx);
+  if (write_frame(len) == Status::ok) count(proto::Stat::serial_frames_tx);
   return Status::ok;  // answered; a failed write cannot be reported over the same link
 }
 
 Status Coordinator::send_ack(uint16_t seq) {
   size_t len = 0;
-  const Status s = serial_encode_msg(proto::Ack{}, seq, frame_, sizeof frame_, &len);
+  const Status s = serial_encode_msg(proto::Ack{}, seq, frame_ + 1, sizeof frame_ - 1, &len);
   if (s != Status::ok) return s;
-  const Status w = serial_.write(frame_, len);
+  const Status w = write_frame(len);
   if (w == Status::ok) count(proto::Stat::serial_frames_tx);
   return w;
 }
@@ -317,9 +318,9 @@ Status Coordinator::send_nack(uint16_t seq, Status status, uint16_t detail, cons
   n.detail = detail;
   set_text(&n.reason, reason != nullptr && reason[0] != '\0' ? reason : status_name(status));
   size_t len = 0;
-  const Status s = serial_encode_msg(n, seq, frame_, sizeof frame_, &len);
+  const Status s = serial_encode_msg(n, seq, frame_ + 1, sizeof frame_ - 1, &len);
   if (s != Status::ok) return s;
-  const Status w = serial_.write(frame_, len);
+  const Status w = write_frame(len);
   if (w == Status::ok) count(proto::Stat::serial_frames_tx);
   return w;
 }
@@ -341,6 +342,14 @@ void Coordinator::handle_frame(uint8_t msg_id, uint16_t seq, const uint8_t* payl
   if (s != Status::ok) (void)send_nack(seq, s, nack_detail_, nack_reason_);
 }
 
+Status Coordinator::write_frame(size_t len) {
+  // Every frame goes out as 0x00 | COBS(body) | 0x00: the leading delimiter
+  // (an idle byte to any decoder) means a delimiter lost on the wire costs
+  // only the frame it ended, not the next one too (issue 8, check 9).
+  frame_[0] = 0x00;
+  return serial_.write(frame_, len + 1);
+}
+
 bool Coordinator::same_network(const Identity& id) const {
   uint8_t diff = 0;
   for (size_t i = 0; i < kKeyBytes; ++i) diff |= static_cast<uint8_t>(id.key[i] ^ identity_.key[i]);
@@ -353,9 +362,9 @@ void Coordinator::send_log(uint8_t level, const char* text) {
   lg.level = level;
   set_text(&lg.text, text);
   size_t len = 0;
-  if (serial_encode_msg(lg, event_seq_, frame_, sizeof frame_, &len) != Status::ok) return;
+  if (serial_encode_msg(lg, event_seq_, frame_ + 1, sizeof frame_ - 1, &len) != Status::ok) return;
   ++event_seq_;
-  if (serial_.write(frame_, len) == Status::ok) count(proto::Stat::serial_frames_tx);
+  if (write_frame(len) == Status::ok) count(proto::Stat::serial_frames_tx);
 }
 
 void Coordinator::send_telemetry() {
@@ -376,10 +385,10 @@ void Coordinator::send_telemetry() {
   t.psi_left = rad_to_counts(order_.psi_left_rad);
   t.psi_right = rad_to_counts(order_.psi_right_rad);
   size_t len = 0;
-  const Status s = serial_encode_msg(t, event_seq_, frame_, sizeof frame_, &len);
+  const Status s = serial_encode_msg(t, event_seq_, frame_ + 1, sizeof frame_ - 1, &len);
   if (s != Status::ok) return;
   ++event_seq_;
-  if (serial_.write(frame_, len) == Status::ok) {
+  if (write_frame(len) == Status::ok) {
     count(proto::Stat::serial_frames_tx);
     count(proto::Stat::telemetry_tx);
   }
@@ -387,9 +396,9 @@ void Coordinator::send_telemetry() {
 
 void Coordinator::send_learner_event(const proto::LearnerEvent& ev) {
   size_t len = 0;
-  if (serial_encode_msg(ev, event_seq_, frame_, sizeof frame_, &len) != Status::ok) return;
+  if (serial_encode_msg(ev, event_seq_, frame_ + 1, sizeof frame_ - 1, &len) != Status::ok) return;
   ++event_seq_;
-  if (serial_.write(frame_, len) == Status::ok) count(proto::Stat::serial_frames_tx);
+  if (write_frame(len) == Status::ok) count(proto::Stat::serial_frames_tx);
 }
 
 }  // namespace sg

@@ -13,9 +13,10 @@ struct Module::SerialHandler {
   template <class R>
   Status reply(const R& r, uint16_t seq) {
     size_t len = 0;
-    const Status s = serial_encode_msg(r, seq, m.frame_, sizeof m.frame_, &len);
+    const Status s = serial_encode_msg(r, seq, m.frame_ + 1, sizeof m.frame_ - 1, &len);
     if (s != Status::ok) return s;
-    const Status w = link.write(m.frame_, len);
+    m.frame_[0] = 0x00;  // flush delimiter first, as the coordinator does (a lost delimiter costs one frame)
+    const Status w = link.write(m.frame_, len + 1);
     if (w == Status::ok) m.count(proto::Stat::serial_frames_tx);
     return Status::ok;  // the reply was produced; a failed write cannot be answered anyway
   }
@@ -86,9 +87,10 @@ struct Module::SerialHandler {
 
 Status Module::serial_reply_raw(SerialLink& link, uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_t len) {
   size_t out = 0;
-  const Status s = serial_encode(msg_id, seq, payload, len, frame_, sizeof frame_, &out);
+  const Status s = serial_encode(msg_id, seq, payload, len, frame_ + 1, sizeof frame_ - 1, &out);
   if (s != Status::ok) return s;
-  const Status w = link.write(frame_, out);
+  frame_[0] = 0x00;
+  const Status w = link.write(frame_, out + 1);
   if (w == Status::ok) count(proto::Stat::serial_frames_tx);
   return w;
 }

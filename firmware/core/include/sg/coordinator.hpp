@@ -183,6 +183,7 @@ class Coordinator {
   void enter_estop();
   void count(proto::Stat s, uint32_t n = 1);
   void send_log(uint8_t level, const char* text);
+  Status write_frame(size_t len);
   Status load_module_epochs();
   Status raise_module_epoch(uint8_t module, uint32_t epoch);
   Status clear_module_epochs();
@@ -207,7 +208,7 @@ class Coordinator {
   // serial
   SerialDecoder decoder_;
   uint8_t body_[proto::kMaxBody] = {};
-  uint8_t frame_[kMaxSerialFrame] = {};
+  uint8_t frame_[kMaxSerialFrame + 1] = {};  // [0] is the flush delimiter written before every frame
   uint16_t event_seq_ = 0;
   uint16_t nack_detail_ = kNoDetail;
   const char* nack_reason_ = "";

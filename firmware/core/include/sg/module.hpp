@@ -150,7 +150,7 @@ class Module {
   SerialDecoder decoder_;
   bool serial_locked_ = false;  ///< a hello with another fingerprint was seen
   uint8_t body_[proto::kMaxBody] = {};
-  uint8_t frame_[kMaxSerialFrame] = {};
+  uint8_t frame_[kMaxSerialFrame + 1] = {};  // [0] is the flush delimiter written before every frame
 };
 
 }  // namespace sg
