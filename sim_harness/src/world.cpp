@@ -190,7 +190,29 @@ void World::run_tick() {
   }
 }
 
+void World::follow_provisioning() {
+  // On hardware each module is provisioned over its own USB cable. The
+  // emulator has one serial link, so provisioning the coordinator with a new
+  // network provisions the whole simulated collective the same way (each
+  // module keeps its id) and power-cycles the modules so they load it.
+  if (coordinator_store_.saves() == coordinator_saves_seen_) return;
+  coordinator_saves_seen_ = coordinator_store_.saves();
+  Identity now{};
+  if (load_identity(coordinator_store_, &now) != Status::ok) return;
+  bool same = now.network_id == identity_.network_id;
+  for (size_t i = 0; i < kKeyBytes; ++i) same = same && now.key[i] == identity_.key[i];
+  if (same) return;
+  identity_.network_id = now.network_id;
+  for (size_t i = 0; i < kKeyBytes; ++i) identity_.key[i] = now.key[i];
+  for (size_t m = 0; m < slots_.size(); ++m) {
+    Identity id = identity_;
+    id.device_id = static_cast<uint8_t>(m);
+    if (save_identity(slots_[m]->store, id) == Status::ok) (void)power_on_module(m);
+  }
+}
+
 void World::after_coordinator_poll() {
+  follow_provisioning();
   if (pending_corrupt_ > 0 && fd_link_ != nullptr) {
     fd_link_->corrupt_next(pending_corrupt_, opt_.seed ^ now_us_);
     pending_corrupt_ = 0;

@@ -113,6 +113,7 @@ class World final : public SimHooks {
   uint64_t next_tick_world_us() const;
   void run_tick();
   void after_coordinator_poll();
+  void follow_provisioning();
   bool stalled() const { return now_us_ < stall_until_us_; }
   uint64_t power_on_offset(uint32_t device);
 
@@ -130,6 +131,7 @@ class World final : public SimHooks {
   ModuleConfig module_cfg_{};
   CoordinatorConfig coordinator_cfg_{};
   Identity identity_{};
+  uint32_t coordinator_saves_seen_ = 0;  // store writes already checked for a new identity
 
   uint64_t ticks_target_ = 0;
   uint64_t ticks_run_ = 0;
