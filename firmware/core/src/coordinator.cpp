@@ -117,7 +117,9 @@ void Coordinator::poll() {
     }
   }
   drain_radio();
-  run_bursts(clock_.now_us());
+  const uint64_t now = clock_.now_us();
+  run_bursts(now);
+  repeat_commands(now);
 }
 
 void Coordinator::enter_estop() {

@@ -1,0 +1,165 @@
+// Check 4 of issue 8: synchronisation under loss, on the emulator's world
+// (calibrated DC-motor legs, encoders, its radio channel with independent and
+// Gilbert-Elliott loss and link cuts) running the unchanged core. Requests go
+// in through the coordinator's serial link, as from a host.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <complex>
+
+#include "rel_rig.hpp"
+#include "sg/sim/world.hpp"
+
+using namespace rel;
+
+namespace {
+
+constexpr size_t kModules = 9;
+constexpr float kK = 300.0f;  // coupling k (weights k/N), as the emulator sync tests
+
+struct EmuRun {
+  sgtest::FakeSerial serial;
+  std::unique_ptr<sg::sim::World> world;
+  uint16_t seq = 1;
+
+  EmuRun(uint64_t seed, double loss, double burst) {
+    sg::sim::WorldOptions o;
+    o.modules = kModules;
+    o.seed = seed;
+    o.radio.loss = loss;
+    o.radio.burst_len = burst;
+    world = std::make_unique<sg::sim::World>(o, serial, nullptr);
+    REQUIRE(world->begin() == Status::ok);
+  }
+  template <class M>
+  void request(const M& m) {
+    sgtest::send_request(serial, m, seq++);
+    world->idle_poll();
+  }
+  void push_and_start() {
+    const Bytes blob = complete_two_subgraph_table(kModules, kK, 1000, 75000);
+    proto::TableBegin b;
+    b.total_len = static_cast<uint32_t>(blob.size());
+    b.hash = sg::crc32c(blob.data(), blob.size());
+    request(b);
+    for (size_t off = 0; off < blob.size(); off += proto::kMaxChunk) {
+      proto::TableChunk c;
+      c.offset = static_cast<uint32_t>(off);
+      const size_t n = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
+      c.data.size = static_cast<uint16_t>(n);
+      std::copy(blob.begin() + off, blob.begin() + off + n, c.data.data);
+      request(c);
+    }
+    proto::TableCommit cm;
+    cm.hash = b.hash;
+    request(cm);
+    proto::RunControl rc;
+    rc.op = proto::RunOp::start;
+    request(rc);
+    for (const auto& f : sgtest::drain_frames(serial)) REQUIRE(f.msg_id != proto::Nack::kId);
+  }
+  /// Runs until the next coordinator tick has happened.
+  void run_tick() {
+    const uint64_t t0 = world->ticks_run();
+    while (world->ticks_run() == t0) world->step();
+    serial.out.clear();  // telemetry is not read here
+  }
+  /// Order parameter of one side over the modules but skip_module, from the legs' true
+  /// angles (the plant), or from the coordinator's latest reported angles.
+  double r_side(int side, int skip_module = -1, bool reported = false) const {
+    std::complex<double> z = 0;
+    int n = 0;
+    for (size_t m = 0; m < kModules; ++m) {
+      if (static_cast<int>(m) == skip_module) continue;
+      const double a = reported ? world->coordinator().angle_counts(2 * m + side) * 6.283185307179586 / 65536.0
+                                : world->leg(2 * m + side).angle_rad();
+      z += std::polar(1.0, a);
+      ++n;
+    }
+    return std::abs(z) / n;
+  }
+};
+
+struct SyncResult {
+  bool reached = false;
+  double at_s = -1;
+};
+
+SyncResult time_to_sync(EmuRun& e, double threshold, double limit_s) {
+  SyncResult r;
+  const uint64_t start_us = e.world->now_us();
+  while (e.world->now_us() - start_us < static_cast<uint64_t>(limit_s * 1e6)) {
+    e.run_tick();
+    const sg::OrderParams& o = e.world->coordinator().order();
+    if (o.r_left > threshold && o.r_right > threshold) {
+      r.reached = true;
+      r.at_s = static_cast<double>(e.world->now_us() - start_us) * 1e-6;
+      return r;
+    }
+  }
+  return r;
+}
+
+}  // namespace
+
+TEST_CASE("check 4: 9 modules synchronise under 30 % independent and 20 % bursty loss; a silenced module is flagged stale") {
+  const uint64_t seeds = trials(4, 100);
+  uint64_t ok_indep = 0, ok_bursty = 0, stale_late = 0, others_broke = 0;
+  double worst_indep = 0, worst_bursty = 0, worst_stale_ms = 0, min_other_r = 1.0, min_reported = 1.0;
+  for (uint64_t s = 0; s < seeds; ++s) {
+    const uint64_t seed = seed_base() * 100 + s;
+    {
+      EmuRun e(seed, 0.30, 1.0);
+      e.push_and_start();
+      const SyncResult r = time_to_sync(e, 0.9, 10.0);
+      if (r.reached) {
+        ++ok_indep;
+        worst_indep = std::max(worst_indep, r.at_s);
+        // silence one module (its link cut both ways) and watch the flags and the other 8
+        const size_t k = static_cast<size_t>(s % kModules);
+        for (int t = 0; t < 40; ++t) e.run_tick();  // settle, then silence a module of a locked collective
+        REQUIRE(e.world->fault(proto::Fault::cut_link, static_cast<uint32_t>(k), 0) == Status::ok);
+        const uint64_t cut_us = e.world->now_us();
+        double flagged_ms = -1;
+        double min_r = 1.0;
+        while (e.world->now_us() - cut_us < 3000000) {
+          e.run_tick();
+          const uint8_t fl = e.world->coordinator().node_flags(2 * k);
+          if (flagged_ms < 0 && (fl & proto::NodeFlag::stale)) flagged_ms = (e.world->now_us() - cut_us) / 1000.0;
+          min_r = std::min({min_r, e.r_side(0, static_cast<int>(k)), e.r_side(1, static_cast<int>(k))});
+          min_reported = std::min({min_reported, e.r_side(0, static_cast<int>(k), true), e.r_side(1, static_cast<int>(k), true)});
+        }
+        if (flagged_ms < 0 || flagged_ms > 300.0) ++stale_late;
+        worst_stale_ms = std::max(worst_stale_ms, flagged_ms < 0 ? 1e9 : flagged_ms);
+        if (min_r <= 0.9) ++others_broke;
+        min_other_r = std::min(min_other_r, min_r);
+      } else {
+        worst_indep = 1e9;
+      }
+    }
+    {
+      EmuRun e(seed, 0.20, 5.0);
+      e.push_and_start();
+      const SyncResult r = time_to_sync(e, 0.8, 20.0);
+      if (r.reached) ++ok_bursty;
+      worst_bursty = std::max(worst_bursty, r.reached ? r.at_s : 1e9);
+    }
+  }
+  const double frac_indep = static_cast<double>(ok_indep) / static_cast<double>(seeds);
+  const double frac_bursty = static_cast<double>(ok_bursty) / static_cast<double>(seeds);
+  figure(4, "seeds reaching r > 0.9 (both subgraphs) within 10 s at 30 % independent loss", 100.0 * frac_indep, "%", ">= 95",
+         frac_indep >= 0.95, seeds);
+  figure(4, "slowest of those", worst_indep, "s", "<= 10", worst_indep <= 10.0, seeds);
+  figure(4, "seeds reaching r > 0.8 within 20 s at 20 % bursty loss (mean burst 5 frames)", 100.0 * frac_bursty, "%",
+         ">= 95", frac_bursty >= 0.95, seeds);
+  figure(4, "slowest bursty-loss seed", worst_bursty, "s", "<= 20", worst_bursty <= 20.0, seeds);
+  figure(4, "latest stale flag after a module was silenced", worst_stale_ms, "ms", "<= 300", stale_late == 0, seeds);
+  figure(4, "lowest r of the other 8 modules (either side, true leg angles) in the 3 s after the cut", min_other_r, "", "> 0.9",
+         others_broke == 0, seeds);
+  figure(4, "the same from the coordinator's reported angles (sampling and loss add spread)", min_reported, "", "(info)", true,
+         seeds);
+  CHECK(frac_indep >= 0.95);
+  CHECK(frac_bursty >= 0.95);
+  CHECK(stale_late == 0);
+  CHECK(others_broke == 0);
+}
