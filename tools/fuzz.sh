@@ -14,6 +14,8 @@ ROOT=$(pwd)
 TARGETS=(
   "serial_frame fuzz_serial_frame.cpp"
   "radio_open fuzz_radio_open.cpp"
+  "graph_table fuzz_graph_table.cpp"
+  "dispatch fuzz_dispatch.cpp"
 )
 
 SECS=${1:-20}
