@@ -58,7 +58,8 @@ full = os.environ.get("SG_REL_FULL") == "1"
 with open(os.environ["SG_REL_OUT"], "a") as out:
     for line in sys.stdin:
         r = json.loads(line)
-        out.write(json.dumps({"check": 10, "what": f"libFuzzer {r[\"target\"]}: executions in {r[\"seconds\"]} s, no crash",
+        what = "libFuzzer %s: executions in %s s, no crash" % (r["target"], r["seconds"])
+        out.write(json.dumps({"check": 10, "what": what,
                               "value": r["executions"], "unit": "runs", "criterion": "> 0, no crash",
                               "pass": r["executions"] > 0, "trials": r["executions"],
                               "variant": "full" if full else "small"}) + "\n")'

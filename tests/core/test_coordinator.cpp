@@ -342,12 +342,15 @@ TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tr
     CHECK_FALSE(w.mods[1]->m->deactivated());
     CHECK(w.coord->angle_counts(2) == sg::rad_to_counts(3.0f));
   }
-  SUBCASE("a silent module becomes missing and its legs get their base") {
+  SUBCASE("a silent module becomes missing: its legs get their base and its frozen angle pulls nobody") {
     w.bus.ends[2]->deaf = true;  // module 1 hears nothing: it fails safe and its reports still arrive
     w.mods.pop_back();           // module 1 powered off
-    w.run_us(75000 * 6);
+    w.run_us(75000 * 3);
+    CHECK((w.coord->node_flags(2) & proto::NodeFlag::missing) == 0);
+    CHECK(w.coord->comparator(0) == 1200);  // not missing yet: the last angle is used
+    w.run_us(75000 * 3);
     CHECK((w.coord->node_flags(2) & proto::NodeFlag::missing) != 0);
-    CHECK(w.coord->comparator(0) == 1200);  // last angle still used
+    CHECK(w.coord->comparator(0) == 1000);  // missing: its stopped legs no longer pull module 0
     CHECK(w.coord->comparator(2) == 1000);  // missing: base, no law
   }
   SUBCASE("a rebooted module is brought back with a new coordinator epoch") {

@@ -243,7 +243,8 @@ class Rig {
     const uint16_t s = seq;
     serial.out.clear();
     send(m);
-    coord->poll();
+    do coord->poll();  // one poll() reads a bounded number of bytes
+    while (!serial.in.empty());
     Status result = Status::timeout;
     for (const sgtest::OutFrame& f : sgtest::drain_frames(serial)) {
       if (f.seq != s || f.msg_id == proto::Telemetry::kId || f.msg_id == proto::Log::kId ||

@@ -38,12 +38,13 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     r.run_us(100 * (1 + rng.below(750)), 100);  // a random phase within a tick
     const size_t m_count = r.mods.size();
     std::vector<uint16_t> held(2 * m_count);
+    for (size_t m = 0; m < m_count; ++m) REQUIRE((r.mods[m]->pwm.cmp[0] != 0 || r.mods[m]->pwm.cmp[1] != 0));
     for (size_t m = 0; m < m_count; ++m) {
+      r.bus.cut_down[m] = true;
+      r.mods[m]->m->poll();  // frames already in flight when the link died still land, at this instant
       held[2 * m] = r.mods[m]->pwm.cmp[0];
       held[2 * m + 1] = r.mods[m]->pwm.cmp[1];
-      REQUIRE((held[2 * m] != 0 || held[2 * m + 1] != 0));
     }
-    for (size_t m = 0; m < m_count; ++m) r.bus.cut_down[m] = true;
     const uint64_t cut_us = r.clock.t;
     const uint64_t ticks_at_cut = r.ticks_run;
     std::vector<int64_t> zero_at(m_count, -1);

@@ -216,7 +216,9 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
   o.telemetry = false;
   Rig r(o);
   for (size_t cut = 0; cut <= wire.size(); cut += stride) {
-    // start from the old table every time
+    // start from the old table every time; the host (re)connects with a flush 0x00, which
+    // ends whatever half frame the cut left in the device's decoder
+    r.serial.in.push_back(0);
     REQUIRE(r.request(proto::TableAbort{}) == Status::ok);
     r.coord->tick();  // a pending table of the previous round goes in now
     REQUIRE(r.push_table(old_blob) == Status::ok);
@@ -224,7 +226,7 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
     REQUIRE(r.coord->table_hash() == old_hash);
     // the link dies after `cut` bytes; the device keeps ticking
     r.serial.in.insert(r.serial.in.end(), wire.begin(), wire.begin() + static_cast<long>(cut));
-    r.coord->poll();
+    while (!r.serial.in.empty()) r.coord->poll();
     r.coord->tick();
     r.coord->tick();
     const uint32_t h = r.coord->table_hash();
@@ -238,6 +240,7 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
     }
     // the host reconnects and retries the whole push (starting with a flush)
     r.serial.out.clear();
+    r.serial.in.push_back(0);
     if (r.push_table(new_blob) != Status::ok) {
       // a committed table may still wait for its tick: one tick, then retry
       r.coord->tick();

@@ -154,6 +154,8 @@ TEST_CASE("check 4: 9 modules synchronise under 30 % independent and 20 % bursty
          ">= 95", frac_bursty >= 0.95, seeds);
   figure(4, "slowest bursty-loss seed", worst_bursty, "s", "<= 20", worst_bursty <= 20.0, seeds);
   figure(4, "latest stale flag after a module was silenced", worst_stale_ms, "ms", "<= 300", stale_late == 0, seeds);
+  figure(4, "seeds in which the other 8 kept r > 0.9 (both sides, every tick, true leg angles) for 3 s after the cut",
+         100.0 * static_cast<double>(seeds - others_broke) / static_cast<double>(seeds), "%", "100", others_broke == 0, seeds);
   figure(4, "lowest r of the other 8 modules (either side, true leg angles) in the 3 s after the cut", min_other_r, "", "> 0.9",
          others_broke == 0, seeds);
   figure(4, "the same from the coordinator's reported angles (sampling and loss add spread)", min_reported, "", "(info)", true,

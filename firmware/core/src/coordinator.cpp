@@ -140,12 +140,18 @@ void Coordinator::tick() {
   track_modules();
   const size_t nodes = table_.nodes();
   for (size_t i = 0; i < nodes; ++i) {
-    if (track_[i / 2].heard) {
+    // A deactivated module's last angles keep driving the others (the
+    // paper's unit deactivation). A missing one's do not: its legs have
+    // stopped (fail-safe) or it is gone, and a frozen phase pulling every
+    // neighbour towards it breaks the synchrony of the rest (issue 8, check 4).
+    const ModuleTrack& t = track_[i / 2];
+    const bool missing = (node_flags_[i] & proto::NodeFlag::missing) != 0;
+    if (t.heard && (t.deactivated || !missing)) {
       const SinCos sc = sincos_counts(angle_[i]);
       phase_.sin_v[i] = sc.s;
       phase_.cos_v[i] = sc.c;
     } else {
-      phase_.sin_v[i] = 0.0f;  // never reported: pulls on nobody
+      phase_.sin_v[i] = 0.0f;  // never reported, or missing: pulls on nobody
       phase_.cos_v[i] = 0.0f;
     }
   }
@@ -205,7 +211,8 @@ void Coordinator::track_modules() {
       if (t.deactivated) {
         // It still talks, so it missed the deactivate frames: say it again.
         send_control(proto::RadioOp::deactivate, static_cast<uint8_t>(m), table_.base(2 * m), table_.base(2 * m + 1));
-      } else if (running_ && !estop_ && !(t.status & proto::ModuleStatusFlag::armed)) {
+      } else if (running_ && !estop_ &&
+                 (!(t.status & proto::ModuleStatusFlag::armed) || (t.status & proto::ModuleStatusFlag::estop))) {
         send_control(proto::RadioOp::arm, static_cast<uint8_t>(m), 0, 0);
       }
       t.reactivating = false;

@@ -150,6 +150,11 @@ void Module::drive_outputs() {
 }
 
 void Module::latch_estop() {
+  // A stop also disarms: the module then reports "not armed", which is what
+  // makes the coordinator repeat its arm after the host clears the stop. An
+  // armed-and-stopped module whose arm frames were all lost would otherwise
+  // stay stopped for good (issue 8, check 2: 12 of 9000 modules at 30 % loss).
+  armed_ = false;
   if (!estop_) {
     estop_ = true;
     (void)save_u32(store_, StoreKey::estop, 1);  // the RAM latch holds even if the store fails
