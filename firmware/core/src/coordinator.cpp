@@ -117,9 +117,7 @@ void Coordinator::poll() {
     }
   }
   drain_radio();
-  const uint64_t now = clock_.now_us();
-  run_bursts(now);
-  repeat_commands(now);
+  run_bursts(clock_.now_us());
 }
 
 void Coordinator::enter_estop() {

@@ -147,31 +147,7 @@ void Coordinator::run_bursts(uint64_t now_us) {
   }
 }
 
-void Coordinator::repeat_commands(uint64_t now_us) {
-  if (copies_left_ == 0 || now_us < next_copy_us_) return;
-  --copies_left_;
-  next_copy_us_ = now_us + cfg_.repeat_interval_us;
-  // The same comparators and tick as the tick sent (cmp_ is unchanged until
-  // the next tick); a fresh counter, so a module that got the first copy
-  // simply applies the same values again.
-  const size_t nodes = table_.nodes();
-  const uint8_t state = state_flags();
-  for (size_t first = 0; first < nodes; first += proto::kRadioCmpPerFrame) {
-    proto::RadioCommand c;
-    c.tick = tick_index_ - 1;
-    c.period_us = tick_period_us_;
-    c.state = state;
-    c.first = static_cast<uint8_t>(first);
-    size_t n = nodes - first;
-    if (n > proto::kRadioCmpPerFrame) n = proto::kRadioCmpPerFrame;
-    c.cmp.size = static_cast<uint16_t>(n);
-    for (size_t k = 0; k < n; ++k) c.cmp.data[k] = cmp_[first + k];
-    (void)send_radio(c);
-  }
-}
-
 void Coordinator::send_commands() {
-  copies_left_ = 0;
   if (!provisioned_ || !epoch_ok_ || !floors_ok_) return;
   const size_t nodes = table_.nodes();
   const uint8_t state = state_flags();
@@ -183,21 +159,23 @@ void Coordinator::send_commands() {
     (void)send_radio(hb);
     return;
   }
-  for (size_t first = 0; first < nodes; first += proto::kRadioCmpPerFrame) {
-    proto::RadioCommand c;
-    c.tick = tick_index_;
-    c.period_us = tick_period_us_;
-    c.state = state;
-    c.first = static_cast<uint8_t>(first);
-    size_t n = nodes - first;
-    if (n > proto::kRadioCmpPerFrame) n = proto::kRadioCmpPerFrame;
-    c.cmp.size = static_cast<uint16_t>(n);
-    for (size_t k = 0; k < n; ++k) c.cmp.data[k] = cmp_[first + k];
-    (void)send_radio(c);
-  }
-  if (cfg_.command_copies > 1) {
-    copies_left_ = static_cast<uint8_t>(cfg_.command_copies - 1);
-    next_copy_us_ = clock_.now_us() + cfg_.repeat_interval_us;
+  // Each copy is the same command with its own counter, sent back to back:
+  // a module that got one applies the same values again, and every copy
+  // lands at the tick instant (no effect on the timing of the law).
+  const uint8_t copies = cfg_.command_copies == 0 ? 1 : cfg_.command_copies;
+  for (uint8_t copy = 0; copy < copies; ++copy) {
+    for (size_t first = 0; first < nodes; first += proto::kRadioCmpPerFrame) {
+      proto::RadioCommand c;
+      c.tick = tick_index_;
+      c.period_us = tick_period_us_;
+      c.state = state;
+      c.first = static_cast<uint8_t>(first);
+      size_t n = nodes - first;
+      if (n > proto::kRadioCmpPerFrame) n = proto::kRadioCmpPerFrame;
+      c.cmp.size = static_cast<uint16_t>(n);
+      for (size_t k = 0; k < n; ++k) c.cmp.data[k] = cmp_[first + k];
+      (void)send_radio(c);
+    }
   }
 }
 

@@ -40,11 +40,10 @@ struct CoordinatorConfig {
   uint32_t repeat_interval_us = 10000;          ///< spacing of repeated estop/control frames
   uint32_t estop_burst_us = 200000;             ///< estop frames repeated from poll() this long
   uint8_t control_repeats = 6;                  ///< deactivate/reactivate/arm frames per request
-  /// Copies of each tick's command frames (the later ones from poll(), every
-  /// repeat_interval_us, each with a fresh counter). With one copy a module
-  /// misses a tick with the frame loss p and trips its fail-safe after 4
-  /// misses in a row; with two, p^2 per tick (30 % loss: 1 in 1,500 ticks per
-  /// module instead of 1 in 120), which keeps a lossy collective in sync.
+  /// Copies of each tick's command frames, sent back to back, each with its
+  /// own counter. With one copy a module misses a tick with the frame loss p
+  /// and trips its fail-safe after 4 misses in a row; with two, p^2 per tick
+  /// under independent loss, which keeps a lossy collective in sync.
   uint8_t command_copies = 2;
   bool telemetry = true;                        ///< emit a telemetry event every tick
   /// Radio counter of the first frame after begin(). The protocol starts at 0;
@@ -185,7 +184,6 @@ class Coordinator {
   void send_control(proto::RadioOp op, uint8_t target, uint16_t base_left, uint16_t base_right);
   void track_modules();
   void send_commands();
-  void repeat_commands(uint64_t now_us);
 
   void enter_estop();
   void count(proto::Stat s, uint32_t n = 1);
@@ -237,8 +235,6 @@ class Coordinator {
   uint32_t tick_index_ = 0;
   uint64_t next_tick_us_ = 0;
   uint64_t estop_since_us_ = 0;
-  uint8_t copies_left_ = 0;        ///< command copies of this tick still to send from poll()
-  uint64_t next_copy_us_ = 0;
 
   // per node / module
   uint16_t angle_[kMaxNodes] = {};
