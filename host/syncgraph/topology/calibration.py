@@ -57,6 +57,9 @@ class Curve:
         return int(grid[int(np.argmin(np.abs(f - freq_hz)))])
 
 
+MAX_CALIBRATION_BYTES = 1 << 20
+"""Largest host calibration file read (a few KB for 128 legs)."""
+
 DEFAULT_CURVE = Curve(c0=-2.0, c1=0.004, c2=0.0, cmp_min=500, cmp_max=TOP)
 
 
@@ -87,13 +90,14 @@ def load_calibration(path: str | Path) -> Calibration:
     Raises:
         CalibrationError: the file is missing or malformed (names the file and leg).
     """
+    from syncgraph.topology.loader import read_limited
+
     p = Path(path)
+    raw = read_limited(p, MAX_CALIBRATION_BYTES, CalibrationError)  # a topology may name any path
     try:
-        data = json.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise CalibrationError(f"{p}: cannot read calibration file: {e.strerror or e}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
-        raise CalibrationError(f"{p}: not a JSON calibration file: {e}") from None
+        data = json.loads(raw.decode("utf-8"))
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
+        raise CalibrationError(f"{p}: not a JSON calibration file: {type(e).__name__}") from None
     legs = data.get("legs") if isinstance(data, dict) else None
     if not isinstance(legs, dict):
         raise CalibrationError(f"{p}: missing object 'legs'")
@@ -101,8 +105,8 @@ def load_calibration(path: str | Path) -> Calibration:
     for name, c in legs.items():
         try:
             curve = Curve(float(c["c0"]), float(c["c1"]), float(c["c2"]), int(c["cmp_min"]), int(c["cmp_max"]))
-        except (KeyError, TypeError, ValueError) as e:
-            raise CalibrationError(f"{p}: legs.{name}: needs numbers c0, c1, c2, cmp_min, cmp_max ({e})") from None
+        except (KeyError, TypeError, ValueError, OverflowError) as e:
+            raise CalibrationError(f"{p}: legs.{name[:40]}: needs numbers c0, c1, c2, cmp_min, cmp_max ({e})") from None
         if not all(math.isfinite(v) for v in (curve.c0, curve.c1, curve.c2)) or \
                 not 0 <= curve.cmp_min < curve.cmp_max <= TOP:
             raise CalibrationError(f"{p}: legs.{name}: coefficients must be finite and "

@@ -55,16 +55,18 @@ the problem. Nothing here talks to a device.
 from __future__ import annotations
 
 import math
+import re
+import stat
 import tomllib
 from pathlib import Path
 from typing import Any, Callable
 
 from syncgraph.errors import CalibrationError, TopologyError
-from syncgraph.proto.generated import MAX_EDGES
+from syncgraph.proto.generated import MAX_EDGES, MAX_MODULES
 from syncgraph.topology import families
 from syncgraph.topology.calibration import Calibration, load_calibration, natural_frequencies
 from syncgraph.topology.locate import Locator
-from syncgraph.topology.model import Edge, Topology, node_index, node_name
+from syncgraph.topology.model import Edge, Topology, finite_float, node_index, node_name
 
 MAX_FILE_BYTES = 1 << 20
 """Largest topology file accepted (1 MiB): far above 8192 edges, small enough to refuse junk."""
@@ -85,15 +87,42 @@ class _Ctx:
 
 
 def load_topology(path: str | Path) -> Topology:
-    """Read, validate and expand a topology file into its canonical :class:`Topology`."""
+    """Read, validate and expand a topology file into its canonical :class:`Topology`.
+
+    Raises:
+        TopologyError: the file cannot be read, is not a regular file, is larger
+            than :data:`MAX_FILE_BYTES`, or is invalid (file, line, path and field named).
+    """
     p = Path(path)
+    return loads_topology(read_limited(p, MAX_FILE_BYTES, TopologyError), source=str(p), base_dir=p.parent)
+
+
+def read_limited(p: Path, limit: int, error: type[Exception]) -> bytes:
+    """The bytes of regular file ``p``, refusing files above ``limit`` bytes.
+
+    Never reads more than ``limit + 1`` bytes, so a device node or a file that
+    grows while being read (``/dev/zero``) cannot exhaust memory, and never opens
+    a FIFO (which would block). ``error`` is raised with a message and, when it
+    is a TopologyError, ``source`` set to the file name.
+    """
+    def fail(problem: str) -> Exception:
+        return error(problem, source=str(p)) if error is TopologyError else error(f"{p}: {problem}")
+
     try:
-        raw = p.read_bytes() if p.stat().st_size <= MAX_FILE_BYTES else None
+        st = p.stat()
+        if not stat.S_ISREG(st.st_mode):
+            raise fail("not a regular file")
+        if st.st_size > limit:
+            raise fail(f"file is larger than {limit} bytes ({st.st_size}); refusing to read it")
+        with open(p, "rb") as f:
+            raw = f.read(limit + 1)
     except OSError as e:
-        raise TopologyError(f"cannot read file: {e.strerror or e}", source=str(p)) from None
-    if raw is None:
-        raise TopologyError(f"file is larger than {MAX_FILE_BYTES} bytes; refusing to read it", source=str(p))
-    return loads_topology(raw, source=str(p), base_dir=p.parent)
+        raise fail(f"cannot read file: {e.strerror or e}") from None
+    except ValueError as e:  # e.g. an embedded NUL in the name
+        raise fail(f"cannot read file: {e}") from None
+    if len(raw) > limit:
+        raise fail(f"file is larger than {limit} bytes; refusing to read it")
+    return raw
 
 
 def loads_topology(data: bytes | str, source: str = "<topology>", base_dir: Path | None = None) -> Topology:
@@ -111,20 +140,35 @@ def loads_topology(data: bytes | str, source: str = "<topology>", base_dir: Path
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise TopologyError(f"not valid TOML: {e}", source=source) from None
+        raise TopologyError(f"not valid TOML: {e}", source=source, line=_toml_line(str(e))) from None
+    except RecursionError:
+        raise TopologyError("not valid TOML: arrays or tables nested too deeply", source=source) from None
+    except ValueError as e:  # tomllib lets int() refuse integers of thousands of digits
+        raise TopologyError(f"not valid TOML: {_clip(str(e), 120)}", source=source) from None
     return from_dict(doc, source=source, text=text, base_dir=base_dir)
+
+
+def _toml_line(msg: str) -> int | None:
+    """The line tomllib names in its message ("... (at line 3, column 7)")."""
+    m = re.search(r"at line (\d+)", msg)
+    return int(m.group(1)) if m else None
 
 
 def from_dict(doc: dict[str, Any], source: str = "<topology>", text: str = "",
               base_dir: Path | None = None) -> Topology:
     """Validate and expand an already parsed topology document."""
     ctx = _Ctx(source, text)
+    if not isinstance(doc, dict):
+        raise ctx.error("", f"a topology must be a table, got {_tname(doc)}")
     for key in doc:
         if key not in _TOP_KEYS:
-            raise ctx.error(key, f"unknown field (known: {', '.join(sorted(_TOP_KEYS))})")
+            raise ctx.error(_clip(key, 40), f"unknown field (known: {', '.join(sorted(_TOP_KEYS))})")
     if "modules" not in doc:
         raise ctx.error("modules", "missing field 'modules'")
     modules = _int(ctx, doc, "modules", "modules")
+    # Checked before anything is sized by it: `modules = 1e18` must not allocate.
+    if not 1 <= modules <= MAX_MODULES:
+        raise ctx.error("modules", f"capacity exceeded: {_short(modules)} modules, the device holds 1..{MAX_MODULES}")
     tick_ms = None
     if "tick_ms" in doc:
         tick_ms = _number(ctx, doc["tick_ms"], "tick_ms")
@@ -138,19 +182,34 @@ def from_dict(doc: dict[str, Any], source: str = "<topology>", text: str = "",
 
 
 # ------------------------------------------------------------------ scalars
+def _clip(text: str, limit: int) -> str:
+    """``text`` cut to ``limit`` characters, so a hostile value cannot flood a one-line message."""
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
+def _short(v: Any, limit: int = 60) -> str:
+    """``repr(v)``, clipped (see :func:`_clip`)."""
+    try:
+        r = repr(v)
+    except ValueError:  # an int too large for repr (over 4300 digits)
+        r = f"<integer of about {v.bit_length() * 0.30103:.0f} digits>"
+    return _clip(r, limit)
+
+
 def _int(ctx: _Ctx, table: dict, key: str, path: str) -> int:
     v = table[key]
     if isinstance(v, bool) or not isinstance(v, int):
-        raise ctx.error(path, f"must be an integer, got {_tname(v)} {v!r}")
+        raise ctx.error(path, f"must be an integer, got {_tname(v)} {_short(v)}")
     return v
 
 
 def _number(ctx: _Ctx, v: Any, path: str) -> float:
     if isinstance(v, bool) or not isinstance(v, (int, float)):
-        raise ctx.error(path, f"must be a number, got {_tname(v)} {v!r}")
-    if not math.isfinite(v):
-        raise ctx.error(path, f"non-finite number {v!r}")
-    return float(v)
+        raise ctx.error(path, f"must be a number, got {_tname(v)} {_short(v)}")
+    f = finite_float(v)
+    if f is None:
+        raise ctx.error(path, f"non-finite number {_short(v)}")
+    return f
 
 
 def _tname(v: Any) -> str:
@@ -184,7 +243,7 @@ def _fields(ctx: _Ctx, t: dict, path: str, required: set[str], optional: set[str
 
 def _node(ctx: _Ctx, v: Any, modules: int, path: str) -> int:
     if not isinstance(v, str):
-        raise ctx.error(path, f"node must be a string such as \"L0\", got {_tname(v)} {v!r}")
+        raise ctx.error(path, f"node must be a string such as \"L0\", got {_tname(v)} {_short(v)}")
     try:
         return node_index(v, modules)
     except ValueError as e:
@@ -206,10 +265,10 @@ def _bases(ctx: _Ctx, doc: dict, modules: int, base_dir: Path | None) -> list[in
     if has_nodes:
         table = _table(ctx, doc["nodes"], "nodes")
         for name, v in table.items():
-            path = f"nodes.{name}"
+            path = f"nodes.{_clip(name, 40)}"
             i = _node(ctx, name, modules, path)
             if isinstance(v, bool) or not isinstance(v, int):
-                raise ctx.error(path, f"comparator must be an integer, got {_tname(v)} {v!r}")
+                raise ctx.error(path, f"comparator must be an integer, got {_tname(v)} {_short(v)}")
             bases[i] = v
     missing = [node_name(i) for i, b in enumerate(bases) if b is None]
     if missing:
@@ -227,6 +286,8 @@ def _from_frequencies(ctx: _Ctx, t: dict, nodes: int, base_dir: Path | None) -> 
     if std < 0:
         raise ctx.error("frequencies.std_hz", f"must be >= 0, got {std}")
     seed = _int(ctx, t, "seed", "frequencies.seed")
+    if seed < 0:
+        raise ctx.error("frequencies.seed", f"must be >= 0, got {_short(seed)}")
     calib = Calibration({})
     if "calibration" in t:
         c = t["calibration"]
@@ -257,12 +318,14 @@ def _edges(ctx: _Ctx, doc: dict, modules: int) -> list[Edge]:
         dst = _node(ctx, t["dst"], modules, f"{path}.dst")
         w = t["weight"]
         if isinstance(w, bool) or not isinstance(w, (int, float)):
-            raise ctx.error(f"{path}.weight", f"must be a number, got {_tname(w)} {w!r}")
-        if not math.isfinite(w):
-            raise ctx.error(f"{path}.weight", f"non-finite weight {w!r}")
+            raise ctx.error(f"{path}.weight", f"must be a number, got {_tname(w)} {_short(w)}")
+        wf = finite_float(w)
+        if wf is None:
+            raise ctx.error(f"{path}.weight", f"non-finite weight {_short(w)}")
         if src == dst:
             raise ctx.error(path, f"self-loop {t['src']} -> {t['dst']}")
-        tagged.append((Edge(src, dst, float(w)), path))
+        tagged.append((Edge(src, dst, wf), path))
+    _capacity(ctx, len(tagged), "edges")
     for key, expand in _SHORTHANDS.items():
         for i, t in enumerate(_tables(ctx, doc, key)):
             path = key if isinstance(doc.get(key), dict) else f"{key}[{i}]"
@@ -272,6 +335,8 @@ def _edges(ctx: _Ctx, doc: dict, modules: int) -> list[Edge]:
                 if e.source != "<topology>":
                     raise
                 raise ctx.error(path, e.problem) from None
+            # Checked after every shorthand: thousands of [[complete]] entries must fail fast, not fill memory.
+            _capacity(ctx, len(tagged), path)
     if len(tagged) > MAX_EDGES:
         raise ctx.error("edges", f"capacity exceeded: {len(tagged)} edges after expansion, "
                                  f"the device holds {MAX_EDGES}")
@@ -285,10 +350,15 @@ def _edges(ctx: _Ctx, doc: dict, modules: int) -> list[Edge]:
     return [e for e, _ in tagged]
 
 
+def _capacity(ctx: _Ctx, count: int, path: str) -> None:
+    if count > MAX_EDGES:
+        raise ctx.error(path, f"capacity exceeded: {count} edges after expansion, the device holds {MAX_EDGES}")
+
+
 def _side(ctx: _Ctx, t: dict, path: str) -> str:
     s = t.get("side", "both")
-    if s not in ("left", "right", "both"):
-        raise ctx.error(f"{path}.side", f"must be \"left\", \"right\" or \"both\", got {s!r}")
+    if not isinstance(s, str) or s not in ("left", "right", "both"):
+        raise ctx.error(f"{path}.side", f"must be \"left\", \"right\" or \"both\", got {_short(s)}")
     return s
 
 
@@ -336,8 +406,16 @@ def _x_inter(ctx: _Ctx, t: dict, path: str, modules: int) -> list[Edge]:
         pairs.append((a // 2, b // 2))
     if "sign" in t and "signs" in t:
         raise ctx.error(path, "give 'sign' or 'signs', not both")
-    signs: Any = t.get("signs", t.get("sign", 1))
+    key = "signs" if "signs" in t else "sign"
+    signs: Any = t.get(key, 1)
+    if not (_is_sign(signs) or (key == "signs" and isinstance(signs, list) and all(map(_is_sign, signs)))):
+        want = "an array of 1 and -1" if key == "signs" else "1 or -1"
+        raise ctx.error(f"{path}.{key}", f"must be {want}, got {_tname(signs)} {_short(signs)}")
     return families.inter_links(modules, pairs, _number(ctx, t["g"], f"{path}.g"), signs)
+
+
+def _is_sign(v: Any) -> bool:
+    return not isinstance(v, bool) and isinstance(v, int) and v in (1, -1)
 
 
 def _x_n_positive(ctx: _Ctx, t: dict, path: str, modules: int) -> list[Edge]:

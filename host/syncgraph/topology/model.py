@@ -24,7 +24,7 @@ from syncgraph.proto.generated import (
     TOP,
 )
 
-_NAME = re.compile(r"^([LR])(0|[1-9][0-9]*)$")
+_NAME = re.compile(r"^([LR])(0|[1-9][0-9]{0,8})$")  # bounded: int() of a 5000-digit name would raise
 
 
 def node_index(name: str, modules: int) -> int:
@@ -33,12 +33,13 @@ def node_index(name: str, modules: int) -> int:
     Raises:
         ValueError: the name is malformed or names a module outside 0..modules-1.
     """
-    m = _NAME.match(name) if isinstance(name, str) else None
+    m = _NAME.fullmatch(name) if isinstance(name, str) else None
+    shown = repr(name) if len(repr(name)) <= 40 else repr(name)[:37] + "..."
     if m is None:
-        raise ValueError(f"unknown node {name!r}: node names are L<m> or R<m>")
+        raise ValueError(f"unknown node {shown}: node names are L<m> or R<m>")
     module = int(m.group(2))
     if module >= modules:
-        raise ValueError(f"unknown node {name!r}: the topology has modules 0..{modules - 1}")
+        raise ValueError(f"unknown node {shown}: the topology has modules 0..{modules - 1}")
     return 2 * module + (0 if m.group(1) == "L" else 1)
 
 
@@ -148,29 +149,51 @@ def _num(x: float) -> str:
     return repr(float(x))
 
 
+def finite_float(v: object) -> float | None:
+    """``float(v)`` for a finite int/float (not bool); None otherwise, also for ints beyond float range."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:
+        return None
+    return f if math.isfinite(f) else None
+
+
+def _brief(v: object) -> str:
+    """A short repr for messages (huge ints and long strings clipped)."""
+    try:
+        r = repr(v)
+    except ValueError:  # int with more than 4300 digits
+        return "<huge integer>"
+    return r if len(r) <= 40 else r[:37] + "..."
+
+
 def _check(t: Topology) -> None:
     """Raise TopologyError for anything the device would reject."""
     src = t.source
     if isinstance(t.modules, bool) or not isinstance(t.modules, int):
         raise TopologyError(f"must be an integer, got {type(t.modules).__name__}", source=src, path="modules")
     if not 1 <= t.modules <= MAX_MODULES:
-        raise TopologyError(f"capacity exceeded: {t.modules} modules, the device holds 1..{MAX_MODULES}",
+        raise TopologyError(f"capacity exceeded: {_brief(t.modules)} modules, the device holds 1..{MAX_MODULES}",
                             source=src, path="modules")
     if t.tick_ms is not None:
-        if isinstance(t.tick_ms, bool) or not isinstance(t.tick_ms, (int, float)) or not math.isfinite(t.tick_ms):
-            raise TopologyError(f"must be a finite number of milliseconds, got {t.tick_ms!r}",
+        ms = finite_float(t.tick_ms)
+        if ms is None:
+            raise TopologyError(f"must be a finite number of milliseconds, got {_brief(t.tick_ms)}",
                                 source=src, path="tick_ms")
-        us = int(round(t.tick_ms * 1000.0))
-        if not TICK_MIN_US <= us <= TICK_MAX_US:
-            raise TopologyError(f"{t.tick_ms} ms is outside {TICK_MIN_US / 1000:g}..{TICK_MAX_US / 1000:g} ms",
+        us_f = ms * 1000.0  # compared before rounding: round(inf) would raise
+        if not (math.isfinite(us_f) and TICK_MIN_US <= round(us_f) <= TICK_MAX_US):
+            raise TopologyError(f"{_brief(t.tick_ms)} ms is outside {TICK_MIN_US / 1000:g}..{TICK_MAX_US / 1000:g} ms",
                                 source=src, path="tick_ms")
     if len(t.bases) != t.nodes:
         raise TopologyError(f"{len(t.bases)} base comparators for {t.nodes} nodes", source=src, path="nodes")
     for i, b in enumerate(t.bases):
         path = f"nodes.{node_name(i)}"
         if isinstance(b, bool) or not isinstance(b, int):
-            raise TopologyError(f"comparator must be an integer, got {b!r}", source=src, path=path)
+            raise TopologyError(f"comparator must be an integer, got {_brief(b)}", source=src, path=path)
         if not 0 <= b <= TOP:
+            b = _brief(b)  # type: ignore[assignment]
             raise TopologyError(f"comparator {b} outside 0..{TOP}", source=src, path=path)
     if len(t.edges) > MAX_EDGES:
         raise TopologyError(f"capacity exceeded: {len(t.edges)} edges, the device holds {MAX_EDGES}",
@@ -185,9 +208,10 @@ def _check(t: Topology) -> None:
                                     path=f"{path}.{end}")
         if e.src == e.dst:
             raise TopologyError(f"self-loop {node_name(e.src)} -> {node_name(e.dst)}", source=src, path=path)
-        w = e.weight
-        if isinstance(w, bool) or not isinstance(w, (int, float)) or not math.isfinite(w):
-            raise TopologyError(f"weight must be a finite number, got {w!r}", source=src, path=f"{path}.weight")
+        w = finite_float(e.weight)
+        if w is None:
+            raise TopologyError(f"weight must be a finite number, got {_brief(e.weight)}", source=src,
+                                path=f"{path}.weight")
         if abs(w) > MAX_ABS_WEIGHT:
             raise TopologyError(f"|weight| {abs(w):g} exceeds {MAX_ABS_WEIGHT}", source=src, path=f"{path}.weight")
         key = (e.src, e.dst)
