@@ -27,13 +27,14 @@ class TopologyError(SyncgraphError):
         self.source = source or "<topology>"
         self.path = path
         self.line = line
-        self.problem = problem
+        # Clipped: a message quoting a hostile value must stay one readable line.
+        self.problem = problem if len(problem) <= 300 else problem[:297] + "..."
         where = self.source
         if line is not None:
             where += f":{line}"
         if path:
             where += f": {path}"
-        super().__init__(f"{where}: {problem}")
+        super().__init__(f"{where}: {self.problem}")
 
 
 class CalibrationError(SyncgraphError):
@@ -73,6 +74,37 @@ class DeviceError(SyncgraphError):
 
 class HandshakeError(DeviceError):
     """The device speaks another protocol version or schema fingerprint."""
+
+
+class SchemaMismatchError(HandshakeError):
+    """The peer was built from another schema (fingerprint) or speaks another protocol version.
+
+    Nothing but the handshake was exchanged. The message names both sides.
+
+    Attributes:
+        host_version, host_fingerprint: what this host package speaks.
+        device_version, device_fingerprint: what the device said in its info reply
+            (None when it refused hello without an info reply).
+        firmware: the device's firmware version string, or its refusal reason ("" if unknown).
+    """
+
+    def __init__(self, host_version: int, host_fingerprint: int, device_version: int | None,
+                 device_fingerprint: int | None, firmware: str = "") -> None:
+        self.host_version = host_version
+        self.host_fingerprint = host_fingerprint
+        self.device_version = device_version
+        self.device_fingerprint = device_fingerprint
+        self.firmware = firmware
+        fw = f" (firmware {firmware!r})" if firmware else ""
+        what = "schema fingerprint" if device_fingerprint != host_fingerprint else "protocol version"
+        dv = "unknown" if device_version is None else str(device_version)
+        dfp = "unknown" if device_fingerprint is None else f"0x{device_fingerprint:08X}"
+        super().__init__(
+            "hello",
+            f"{what} mismatch: host speaks protocol {host_version} schema fingerprint 0x{host_fingerprint:08X}, "
+            f"device speaks protocol {dv} schema fingerprint {dfp}{fw}; "
+            "flash firmware built from the same schema as this host package (or update the host)",
+            status="fingerprint_mismatch")
 
 
 class DeviceTimeout(DeviceError):

@@ -1,5 +1,6 @@
 """Open a byte stream to a device: a serial port path, ``socket://``, ``loop://`` or ``emu://``."""
 
+
 from __future__ import annotations
 
 import serial
@@ -14,9 +15,30 @@ DEFAULT_BAUD = 921600
 READ_TIMEOUT_S = 0.02
 """pyserial read timeout; the session keeps its own deadlines, this only bounds one poll."""
 
+RECONNECTABLE = ("socket://", "rfc2217://")
+"""URL schemes that name a device which can come back after a loss (plus plain port paths)."""
+
+
+def reconnectable(url: str | None) -> bool:
+    """True if reopening ``url`` after a loss can reach the same device again.
+
+    Serial port paths (``/dev/ttyUSB0``, ``/dev/serial/by-id/...``, ``COM5``), automatic
+    selection (None) and ``socket://`` can; ``emu://`` (a child process that is gone
+    with its state) and ``loop://`` cannot.
+    """
+    if not url:
+        return True
+    low = url.lower()
+    if "://" not in low:
+        return True
+    return low.startswith(RECONNECTABLE)
+
 
 def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.SerialBase:
     """Open ``url`` (None: the single ESP32 serial device attached) and return the pyserial port.
+
+    ``socket://`` URLs get :class:`syncgraph.link.socket_port.Serial` (exact
+    ``in_waiting``, nothing lost when the peer closes); others go to pyserial.
 
     Raises:
         LinkError: the port cannot be opened (message names the URL and why),
@@ -26,6 +48,10 @@ def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.Serial
     if not url:
         url = auto_select()
     try:
+        if url.lower().startswith("socket://"):
+            from syncgraph.link.socket_port import open_socket
+
+            return open_socket(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
         return serial.serial_for_url(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
     except serial.SerialException as e:
         raise LinkError(f"cannot open {url}: {e}") from None

@@ -20,13 +20,16 @@ from syncgraph.proto.framing import FrameDecoder, encode_frame
 
 
 class FrameSink(Protocol):
-    """Receives every raw frame (including its 0x00) with direction and host time."""
+    """Receives every raw frame (including its 0x00) with direction and host time.
+
+    A sink may also have ``mark(t_ns, record: dict)`` for host notes such as a link gap.
+    """
 
     def frame(self, direction: int, t_ns: int, raw: bytes) -> None: ...
 
 
-RX, TX = 0, 1
-"""Directions in a frame log: from the device, to the device."""
+RX, TX, MARK = 0, 1, 2
+"""Directions in a frame log: from the device, to the device, a host note (JSON, e.g. a gap)."""
 
 IDEMPOTENT = {"hello", "get_stats", "table_read", "calib_get", "learner_status"}
 """Requests that are safe to send again when a reply is lost."""
@@ -42,13 +45,27 @@ def status_name(code: int) -> str:
 
 @dataclass
 class Events:
-    """Device events collected since the last :meth:`Connection.take_events`."""
+    """Device events collected since the last :meth:`Connection.take_events`.
+
+    ``gaps`` are link losses (dicts, see :meth:`syncgraph.session.device.Device.run_for`)
+    with ``after_sample``: how many of ``telemetry`` had arrived before the loss.
+    """
 
     telemetry: list[bytes] = field(default_factory=list)
     telemetry_rx_s: list[float] = field(default_factory=list)
     learner: list[Any] = field(default_factory=list)
     logs: list[Any] = field(default_factory=list)
     frame_errors: int = 0
+    gaps: list[dict[str, Any]] = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class Rejected:
+    """A reply-shaped frame with a good CRC that this host could not accept (e.g. another
+    protocol version), kept so the request waiting for its seq fails at once instead of
+    timing out; its bytes are in :attr:`Connection.last_bad_raw`."""
+
+    error: Any
 
 
 class Connection:
@@ -75,9 +92,33 @@ class Connection:
         self._replies: dict[int, Any] = {}
         self.bytes_rx = 0
         self.frames_rx = 0
+        self.telemetry_rx = 0
+        """Good telemetry frames since this connection was made (across reconnects)."""
+        self.frame_errors = 0
+        """Frames rejected by the decoder since this connection was made."""
+        self.telemetry_at_reply = 0
+        """:attr:`telemetry_rx` when the last reply arrived: compare with a device counter in that reply."""
         self.last_frame_error: Any = None
         self.last_bad_raw: bytes | None = None
+        self.last_rx_monotonic = time.monotonic()
         self.lost: str | None = None
+        self._rejected: dict[int, Rejected] = {}
+
+    def attach(self, port: serial.SerialBase) -> None:
+        """Continue on a new port (after a reconnect): fresh decoder state, events and counters kept."""
+        self.port = port
+        self._decoder = FrameDecoder()
+        self._partial = bytearray()
+        self._replies.clear()
+        self._rejected.clear()
+        self.lost = None
+        self.last_rx_monotonic = time.monotonic()
+
+    def mark(self, record: dict[str, Any]) -> None:
+        """Write a host note (e.g. ``{"type": "gap", ...}``) to the sink, if it takes notes."""
+        mark = getattr(self.sink, "mark", None)
+        if mark is not None:
+            mark(time.time_ns(), record)
 
     # ---------------------------------------------------------------- sending
     def next_seq(self) -> int:
@@ -98,6 +139,11 @@ class Connection:
 
     def _lost(self, why: str) -> DeviceLost:
         self.lost = why
+        if self._partial:
+            # The bytes of a frame cut by the loss: logged too, so the log holds every byte received.
+            if self.sink is not None:
+                self.sink.frame(RX, time.time_ns(), bytes(self._partial))
+            self._partial = bytearray()
         return DeviceLost(f"device lost ({getattr(self.port, 'port', None) or 'link'}): {why}")
 
     # ---------------------------------------------------------------- receiving
@@ -113,6 +159,7 @@ class Connection:
         except (serial.SerialException, OSError) as e:
             raise self._lost(f"read failed: {e}") from None
         if data:
+            self.last_rx_monotonic = time.monotonic()
             self._ingest(data)
         return len(data)
 
@@ -140,11 +187,17 @@ class Connection:
         cls = g.SERIAL_MESSAGES.get(msg_id) if msg_id is not None else None
         if cls is None or not hasattr(item, "payload"):
             self.events.frame_errors += 1
+            self.frame_errors += 1
             self.last_frame_error = item
+            seq = getattr(item, "seq", None)
+            if seq is not None and (cls is None or cls.KIND == "reply"):
+                # CRC good, so seq is trustworthy: the request waiting for it can fail now, not time out.
+                self._rejected[seq] = Rejected(item)
             return False
         self.frames_rx += 1
         if cls is g.Telemetry:
             # Kept raw: decoded in bulk by the numpy fast path when a recording is built.
+            self.telemetry_rx += 1
             self.events.telemetry.append(bytes(item.payload))
             self.events.telemetry_rx_s.append(now_ns / 1e9)
             return True
@@ -160,6 +213,7 @@ class Connection:
                 self.on_event(msg)
         else:
             self._replies[item.seq] = msg
+            self.telemetry_at_reply = self.telemetry_rx
         return True
 
     def take_events(self) -> Events:
@@ -190,6 +244,11 @@ class Connection:
             reply = self._wait(seq, limit, idle)
             if reply is None:
                 continue
+            if isinstance(reply, Rejected):
+                err = reply.error
+                raise DeviceError(name, f"device answered {name} with a frame this host cannot accept: "
+                                        f"{getattr(err.status, 'name', err.status)}: {err.reason}",
+                                  status=getattr(err.status, "name", str(err.status)), reason=err.reason)
             if isinstance(reply, g.Nack):
                 status = status_name(int(reply.status))
                 detail = None if reply.detail == 0xFFFF else int(reply.detail)
@@ -206,9 +265,12 @@ class Connection:
     def _wait(self, seq: int, limit_s: float, idle: bool) -> Any:
         """Pump until the reply to ``seq`` arrives or the time limit passes."""
         last = time.monotonic()
+        self._rejected.pop(seq, None)
         while True:
             if seq in self._replies:
                 return self._replies.pop(seq)
+            if seq in self._rejected:
+                return self._rejected.pop(seq)
             if self.pump(0.02) and idle:
                 last = time.monotonic()
             elif time.monotonic() - last > limit_s:
