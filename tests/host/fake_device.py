@@ -56,14 +56,15 @@ class FakeDevice:
         self.vanish_after_ticks: int | None = None
 
     # ------------------------------------------------------------ pyserial surface
+    # Like a real port whose device vanished: bytes already sent can still be read, then it fails.
     @property
     def in_waiting(self) -> int:
-        if not self.is_open:
+        if not self.is_open and not self._out:
             raise OSError("device gone")
         return len(self._out)
 
     def read(self, size: int = 1) -> bytes:
-        if not self.is_open:
+        if not self.is_open and not self._out:
             raise OSError("device gone")
         data = bytes(self._out[:size])
         del self._out[:size]

@@ -123,7 +123,7 @@ class TcpProxy:
         self.port = self._sock.getsockname()[1]
         self.url = f"socket://127.0.0.1:{self.port}"
         self.delivered: list[bytearray] = []
-        self._pairs: list[tuple[socket.socket, socket.socket]] = []
+        self._pairs: list[tuple[socket.socket, socket.socket, bytearray]] = []
         self._lock = threading.Lock()
         self._stop = False
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -135,7 +135,7 @@ class TcpProxy:
             with self._lock:
                 if self._sock is not None:
                     socks.append(self._sock)
-                for a, b in self._pairs:
+                for a, b, _ in self._pairs:
                     socks += [a, b]
             if not socks:
                 time.sleep(0.01)
@@ -152,13 +152,17 @@ class TcpProxy:
             if s is self._sock:
                 try:
                     client, _ = s.accept()
-                    upstream = socket.create_connection(("127.0.0.1", self.target), timeout=2)
                 except OSError:
                     return
-                self._pairs.append((client, upstream))
+                try:
+                    upstream = socket.create_connection(("127.0.0.1", self.target), timeout=2)
+                except OSError:  # nothing behind the proxy (the device is rebooting): hang up at once
+                    client.close()
+                    return
                 self.delivered.append(bytearray())
+                self._pairs.append((client, upstream, self.delivered[-1]))
                 return
-            for i, (client, upstream) in enumerate(self._pairs):
+            for i, (client, upstream, delivered) in enumerate(self._pairs):
                 if s is client or s is upstream:
                     other = upstream if s is client else client
                     try:
@@ -174,11 +178,11 @@ class TcpProxy:
                         self._drop(i)
                         return
                     if s is upstream:
-                        self.delivered[i] += data
+                        delivered += data
                     return
 
     def _drop(self, i: int) -> None:
-        for s in self._pairs.pop(i):
+        for s in self._pairs.pop(i)[:2]:
             try:
                 s.shutdown(socket.SHUT_RDWR)
             except OSError:

@@ -18,6 +18,9 @@ class SafeGroup(click.Group):
             return super().invoke(ctx)
         except (SyncgraphError, ProtocolError) as e:
             raise click.ClickException(" ".join(str(e).split())) from None
+        except OSError as e:  # a file we were asked to write or read (permissions, full disk)
+            what = f"{e.filename}: " if getattr(e, "filename", None) else ""
+            raise click.ClickException(f"{what}{e.strerror or e}") from None
 
 
 @click.group(cls=SafeGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})

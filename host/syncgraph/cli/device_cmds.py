@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from pathlib import Path
+from typing import Any, Callable
 
 import click
 
@@ -57,12 +58,17 @@ def push(file: Path, port: str | None, as_json: bool) -> None:
 @click.option("--out", "run", type=click.Path(path_type=Path), required=True,
               help="run name: writes RUN.sglog, RUN.csv, RUN.json")
 @click.option("--no-start", is_flag=True, help="do not send start (record a device already running)")
+@click.option("--reconnect-s", type=click.FloatRange(min=0), default=30.0, show_default=True,
+              help="how long to wait for a lost device to come back (0: stop at the first loss)")
 @json_option
 def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, no_start: bool,
-           as_json: bool) -> None:
+           reconnect_s: float, as_json: bool) -> None:
     """Record SECONDS of device time to RUN.sglog / RUN.csv / RUN.json.
 
-    If the device disappears, everything received so far is saved and the command fails.
+    If the link is lost (device reset, USB re-enumeration), the device is reconnected,
+    its table pushed again if it lost it, and started again; the gap is listed in RUN.json
+    and noted in RUN.sglog. If it does not come back within --reconnect-s, or on Ctrl-C,
+    everything received so far is saved and the command fails.
     """
     from syncgraph.recording.files import run_metadata, run_paths, save_run
     from syncgraph.recording.sglog import SglogWriter
@@ -71,33 +77,61 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
     paths = run_paths(run)
     paths["sglog"].parent.mkdir(parents=True, exist_ok=True)
     started = time.time()
-    params = {"seconds": seconds, "topology_file": str(topo_file) if topo_file else None, "port": port}
-    with _connect(port) as dev, SglogWriter(paths["sglog"], {"url": dev.url, "started": started,
-                                                             "modules": (topo.modules if topo else dev.modules),
-                                                             "fingerprint": dev.describe()["fingerprint"]}) as log:
+    params = {"seconds": seconds, "topology_file": str(topo_file) if topo_file else None, "port": port,
+              "reconnect_s": reconnect_s}
+    with _connect(port, reconnect_s=reconnect_s) as dev, \
+            SglogWriter(paths["sglog"], {"url": dev.url, "started": started,
+                                         "modules": (topo.modules if topo else dev.modules),
+                                         "fingerprint": dev.describe()["fingerprint"]}) as log:
         dev.set_sink(log)
         if topo is not None:
             dev.push(topo)
         if not no_start:
             dev.start()
-        lost: DeviceLost | None = None
+        dev.restore = _restorer(topo, start=not no_start)
+        failed: str | None = None
         with progress_bar("recording", seconds) as bar:
             try:
                 rec = dev.run_for(seconds, progress=bar, keep_earlier=True)
             except DeviceLost as e:
-                lost, rec = e, e.recording  # type: ignore[attr-defined]
-        if lost is None and not no_start:
+                failed, rec = str(e), e.recording  # type: ignore[attr-defined]
+            except KeyboardInterrupt:
+                failed, rec = "interrupted", dev.collected()
+        if failed is None and not no_start:
             dev.stop()
+        status = "complete" if failed is None else ("interrupted" if failed == "interrupted" else "device lost")
         meta = run_metadata(topology=topo, parameters=params, device=dev.describe(), started=started,
-                            recording=rec, status="device lost" if lost else "complete")
+                            recording=rec, status=status)
         save_run(rec, run, meta)
-    if lost is not None:
-        raise SyncgraphError(f"{lost}; saved {len(rec)} samples ({rec.duration_s():.2f} s) to "
+    gaps = f", {len(rec.gaps)} link gap{'s' if len(rec.gaps) != 1 else ''}" if rec.gaps else ""
+    if failed is not None:
+        raise SyncgraphError(f"{failed}; saved {len(rec)} samples ({rec.duration_s():.2f} s{gaps}) to "
                              f"{paths['csv'].parent / paths['csv'].stem}.*")
-    res = {"samples": len(rec), "device_seconds": rec.duration_s(), "files": {k: str(v) for k, v in paths.items()}}
+    res = {"samples": len(rec), "device_seconds": rec.duration_s(), "gaps": rec.gaps,
+           "files": {k: str(v) for k, v in paths.items()}}
     emit_json(res) if as_json else out.print(
-        f"recorded {len(rec)} ticks ({rec.duration_s():.2f} s device time) to {paths['sglog']}, "
+        f"recorded {len(rec)} ticks ({rec.duration_s():.2f} s device time{gaps}) to {paths['sglog']}, "
         f"{paths['csv'].name}, {paths['json'].name}")
+    for gp in rec.gaps if not as_json else []:
+        err.print(f"link gap: lost {gp['outage_s']:.2f} s ({gp['reason']}); ticks {gp['last_tick']} -> "
+                  f"{gp['first_tick']}{' (device reset)' if gp['device_reset'] else ''}"
+                  f"{'; ' + gp['restore'] if gp['restore'] else ''}")
+
+
+def _restorer(topo: Any, start: bool) -> Callable[[Any], str]:
+    """After a reconnect: push the table again if the device lost it, and start again."""
+
+    def restore(dev: Any) -> str:
+        did = []
+        if topo is not None and dev.active_table_hash() != topo.table_hash():
+            dev.push(topo)
+            did.append("table pushed again")
+        if start:
+            dev.start()
+            did.append("started")
+        return ", ".join(did)
+
+    return restore
 
 
 def _simple(name: str, method: str, doc: str) -> click.Command:

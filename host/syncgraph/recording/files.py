@@ -3,7 +3,9 @@
 RUN.csv columns: ``time_s,tick,theta_L0..theta_L{N-1},theta_R0..theta_R{N-1},
 cmp_L0..cmp_R{N-1},active_L0..active_R{N-1}`` (left subgraph, then right; angles
 in radians in [0, 2*pi); active is 0/1). RUN.json holds the topology (canonical
-form), run parameters, device info, host version and start time.
+form), run parameters, device info, host version, start time and ``gaps``: every
+link loss during the run (when it was lost and back, the ticks either side, what
+was restored; see syncgraph.session.reconnect).
 """
 
 from __future__ import annotations
@@ -87,6 +89,7 @@ def run_metadata(*, topology: Any = None, parameters: dict[str, Any] | None = No
         meta["device_seconds"] = recording.duration_s()
         meta["learner_events"] = recording.learner_events
         meta["logs"] = recording.logs
+        meta["gaps"] = recording.gaps
     return meta
 
 

@@ -37,6 +37,9 @@ class Recording:
         host_rx_s: host receive time (Unix seconds) of each sample.
         learner_events: one dict per learner decision.
         logs: device log lines (dicts with level and text).
+        gaps: link losses during the run (see :mod:`syncgraph.session.reconnect`), each with
+            ``after_sample`` (index of the first sample after the gap), ``last_tick`` /
+            ``first_tick`` around it (None at an end) and ``device_reset`` (the tick went back).
     """
 
     modules: int
@@ -54,6 +57,7 @@ class Recording:
     host_rx_s: np.ndarray
     learner_events: list[dict[str, Any]] = field(default_factory=list)
     logs: list[dict[str, Any]] = field(default_factory=list)
+    gaps: list[dict[str, Any]] = field(default_factory=list)
 
     def __len__(self) -> int:
         return int(self.time_s.shape[0])
@@ -87,7 +91,7 @@ class Recording:
         return Recording(self.modules, self.time_s[s], self.tick[s], self.table_hash[s], self.state[s],
                          self.angles[s], self.comparators[s], self.flags[s], self.r_left[s], self.psi_left[s],
                          self.r_right[s], self.psi_right[s], self.host_rx_s[s], list(self.learner_events),
-                         list(self.logs))
+                         list(self.logs), list(self.gaps))
 
     @staticmethod
     def concat(parts: Sequence["Recording"]) -> "Recording":
@@ -96,10 +100,14 @@ class Recording:
             raise ValueError("nothing to concatenate")
         first = parts[0]
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
+        gaps, offset = [], 0
+        for p in parts:
+            gaps += [dict(gp, after_sample=gp["after_sample"] + offset) for gp in p.gaps]
+            offset += len(p)
         return Recording(first.modules, cat("time_s"), cat("tick"), cat("table_hash"), cat("state"),
                          cat("angles"), cat("comparators"), cat("flags"), cat("r_left"), cat("psi_left"),
                          cat("r_right"), cat("psi_right"), cat("host_rx_s"),
-                         [e for p in parts for e in p.learner_events], [x for p in parts for x in p.logs])
+                         [e for p in parts for e in p.learner_events], [x for p in parts for x in p.logs], gaps)
 
     @staticmethod
     def empty(modules: int) -> "Recording":
@@ -129,12 +137,14 @@ def message_dict(msg: Any) -> dict[str, Any]:
 
 
 def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = None,
-                   learner: Sequence[Any] = (), logs: Sequence[Any] = (), modules: int | None = None) -> Recording:
+                   learner: Sequence[Any] = (), logs: Sequence[Any] = (), modules: int | None = None,
+                   gaps: Sequence[dict[str, Any]] = ()) -> Recording:
     """Build a recording from raw telemetry payloads (in arrival order).
 
     Samples whose node count differs from the last sample's (a new table with
     another module count arrived mid-run) are dropped so arrays stay rectangular;
-    ``modules`` forces the count to keep.
+    ``modules`` forces the count to keep. ``gaps`` (``after_sample`` counting
+    payloads) are re-indexed to the kept samples and given the ticks around them.
     """
     from syncgraph.proto.telemetry import decode_telemetry_batch
 
@@ -163,4 +173,14 @@ def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = Non
         )
     rec.learner_events = [message_dict(m) for m in learner]
     rec.logs = [message_dict(m) for m in logs]
+    rec.gaps = [_place_gap(gp, keep, rec.tick) for gp in gaps]
     return rec
+
+
+def _place_gap(gap: dict[str, Any], keep: np.ndarray, tick: np.ndarray) -> dict[str, Any]:
+    """The gap with after_sample counted in kept samples, and the ticks either side."""
+    i = int(np.searchsorted(keep, int(gap.get("after_sample", 0)))) if len(keep) else 0
+    last = int(tick[i - 1]) if i > 0 else None
+    first = int(tick[i]) if i < len(tick) else None
+    return dict(gap, after_sample=i, last_tick=last, first_tick=first,
+                device_reset=bool(last is not None and first is not None and first <= last))

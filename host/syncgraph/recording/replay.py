@@ -8,15 +8,15 @@ from typing import Any
 from syncgraph.proto import generated as g
 from syncgraph.proto.framing import FrameDecoder
 from syncgraph.recording.model import Recording, from_telemetry
-from syncgraph.recording.sglog import read_sglog
+from syncgraph.recording.sglog import NOTE, read_sglog
 from syncgraph.session.connection import RX
 
 
 def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]:
     """Decode every frame the device sent; return (log metadata, recording, counts).
 
-    counts: frames from the device, frames to it, frames that failed to decode, and
-    how many of each message kind arrived.
+    counts: frames from the device, frames to it, frames that failed to decode, link
+    gaps, and how many of each message kind arrived.
     """
     meta, frames = read_sglog(path)
     dec = FrameDecoder()
@@ -24,8 +24,17 @@ def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]
     rx_s: list[float] = []
     learner: list[Any] = []
     logs: list[Any] = []
-    counts = {"rx_frames": 0, "tx_frames": 0, "bad_frames": 0}
+    gaps: list[dict[str, Any]] = []
+    counts = {"rx_frames": 0, "tx_frames": 0, "bad_frames": 0, "gaps": 0}
     for f in frames:
+        if f.direction == NOTE:
+            note = f.note()
+            if note is not None and note.get("type") == "gap":
+                gaps.append(dict(note, after_sample=len(tel)))  # placed by the log's own order
+                counts["gaps"] += 1
+            elif note is not None and note.get("type") == "gap_end" and gaps:
+                gaps[-1].update({k: v for k, v in note.items() if k != "type"})
+            continue
         if f.direction != RX:
             counts["tx_frames"] += 1
             continue
@@ -44,4 +53,4 @@ def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]
             elif cls is g.Log:
                 logs.append(item.message if getattr(item, "message", None) else cls.decode(item.payload))
     modules = meta.get("modules")
-    return meta, from_telemetry(tel, rx_s, learner, logs, modules=modules), counts
+    return meta, from_telemetry(tel, rx_s, learner, logs, modules=modules, gaps=gaps), counts

@@ -5,12 +5,15 @@ Layout (little-endian)::
     magic   8 bytes  b"SGLOG\\x00\\x01\\n"   (format 1)
     meta    u32 length + UTF-8 JSON          (url, fingerprint, host version, start time)
     records repeated until end of file:
-            u8  direction   0 = from the device, 1 = to the device
+            u8  direction   0 = from the device, 1 = to the device, 2 = host note
             u64 t_ns        host time (Unix ns) when received or sent
             u32 length
-            length bytes    the frame exactly as on the wire (COBS body and its 0x00)
+            length bytes    the frame exactly as on the wire (COBS body and its 0x00),
+                            or for a note, UTF-8 JSON with a "type" (e.g. "gap": the link
+                            was lost and came back; fields in syncgraph.session.reconnect)
 
-Frames are logged before decoding, so frames the decoder rejects are kept too.
+Frames are logged before decoding, so frames the decoder rejects are kept too;
+the bytes of a frame cut by a link loss are logged as one (undecodable) record.
 The writer flushes each record, so a run cut short (device lost, Ctrl-C) leaves a
 readable log; a truncated last record is ignored by the reader.
 """
@@ -27,6 +30,8 @@ from syncgraph.errors import SyncgraphError
 
 MAGIC = b"SGLOG\x00\x01\n"
 _REC = struct.Struct("<BQI")
+NOTE = 2
+"""Direction of a host note record (JSON)."""
 
 
 class SglogError(SyncgraphError):
@@ -35,11 +40,21 @@ class SglogError(SyncgraphError):
 
 @dataclass(frozen=True)
 class LoggedFrame:
-    """One frame from the log."""
+    """One record from the log: a frame (direction 0/1) or a host note (direction 2, raw is JSON)."""
 
     direction: int
     t_ns: int
     raw: bytes
+
+    def note(self) -> dict[str, Any] | None:
+        """The note's JSON object, or None for a frame or a damaged note."""
+        if self.direction != NOTE:
+            return None
+        try:
+            d = json.loads(self.raw.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError):
+            return None
+        return d if isinstance(d, dict) else None
 
 
 class SglogWriter:
@@ -59,6 +74,14 @@ class SglogWriter:
             return
         self._f.write(_REC.pack(direction, t_ns, len(raw)) + raw)
         self.frames += 1
+
+    def mark(self, t_ns: int, record: dict[str, Any]) -> None:
+        """Log a host note (direction 2), e.g. a link gap; flushed at once."""
+        if self._f is None:
+            return
+        raw = json.dumps(record, sort_keys=True).encode("utf-8")
+        self._f.write(_REC.pack(NOTE, t_ns, len(raw)) + raw)
+        self._f.flush()
 
     def flush(self) -> None:
         """Push buffered records to the file."""

@@ -102,6 +102,8 @@ class Connection:
         self.last_bad_raw: bytes | None = None
         self.last_rx_monotonic = time.monotonic()
         self.lost: str | None = None
+        self.partial_dropped = 0
+        """Bytes of a frame cut by the last loss (logged as one undecodable RX record)."""
         self._rejected: dict[int, Rejected] = {}
 
     def attach(self, port: serial.SerialBase) -> None:
@@ -139,6 +141,7 @@ class Connection:
 
     def _lost(self, why: str) -> DeviceLost:
         self.lost = why
+        self.partial_dropped = len(self._partial)
         if self._partial:
             # The bytes of a frame cut by the loss: logged too, so the log holds every byte received.
             if self.sink is not None:
@@ -151,16 +154,20 @@ class Connection:
         """Read what arrives within ``wait_s`` (at least one poll), dispatch it; return bytes read."""
         if self.lost:
             raise DeviceLost(f"device lost: {self.lost}")
+        data = b""
+        failure: Exception | None = None
         try:
             n = self.port.in_waiting
             data = self.port.read(n if n > 0 else 1) if wait_s > 0 or n > 0 else b""
-            if data and self.port.in_waiting:
-                data += self.port.read(self.port.in_waiting)
+            while data and len(data) < 65536 and (more := self.port.in_waiting):
+                data += self.port.read(more)
         except (serial.SerialException, OSError) as e:
-            raise self._lost(f"read failed: {e}") from None
+            failure = e  # bytes read before the failure are still dispatched (and logged) below
         if data:
             self.last_rx_monotonic = time.monotonic()
             self._ingest(data)
+        if failure is not None:
+            raise self._lost(f"read failed: {failure}") from None
         return len(data)
 
     def _ingest(self, data: bytes) -> None:

@@ -14,8 +14,9 @@ from typing import Any, Callable, Sequence
 
 import serial
 
-from syncgraph.errors import DeviceError, DeviceLost, HandshakeError, LinkError, TopologyError
+from syncgraph.errors import DeviceError, DeviceLost, DeviceTimeout, HandshakeError, LinkError, TopologyError
 from syncgraph.link import open_link
+from syncgraph.link.transports import reconnectable
 from syncgraph.proto import generated as g
 from syncgraph.recording.model import Recording, from_telemetry
 from syncgraph.session.connection import Connection, FrameSink
@@ -37,16 +38,33 @@ class Device:
         info: the device's handshake answer (``generated.Info``).
         url: what was opened.
         lockstep: True when device time advances only through sim_step (emulator in lockstep).
+        reopen: opens the link again after a loss (None: a loss ends the session).
+        reconnect_s: how long :meth:`run_for` keeps trying to get a lost device back.
+        stall_s: silence after which a realtime :meth:`run_for` probes the device (None: 20 ticks, >= 1 s).
+        restore: run after each reconnect (see :mod:`syncgraph.session.reconnect`).
+        gaps: every link gap of this session, oldest first.
     """
 
     def __init__(self, port: serial.SerialBase, *, url: str = "", timeout_s: float = 1.0, retries: int = 2,
-                 clock: str | None = None, sink: FrameSink | None = None) -> None:
+                 clock: str | None = None, sink: FrameSink | None = None,
+                 reopen: Callable[[], serial.SerialBase] | None = None, reconnect_s: float = 30.0) -> None:
         self.url = url
         self.conn = Connection(port, timeout_s=timeout_s, retries=retries, sink=sink)
-        self.info = handshake(self.conn)
-        self.tick_period_us = int(self.info.tick_period_us) or g.TICK_DEFAULT_US
-        self.modules = int(self.info.modules)
-        self.lockstep = self._detect_lockstep() if clock is None else clock == "lockstep"
+        self.reopen = reopen
+        self.reconnect_s = reconnect_s
+        self.stall_s: float | None = None
+        self.restore: Callable[[Device], str] | None = None
+        self.gaps: list[dict[str, Any]] = []
+        self._clock = clock
+        self.modules = 0
+        self.adopt(handshake(self.conn))
+
+    def adopt(self, info: Any) -> None:
+        """Take a (new) handshake answer: after connecting and after every reconnect."""
+        self.info = info
+        self.tick_period_us = int(info.tick_period_us) or g.TICK_DEFAULT_US
+        self.modules = int(info.modules) or self.modules  # a device reset without its table keeps our count
+        self.lockstep = self._detect_lockstep() if self._clock is None else self._clock == "lockstep"
 
     # ---------------------------------------------------------------- lifecycle
     def close(self) -> None:
@@ -294,43 +312,98 @@ class Device:
         for) are discarded unless ``keep_earlier``; call :meth:`collected` first to
         choose where a recording begins.
 
+        If the link is lost and :attr:`reopen` is set, the device is reconnected
+        (see :mod:`syncgraph.session.reconnect`) and the wait goes on: the outage
+        is a gap in ``Recording.gaps``, and nothing received before it is lost. On
+        the wall clock the outage counts towards ``seconds``; in lockstep the
+        interrupted batch is stepped again.
+
         Raises:
-            DeviceLost: the device vanished; the exception's ``recording`` holds what arrived.
+            DeviceLost: the device vanished (and did not come back within
+                :attr:`reconnect_s`); the exception's ``recording`` holds what arrived.
         """
         if not keep_earlier:
             self.conn.take_events()
         ticks_total = max(0, int(round(seconds * 1e6 / self.tick_period_us)))
         try:
             if self.lockstep:
-                batch = max(1, int(round(step_s * 1e6 / self.tick_period_us)))
-                done = 0
-                while done < ticks_total:
-                    n = min(batch, ticks_total - done)
-                    self.sim_step(n)
-                    done += n
-                    if progress:
-                        progress(done * self.tick_period_us / 1e6, ticks_total * self.tick_period_us / 1e6)
+                self._run_lockstep(ticks_total, step_s, progress)
             else:
-                start = time.monotonic()
-                end = start + seconds
-                last_report = start
-                while (now := time.monotonic()) < end:
-                    self.conn.pump(min(0.05, end - now))
-                    if progress and now - last_report > 0.2:
-                        progress(now - start, seconds)
-                        last_report = now
-                if progress:
-                    progress(seconds, seconds)
+                self._run_wall(seconds, progress)
         except DeviceLost as e:
             e.recording = self.collected()  # type: ignore[attr-defined]
             raise
         return self.collected()
 
+    def _lost(self, e: DeviceError | DeviceLost) -> None:
+        """Reconnect after ``e`` if this session can, else re-raise it as DeviceLost."""
+        from syncgraph.session.reconnect import reconnect
+
+        if self.reopen is None:
+            if isinstance(e, DeviceLost):
+                raise e
+            raise DeviceLost(f"device lost ({self.url}): {e}") from None
+        reconnect(self, str(e))
+
+    def _run_lockstep(self, ticks_total: int, step_s: float, progress: Progress | None) -> None:
+        batch = max(1, int(round(step_s * 1e6 / self.tick_period_us)))
+        done = 0
+        while done < ticks_total:
+            n = min(batch, ticks_total - done)
+            try:
+                self.sim_step(n)
+            except (DeviceLost, DeviceTimeout) as e:
+                self._lost(e)
+                continue
+            done += n
+            if progress:
+                progress(done * self.tick_period_us / 1e6, ticks_total * self.tick_period_us / 1e6)
+
+    def _run_wall(self, seconds: float, progress: Progress | None) -> None:
+        start = time.monotonic()
+        end = start + seconds
+        last_report = start
+        stall = self.stall_s if self.stall_s is not None else max(1.0, 20 * self.tick_period_us / 1e6)
+        while (now := time.monotonic()) < end:
+            try:
+                self.conn.pump(min(0.05, end - now))
+                if self.reopen is not None and time.monotonic() - self.conn.last_rx_monotonic > stall:
+                    self.conn.request(g.GetStats(), g.Stats, timeout_s=min(0.5, stall), retries=1)
+            except (DeviceLost, DeviceTimeout) as e:
+                self._lost(e)
+            if progress and now - last_report > 0.2:
+                progress(now - start, seconds)
+                last_report = now
+        if progress:
+            progress(seconds, seconds)
+
+    def link_counters(self) -> dict[str, int]:
+        """Host counts and the device's counters, read at the same point of the stream.
+
+        ``host_telemetry_rx`` is the number of good telemetry frames this session had
+        received when the stats reply arrived; the device wrote every telemetry frame it
+        counts in ``telemetry_tx`` before that reply, so on a lossless link the two
+        differences between two calls are equal.
+        """
+        stats = self.stats()
+        return {"host_telemetry_rx": self.conn.telemetry_at_reply, "host_frames_rx": self.conn.frames_rx,
+                "host_frame_errors": self.conn.frame_errors, "host_bytes_rx": self.conn.bytes_rx,
+                "gaps": len(self.gaps), **{f"device_{k}": v for k, v in stats.items()}}
+
+    def active_table_hash(self) -> int | None:
+        """Hash of the device's active table, or None if it has none."""
+        try:
+            return int(self.conn.request(g.TableRead(offset=0, max_len=16), g.TableData).hash)
+        except DeviceError as e:
+            if e.status == "not_found":
+                return None
+            raise
+
     def collected(self) -> Recording:
         """Everything collected since the last run_for/collected call, as a Recording."""
         ev = self.conn.take_events()
         return from_telemetry(ev.telemetry, ev.telemetry_rx_s, ev.learner, ev.logs,
-                              modules=self.modules or None)
+                              modules=self.modules or None, gaps=ev.gaps)
 
     def describe(self) -> dict[str, Any]:
         """The handshake answer as plain data (for --json and RUN.json)."""
@@ -344,8 +417,12 @@ class Device:
 
 
 def connect(url: str | None = None, *, timeout_s: float = 1.0, retries: int = 2, clock: str | None = None,
-            sink: FrameSink | None = None) -> Device:
+            sink: FrameSink | None = None, reconnect_s: float = 30.0) -> Device:
     """Open ``url`` (None: the single ESP32 serial device attached), handshake, return a Device.
+
+    Links that can come back (serial port paths, automatic selection, ``socket://``)
+    are reopened by :meth:`Device.run_for` after a loss, for up to ``reconnect_s``
+    seconds (0: never); ``emu://`` and ``loop://`` are not.
 
     Raises:
         LinkError: the link cannot be opened.
@@ -353,8 +430,10 @@ def connect(url: str | None = None, *, timeout_s: float = 1.0, retries: int = 2,
         DeviceTimeout: nothing answered the handshake.
     """
     port = open_link(url)
+    reopen = (lambda: open_link(url)) if reconnect_s > 0 and reconnectable(url) else None
     try:
-        return Device(port, url=url or port.port or "", timeout_s=timeout_s, retries=retries, clock=clock, sink=sink)
+        return Device(port, url=url or port.port or "", timeout_s=timeout_s, retries=retries, clock=clock, sink=sink,
+                      reopen=reopen, reconnect_s=reconnect_s)
     except BaseException:
         try:
             port.close()
