@@ -4,6 +4,7 @@
 // asks for the next) and after every step.
 #pragma once
 
+#include <set>
 #include <vector>
 
 #include "rel_rig.hpp"
@@ -34,7 +35,7 @@ class AcceptLog final : public BusObserver {
     for (size_t ep = 0; ep < pending_.size(); ++ep) close(ep);
   }
   /// Frames the test injected are recognised by their bytes.
-  void mark_injected(const Bytes& f) { injected_.push_back(f); }
+  void mark_injected(const Bytes& f) { injected_.insert(f); }
 
   std::vector<Taken> log;
   bool keep_frames = false;
@@ -56,15 +57,13 @@ class AcceptLog final : public BusObserver {
     t.endpoint = ep;
     t.h = peek_header(p.frame.data(), p.frame.size());
     t.accepted = rx(ep) > p.before;
-    t.injected = false;
-    for (const Bytes& b : injected_)
-      if (b == p.frame) t.injected = true;
+    t.injected = injected_.count(p.frame) != 0;
     if (keep_frames || t.accepted) t.frame = p.frame;
     log.push_back(std::move(t));
   }
   Rig& r_;
   std::vector<Pending> pending_;
-  std::vector<Bytes> injected_;
+  std::set<Bytes> injected_;
 };
 
 }  // namespace rel

@@ -160,7 +160,7 @@ TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched th
     REQUIRE(r.run_op(proto::RunOp::arm) == Status::ok);
     REQUIRE(r.run_op(proto::RunOp::start) == Status::ok);
     for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
-    r.run_us(200000);
+    r.run_us(1000000);  // an armed module waits at 0 for its first fresh command: give lossy ticks time
     for (size_t m = 0; m < m_count; ++m)
       if (!r.mods[m]->m->armed() || legs_at_zero(*r.mods[m])) ++not_running_after_arm;
   }
@@ -178,7 +178,8 @@ TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched th
          "devices", "0", unlatched_after_reboot == 0, n);
   figure(2, "start accepted while the stop was latched", static_cast<double>(start_accepted_while_latched), "requests", "0",
          start_accepted_while_latched == 0, n);
-  figure(2, "modules not running after the host armed and started", static_cast<double>(not_running_after_arm), "modules",
+  figure(2, "modules not running 1 s after the host armed and started and all modules reported armed",
+         static_cast<double>(not_running_after_arm), "modules",
          "0", not_running_after_arm == 0, n);
   CHECK(never_stopped == 0);
   CHECK(within150 >= 0.999);
