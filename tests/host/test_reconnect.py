@@ -103,3 +103,26 @@ def test_link_counters_pair_host_and_device_counts(fake_dev: Device) -> None:
     # The fake counts ticks as telemetry_tx; the host counted every telemetry frame before the reply.
     assert c1["host_telemetry_rx"] - c0["host_telemetry_rx"] == 50
     assert c1["device_telemetry_tx"] - c0["device_telemetry_tx"] == 50
+
+
+class Freezing(FakeDevice):
+    """Answers until frozen, then swallows everything while the port stays open (a hung link)."""
+
+    frozen = False
+
+    def write(self, data: bytes) -> int:
+        if self.frozen:
+            return len(data)
+        return super().write(data)
+
+
+def test_a_frozen_realtime_link_is_probed_and_reconnected() -> None:
+    first = Freezing(lockstep=False)
+    dev = Device(first, url="fake://", timeout_s=0.3, retries=0, reopen=lambda: FakeDevice(lockstep=False),
+                 reconnect_s=2.0)
+    assert not dev.lockstep
+    dev.stall_s = 0.2
+    first.frozen = True
+    rec = dev.run_for(1.2)
+    assert len(rec.gaps) == 1 and "get_stats" in rec.gaps[0]["reason"]
+    assert dev.conn.port is not first

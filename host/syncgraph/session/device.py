@@ -14,7 +14,7 @@ from typing import Any, Callable, Sequence
 
 import serial
 
-from syncgraph.errors import DeviceError, DeviceLost, DeviceTimeout, HandshakeError, LinkError, TopologyError
+from syncgraph.errors import DeviceError, DeviceLost, HandshakeError, LinkError, TopologyError
 from syncgraph.link import open_link
 from syncgraph.link.transports import reconnectable
 from syncgraph.proto import generated as g
@@ -325,57 +325,17 @@ class Device:
         if not keep_earlier:
             self.conn.take_events()
         ticks_total = max(0, int(round(seconds * 1e6 / self.tick_period_us)))
+        from syncgraph.session.waiting import run_lockstep, run_wall
+
         try:
             if self.lockstep:
-                self._run_lockstep(ticks_total, step_s, progress)
+                run_lockstep(self, ticks_total, step_s, progress)
             else:
-                self._run_wall(seconds, progress)
+                run_wall(self, seconds, progress)
         except DeviceLost as e:
             e.recording = self.collected()  # type: ignore[attr-defined]
             raise
         return self.collected()
-
-    def _lost(self, e: DeviceError | DeviceLost) -> None:
-        """Reconnect after ``e`` if this session can, else re-raise it as DeviceLost."""
-        from syncgraph.session.reconnect import reconnect
-
-        if self.reopen is None:
-            if isinstance(e, DeviceLost):
-                raise e
-            raise DeviceLost(f"device lost ({self.url}): {e}") from None
-        reconnect(self, str(e))
-
-    def _run_lockstep(self, ticks_total: int, step_s: float, progress: Progress | None) -> None:
-        batch = max(1, int(round(step_s * 1e6 / self.tick_period_us)))
-        done = 0
-        while done < ticks_total:
-            n = min(batch, ticks_total - done)
-            try:
-                self.sim_step(n)
-            except (DeviceLost, DeviceTimeout) as e:
-                self._lost(e)
-                continue
-            done += n
-            if progress:
-                progress(done * self.tick_period_us / 1e6, ticks_total * self.tick_period_us / 1e6)
-
-    def _run_wall(self, seconds: float, progress: Progress | None) -> None:
-        start = time.monotonic()
-        end = start + seconds
-        last_report = start
-        stall = self.stall_s if self.stall_s is not None else max(1.0, 20 * self.tick_period_us / 1e6)
-        while (now := time.monotonic()) < end:
-            try:
-                self.conn.pump(min(0.05, end - now))
-                if self.reopen is not None and time.monotonic() - self.conn.last_rx_monotonic > stall:
-                    self.conn.request(g.GetStats(), g.Stats, timeout_s=min(0.5, stall), retries=1)
-            except (DeviceLost, DeviceTimeout) as e:
-                self._lost(e)
-            if progress and now - last_report > 0.2:
-                progress(now - start, seconds)
-                last_report = now
-        if progress:
-            progress(seconds, seconds)
 
     def link_counters(self) -> dict[str, int]:
         """Host counts and the device's counters, read at the same point of the stream.
