@@ -32,6 +32,11 @@ def fmt(v: float) -> str:
     return f"{v:.4g}"
 
 
+def cell(text: str) -> str:
+    """A table cell: a literal | would end the cell."""
+    return str(text).replace("|", "\\|")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("figures", type=Path)
@@ -66,7 +71,7 @@ def main() -> int:
         lines += [f"## Check {check}: {CHECKS.get(check, '')}", "",
                   "| measured | value | unit | criterion | pass | trials / samples |", "|---|---|---|---|---|---|"]
         for r in (x for x in rows if x["check"] == check):
-            lines.append(f"| {r['what']} | {fmt(r['value'])} | {r['unit']} | {r['criterion']} | "
+            lines.append(f"| {cell(r['what'])} | {fmt(r['value'])} | {cell(r['unit'])} | {cell(r['criterion'])} | "
                          f"{'yes' if r['pass'] else '**NO**'} | {fmt(r['trials'])} |")
         lines.append("")
     missing = sorted(set(CHECKS) - {r["check"] for r in rows})
