@@ -55,5 +55,9 @@ demo: build
 bench: build
 	bash tools/bench.sh
 
+# The full reliability campaign (issue 8's trial counts); writes reliability-report.md.
+reliability: build
+	bash tools/reliability.sh --fuzz $(FUZZ_SECONDS)
+
 clean:
 	rm -rf build build-asan build-fuzz build-cross out
