@@ -175,11 +175,29 @@ TEST_CASE("deactivated: base comparators, silent, deaf to all but reactivate and
   r.control(RadioOp::arm);  // ignored while deactivated
   r.control(RadioOp::reactivate);
   CHECK_FALSE(r.mod->deactivated());
+  // Rejoining does not stop the legs: they hold the bases until a fresh command...
+  CHECK(r.pwm.cmp[0] == 700);
+  CHECK(r.pwm.cmp[1] == 800);
+  r.advance(100000);
+  CHECK(r.pwm.cmp[0] == 700);
   r.command(1234, 1300);
   CHECK(r.pwm.cmp[0] == 1234);
   r.control(RadioOp::deactivate, 3, 700, 800);
   r.control(RadioOp::estop, 3);  // deliberate deviation from the paper: a stop always stops
   CHECK(r.pwm.cmp[0] == 0);
+}
+
+TEST_CASE("a reactivated module that hears no command stops like any other") {
+  Rig r;
+  r.control(RadioOp::arm);
+  r.command(900, 1100);
+  r.control(RadioOp::deactivate, 3, 700, 800);
+  r.control(RadioOp::reactivate);
+  CHECK(r.pwm.cmp[0] == 700);
+  r.advance(500000);  // no command for 500 ms: the held bases are dropped by the fail-safe
+  CHECK(r.mod->failsafe());
+  CHECK(r.pwm.cmp[0] == 0);
+  CHECK(r.pwm.cmp[1] == 0);
 }
 
 TEST_CASE("reports carry the angles, status and last tick at the report period") {

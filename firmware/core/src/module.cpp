@@ -265,8 +265,15 @@ void Module::on_control(const proto::RadioControl& c) {
   }
   if (deactivated_) {
     if (c.op == proto::RadioOp::reactivate) {
+      // Keep turning at the base comparators, held like a command (so the
+      // fail-safe still stops the legs if no fresh command follows), rather
+      // than resume an old command or drop to 0 until the next tick: the
+      // paper's reactivated units rejoin without stopping.
       deactivated_ = false;
-      have_command_ = false;  // wait for a fresh command rather than resume an old one
+      cmd_[0] = base_[0];
+      cmd_[1] = base_[1];
+      have_command_ = true;
+      note_liveness();
       drive_outputs();
     }
     return;
