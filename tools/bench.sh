@@ -1,10 +1,10 @@
 #!/usr/bin/env bash
-# Runs every benchmark and prints one JSON object per line (benchmarks, not tests).
+# Runs every benchmark (benchmarks, not tests); each prints its figures as JSON on stdout.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 shopt -s nullglob
 ran=0
-for b in build/bench/*/sg_bench_*; do
+for b in build/bench/*/sg_*_bench; do
   [ -x "$b" ] || continue
   "$b"
   ran=$((ran + 1))
