@@ -90,6 +90,7 @@ def _segments_contiguous(ticks: np.ndarray, gaps: list[dict[str, Any]]) -> bool:
 def _later(delay_s: float, fn: Any, out: dict[str, float], key: str) -> threading.Thread:
     def run() -> None:
         time.sleep(delay_s)
+        out[key + "_called"] = time.time()
         fn()
         out[key] = time.time()
 
@@ -130,7 +131,7 @@ def proxy_cut(seconds: float = 3.0, cut_at_s: float = 0.8, outage_s: float = 1.0
         "scenario": "proxy_cut", "seconds": seconds, "outage_s": outage_s, "modules": modules,
         "gaps": len(rec.gaps), "samples": len(rec),
         "reconnect_latency_s": _reconnect_latency(rec, times.get("back", float("nan"))),
-        "detect_latency_s": (rec.gaps[0]["lost_unix_s"] - times["cut"]) if rec.gaps else None,
+        "detect_latency_s": (rec.gaps[0]["lost_unix_s"] - times["cut_called"]) if rec.gaps else None,
         "bytes_delivered": len(delivered), "bytes_logged": len(sink.rx), "received_everything": ok,
         "unread_tail_bytes": unread, "connections": len(per_conn),
         "telemetry_delivered_and_read": telemetry_frames(delivered[:len(sink.rx)]) if ok else None,
