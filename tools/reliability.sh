@@ -48,6 +48,11 @@ t1=$(stamp)
 echo "reliability: host checks"
 SYNCGRAPH_EMU=$BUILD/sim_harness/syncgraph-emu PATH=$ROOT/.venv/bin:$PATH \
   "$PY" -m pytest tests/reliability -q -p no:cacheprovider >"$LOGS/host.log" 2>&1 || { status=1; tail -40 "$LOGS/host.log" >&2; }
+if [ "$FULL" = 1 ]; then campaign_args=(--minutes 10); else campaign_args=(--quick); fi
+SYNCGRAPH_EMU=$BUILD/sim_harness/syncgraph-emu PATH=$ROOT/.venv/bin:$PATH \
+  "$PY" tests/reliability/host_campaign.py --out "$LOGS/host_campaign.json" "${campaign_args[@]}" \
+  >"$LOGS/host_campaign.log" 2>&1 || { status=1; tail -20 "$LOGS/host_campaign.log" >&2; }
+[ -f "$LOGS/host_campaign.json" ] && "$PY" tools/host_figures.py "$LOGS/host_campaign.json" "$FIG"
 t2=$(stamp)
 if [ "$FUZZ" != 0 ]; then
   echo "reliability: fuzzing ${FUZZ}s per target"

@@ -1,0 +1,57 @@
+"""Turns host_campaign.py's JSON into figure lines for reliability_report.py.
+
+Usage: host_figures.py CAMPAIGN.json FIGURES.jsonl (appends; variant from SG_REL_FULL).
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+
+def figures(c: dict[str, Any], variant: str) -> list[dict[str, Any]]:
+    out: list[dict[str, Any]] = []
+
+    def fig(check: int, what: str, value: Any, unit: str, criterion: str, ok: bool, trials: int) -> None:
+        out.append({"check": check, "what": what, "value": value, "unit": unit, "criterion": criterion,
+                    "pass": bool(ok), "trials": trials, "variant": variant})
+
+    lo = c["check10_loader"]
+    fig(10, "topology loader: mutated/random files raising anything but TopologyError",
+        lo.get("other_exception", 0 if lo["pass"] else 1), "files", "0", lo["pass"], lo.get("cases", 0))
+    de = c["check10_decoder"]
+    fig(10, "host frame decoder: frames accepted from random bytes", de.get("false_frames", 0 if de["pass"] else 1),
+        "frames", "0", de["pass"], de.get("random_bytes", 0))
+    mm = c["check11_mismatch"]
+    fig(11, f"host refuses a foreign schema ({mm['error_class']}, both fingerprints named)",
+        round(mm["refused_after_s"], 3), "s", "distinct error, both fingerprints", mm["pass"], 1)
+    ma = c["check12_malformed"]
+    sent = sum(r["bytes_to_port"] for r in ma["cases"].values())
+    fig(12, f"malformed topology files pushed by the CLI ({len(ma['cases'])} kinds): bytes reaching the port",
+        sent, "bytes", "0, exit != 0, file and field named", ma["pass"], len(ma["cases"]))
+    li = c["check15_link"]
+    for name in ("proxy_cut", "cli_record_reset", "pty_reappear"):
+        s = li[name]
+        fig(15, f"link loss ({name.replace('_', ' ')}): reconnect latency", s.get("reconnect_latency_s"), "s",
+            "< 3, gap marked, nothing lost", s["pass"], 1)
+    for name in ("count_lockstep", "count_realtime"):
+        s = li[name]
+        fig(15, f"good telemetry frames the host counted ({name.split('_')[1]}, tick 5 ms; "
+                f"device sent {s['device_telemetry_tx']})",
+            s["host_good_telemetry"], "frames", "= device's telemetry_tx", s["pass"], s["device_telemetry_tx"])
+    return out
+
+
+def main() -> int:
+    campaign = json.loads(Path(sys.argv[1]).read_text())
+    variant = "full" if os.environ.get("SG_REL_FULL") == "1" else "small"
+    with open(sys.argv[2], "a") as f:
+        for row in figures(campaign, variant):
+            f.write(json.dumps(row) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
