@@ -11,23 +11,7 @@ sys.path.insert(0, str(Path(__file__).parent))
 
 from fake_device import FakeDevice  # noqa: E402
 
-REPO = Path(__file__).resolve().parents[2]
-EMU = REPO / "build" / "sim_harness" / "syncgraph-emu"
-
-
-def _emulator_present() -> bool:
-    from syncgraph.errors import EmulatorNotFound
-    from syncgraph.link.emu_binary import find_emulator
-
-    try:
-        find_emulator()
-        return True
-    except EmulatorNotFound:
-        return False
-
-
-needs_emulator = pytest.mark.skipif(not _emulator_present(),
-                                    reason=f"emulator not built ({EMU} is absent; run `make build`)")
+from emulator_marks import EMU, needs_emulator  # noqa: E402,F401  (re-exported for older imports)
 
 
 @pytest.fixture

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from conftest import needs_emulator
+from emulator_marks import needs_emulator
 from syncgraph.cli.app import cli
 from syncgraph.errors import DeviceError, TopologyError
 from syncgraph.proto import generated as g
