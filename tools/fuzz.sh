@@ -7,6 +7,8 @@
 #
 # Adding a target = one line in TARGETS below: "<name> <harness source under
 # tests/fuzz>". Seeds are read from tests/fuzz/corpus/<name>/ when it exists.
+# FUZZ_SEED (default 1) fixes libFuzzer's random seed so a CI run can be
+# repeated exactly; FUZZ_SEED=0 lets libFuzzer pick one (wider exploration).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -53,7 +55,7 @@ for entry in "${TARGETS[@]}"; do
   [ -d "tests/fuzz/corpus/$name" ] && seeds=("tests/fuzz/corpus/$name")
   log="$OUT/$name.log"
   echo "fuzz $name for ${SECS}s"
-  if "$bin" -max_total_time="$SECS" -print_final_stats=1 -timeout=10 -rss_limit_mb=1024 \
+  if "$bin" -max_total_time="$SECS" -seed="${FUZZ_SEED:-1}" -print_final_stats=1 -timeout=10 -rss_limit_mb=1024 \
       -artifact_prefix="$OUT/artifacts/$name-" "$corpus" "${seeds[@]}" >"$log" 2>&1; then
     execs=$(grep -m1 'stat::number_of_executed_units' "$log" | awk '{print $2}')
     cov=$(grep -o 'cov: [0-9]*' "$log" | tail -1 | awk '{print $2}')
