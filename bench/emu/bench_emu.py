@@ -23,7 +23,7 @@ from syncgraph.proto import generated as g
 from syncgraph.proto import table_blob
 
 ROOT = Path(__file__).resolve().parents[2]
-EMU = Path(os.environ.get("SG_EMU", ROOT / "build" / "sim_harness" / "syncgraph-emu"))
+EMU = Path(os.environ.get("SYNCGRAPH_EMU", ROOT / "build" / "sim_harness" / "syncgraph-emu"))
 PHYSICS_US = 1000
 TICK_US = 75000
 
@@ -143,7 +143,7 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
 
 def main() -> int:
     if not EMU.exists():
-        print(f"{EMU} not built (make build, or set SG_EMU)", file=sys.stderr)
+        print(f"{EMU} not built (make build, or set SYNCGRAPH_EMU)", file=sys.stderr)
         return 1
     results = [
         run("9 modules, complete subgraphs + 6 inter links", 9, edges_complete(9, 200) + inter_links(200, 9), 600),

@@ -14,4 +14,4 @@ from emu_client import emulator_path  # noqa: E402
 @pytest.fixture(scope="session", autouse=True)
 def _emulator_built() -> None:
     if not emulator_path().exists():
-        pytest.fail(f"{emulator_path()} is missing: build it first (make build) or point SG_EMU at it")
+        pytest.fail(f"{emulator_path()} is missing: build it first (make build) or point SYNCGRAPH_EMU at it")

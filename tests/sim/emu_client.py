@@ -8,7 +8,6 @@ order; every request waits for the reply that echoes its seq.
 from __future__ import annotations
 
 import math
-import os
 import queue
 import subprocess
 import threading
@@ -27,9 +26,15 @@ ROOT = Path(__file__).resolve().parents[2]
 
 
 def emulator_path() -> Path:
-    """The syncgraph-emu binary: $SG_EMU, else build/sim_harness/syncgraph-emu."""
-    env = os.environ.get("SG_EMU")
-    return Path(env) if env else ROOT / "build" / "sim_harness" / "syncgraph-emu"
+    """The syncgraph-emu binary, found as the host finds it ($SYNCGRAPH_EMU, PATH,
+    build/sim_harness/); the repository build path if none exists yet."""
+    from syncgraph.errors import EmulatorNotFound
+    from syncgraph.link.emu_binary import find_emulator
+
+    try:
+        return find_emulator()
+    except EmulatorNotFound:
+        return ROOT / "build" / "sim_harness" / "syncgraph-emu"
 
 
 class EmuError(AssertionError):
@@ -42,7 +47,7 @@ class EmuClient:
     def __init__(self, *args: str, modules: int = 9, seed: int = 1) -> None:
         exe = emulator_path()
         if not exe.exists():
-            raise FileNotFoundError(f"{exe} not built (make build, or set SG_EMU)")
+            raise FileNotFoundError(f"{exe} not built (make build, or set SYNCGRAPH_EMU)")
         self.cmd = [str(exe), "--modules", str(modules), "--seed", str(seed), *args, "--stdio"]
         self.proc = subprocess.Popen(self.cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, bufsize=0)
