@@ -47,7 +47,7 @@ As5600EncoderConfig default_as5600_config() {
 SerialConfig default_serial_config() {
   SerialConfig c;
   c.kind = SG_SERIAL_USB_JTAG ? SerialKind::usb_serial_jtag : SerialKind::uart;
-  c.uart_port = 0;
+  c.uart_port = UART_NUM_0;
   c.tx_gpio = SG_PIN_UART_TX;
   c.rx_gpio = SG_PIN_UART_RX;
   c.baud_rate = 921600;

@@ -2,7 +2,7 @@
 # REQUIRES names the driver components explicitly (ESP-IDF >= 5.3 split them
 # out of `driver`, and 6.0 no longer re-exports them from it).
 set(SG_ESP32_DIR ${CMAKE_CURRENT_LIST_DIR}/../..)
-file(GLOB SG_ESP32_SRCS CONFIGURE_DEPENDS ${SG_ESP32_DIR}/src/*.cpp)
+file(GLOB SG_ESP32_SRCS ${SG_ESP32_DIR}/src/*.cpp)
 set(SG_ESP32_REQUIRES
   sg_core esp_driver_mcpwm esp_driver_pcnt esp_driver_i2c esp_driver_gpio esp_driver_uart
   esp_wifi esp_timer nvs_flash esp_event esp_netif)

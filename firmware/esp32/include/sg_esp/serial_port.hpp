@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "driver/uart.h"
 #include "esp_err.h"
 #include "sg/hal.hpp"
 
@@ -16,7 +17,7 @@ enum class SerialKind : uint8_t { uart = 0, usb_serial_jtag = 1 };
 
 struct SerialConfig {
   SerialKind kind = SerialKind::uart;
-  int uart_port = 0;
+  uart_port_t uart_port = UART_NUM_0;
   int tx_gpio = -1;  ///< -1 keeps the port's default pin
   int rx_gpio = -1;
   int baud_rate = 921600;

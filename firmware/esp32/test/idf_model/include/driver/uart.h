@@ -10,11 +10,9 @@
 extern "C" {
 #endif
 
-typedef int uart_port_t;
+typedef enum { UART_NUM_0 = 0, UART_NUM_1 = 1, UART_NUM_MAX } uart_port_t;
 typedef void* QueueHandle_t;
 
-#define UART_NUM_0 (0)
-#define UART_NUM_1 (1)
 #define UART_PIN_NO_CHANGE (-1)
 
 typedef enum { UART_DATA_5_BITS, UART_DATA_6_BITS, UART_DATA_7_BITS, UART_DATA_8_BITS } uart_word_length_t;
