@@ -28,7 +28,7 @@ endif()
 add_library(sg_doctest INTERFACE)
 target_include_directories(sg_doctest SYSTEM INTERFACE ${DOCTEST_INCLUDE_DIR})
 
-foreach(dir firmware/core sim_harness firmware/esp32/test tests/core tests/protocol tests/sim tests/reliability bench/core bench/emu)
+foreach(dir firmware/core sim_harness firmware/esp32/test tests/core tests/capacity tests/protocol tests/sim tests/reliability bench/core bench/emu)
   if(EXISTS ${CMAKE_SOURCE_DIR}/${dir}/CMakeLists.txt)
     add_subdirectory(${dir})
   endif()

@@ -93,21 +93,45 @@ for sym in $undef; do
 done
 # (sizes are still printed below; the exit status reports the failure)
 
-# sizeof the two device objects on the 32-bit target: a probe whose arrays
-# have exactly those sizes, read back from the symbol table.
+# sizeof the device objects on the 32-bit target, for every chip profile of
+# sg/capacity.hpp: a probe whose arrays have exactly those sizes, read back
+# from the symbol table. The probe also asserts each chip's budget, so a core
+# object that outgrows a chip fails here at compile time.
 cat >"$work/probe.cpp" <<'C'
 #include "sg/coordinator.hpp"
 #include "sg/module.hpp"
+static_assert(sg::capacity::kActive.coordinator_budget_bytes == 0 ||
+                  sizeof(sg::Coordinator) <= sg::capacity::kActive.coordinator_budget_bytes,
+              "the coordinator object outgrows this chip's budget (sg/capacity.hpp)");
+static_assert(sg::capacity::kActive.module_budget_bytes == 0 ||
+                  sizeof(sg::Module) <= sg::capacity::kActive.module_budget_bytes,
+              "the module object outgrows this chip's budget (sg/capacity.hpp)");
 extern "C" {
 char sg_sizeof_coordinator[sizeof(sg::Coordinator)];
 char sg_sizeof_module[sizeof(sg::Module)];
 char sg_sizeof_graph_table[sizeof(sg::GraphTable)];
 char sg_sizeof_table_blob[sizeof(sg::TableBlob)];
 char sg_sizeof_learner[sizeof(sg::Learner)];
+char sg_max_edges[sg::kMaxEdges];
+char sg_coordinator_budget[sg::capacity::kActive.coordinator_budget_bytes + 1];
 }
 C
-"$cxx" "${flags[@]}" -I"$work/shim" -I"$root/firmware/core/include" -c "$work/probe.cpp" -o "$work/probe.o"
-sizeof_of() { printf '%d' "0x$("$nm_tool" -S "$work/probe.o" | awk -v s="$1" '$NF == s {print $2}')"; }
+profiles="full:SG_CAPACITY_FULL esp32:SG_CAPACITY_ESP32 esp32s3:SG_CAPACITY_ESP32S3 esp32c6:SG_CAPACITY_ESP32C6"
+chips_json=""
+for entry in $profiles; do
+  chip=${entry%%:*}; macro=${entry#*:}
+  if ! "$cxx" "${flags[@]}" -DSG_CAPACITY_PROFILE="$macro" -I"$work/shim" -I"$root/firmware/core/include" \
+       -c "$work/probe.cpp" -o "$work/probe-$chip.o" 2>"$work/err"; then
+    echo "cross_check: capacity profile $chip:" >&2
+    cat "$work/err" >&2
+    fail=1
+    continue
+  fi
+  sizeof_of() { printf '%d' "0x$("$nm_tool" -S "$work/probe-$chip.o" | awk -v s="$1" '$NF == s {print $2}')"; }
+  budget=$(( $(sizeof_of sg_coordinator_budget) - 1 ))
+  chips_json+="${chips_json:+,
+}    \"$chip\": {\"max_edges\": $(sizeof_of sg_max_edges), \"sizeof_coordinator_bytes\": $(sizeof_of sg_sizeof_coordinator), \"coordinator_budget_bytes\": $budget, \"sizeof_module_bytes\": $(sizeof_of sg_sizeof_module), \"sizeof_graph_table_bytes\": $(sizeof_of sg_sizeof_graph_table), \"sizeof_table_blob_bytes\": $(sizeof_of sg_sizeof_table_blob), \"sizeof_learner_bytes\": $(sizeof_of sg_sizeof_learner)}"
+done
 
 undef=$(echo $undef)
 read -r text data bss < <("$size_tool" -t "${objs[@]}" | tail -1 | awk '{print $1, $2, $3}')
@@ -121,11 +145,9 @@ cat <<JSON
   "data_bytes": $data,
   "bss_bytes": $bss,
   "undefined_symbols": "$(echo "$undef" | sed 's/ *$//')",
-  "sizeof_coordinator_bytes": $(sizeof_of sg_sizeof_coordinator),
-  "sizeof_module_bytes": $(sizeof_of sg_sizeof_module),
-  "sizeof_graph_table_bytes": $(sizeof_of sg_sizeof_graph_table),
-  "sizeof_table_blob_bytes": $(sizeof_of sg_sizeof_table_blob),
-  "sizeof_learner_bytes": $(sizeof_of sg_sizeof_learner)
+  "chips": {
+$chips_json
+  }
 }
 JSON
 exit "$fail"

@@ -15,10 +15,15 @@ namespace {
 const char* const kTag = "syncgraph";
 }
 
+// The whole coordinator is one allocation; its chip's budget (sg/capacity.hpp)
+// is what a board can offer as one free block with Wi-Fi running.
+static_assert(sizeof(Coordinator) <= capacity::kActive.coordinator_budget_bytes || capacity::kActive.coordinator_budget_bytes == 0,
+              "the coordinator object outgrows this chip's budget: lower its max_edges in sg/capacity.hpp");
+
 esp_err_t coordinator_app_create(CoordinatorApp* app) {
   if (app == nullptr) return ESP_ERR_INVALID_ARG;
-  // The coordinator holds two graph-table blobs and the edge arrays
-  // (~150 KB); allocate it before Wi-Fi fragments the heap.
+  // The coordinator holds two graph-table blobs and the edge arrays (about
+  // 17 bytes per edge of capacity); allocate it before Wi-Fi fragments the heap.
   CoordinatorConfig config;
   config.role = proto::Role::coordinator;
   config.firmware_version = "sg-esp32 coordinator";

@@ -7,13 +7,15 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "sg/capacity.hpp"
 #include "sg/proto/messages.hpp"
 
 namespace sg {
 
 inline constexpr size_t kMaxModules = proto::kMaxModules;
 inline constexpr size_t kMaxNodes = proto::kMaxNodes;
-inline constexpr size_t kMaxEdges = proto::kMaxEdges;
+/// Edges this build holds: the protocol's maximum, or less on a small chip.
+inline constexpr size_t kMaxEdges = capacity::kActive.max_edges;
 inline constexpr uint16_t kTop = proto::kTop;
 inline constexpr size_t kMaxCandidates = proto::kMaxCandidates;
 inline constexpr size_t kKeyBytes = proto::kKeyBytes;
@@ -29,7 +31,7 @@ inline constexpr size_t kStatCount = static_cast<size_t>(proto::Stat::tables_rej
 /// Graph-table blob layout ([blob.graph_table] in the schema).
 inline constexpr size_t kTableHeaderBytes = proto::GraphTableHeader::kSize;
 inline constexpr size_t kTableEdgeBytes = proto::GraphTableEdge::kSize;
-/// Largest blob this device accepts: full header, 128 bases, 8192 edges.
+/// Largest blob this device accepts: full header, 128 bases, kMaxEdges edges.
 inline constexpr size_t kMaxTableBlob = kTableHeaderBytes + 2 * kMaxNodes + kTableEdgeBytes * kMaxEdges;
 
 }  // namespace sg

@@ -7,3 +7,11 @@ file(GLOB SG_CORE_SRCS ${SG_CORE_DIR}/src/*.cpp ${SG_CORE_DIR}/src/proto/*.cpp)
 idf_component_register(SRCS ${SG_CORE_SRCS} INCLUDE_DIRS ${SG_CORE_DIR}/include)
 # The tick's float path; -O2 regardless of the project's size optimisation.
 target_compile_options(${COMPONENT_LIB} PRIVATE -O2)
+# Capacities per chip (sg/capacity.hpp). PUBLIC: the glue and the main files
+# must see the same object layout as the core's own sources.
+string(TOUPPER "${IDF_TARGET}" SG_TARGET_UPPER)
+if(IDF_TARGET MATCHES "^(esp32|esp32s3|esp32c6)$")
+  target_compile_definitions(${COMPONENT_LIB} PUBLIC SG_CAPACITY_PROFILE=SG_CAPACITY_${SG_TARGET_UPPER})
+else()
+  message(FATAL_ERROR "syncgraph has no capacity profile for IDF_TARGET '${IDF_TARGET}' (firmware/core/include/sg/capacity.hpp)")
+endif()
