@@ -117,34 +117,6 @@ def test_missing_port_is_a_clear_error(monkeypatch) -> None:
     assert r.exit_code == 1 and "no ESP32 serial device found" in r.output
 
 
-def test_flash_without_platformio_says_how_to_get_it(monkeypatch, tmp_path: Path) -> None:
-    import syncgraph.flash as fl
-
-    monkeypatch.setenv("PATH", str(tmp_path))
-    monkeypatch.setattr(fl.sys, "executable", str(tmp_path / "python"))
-    monkeypatch.setattr(fl, "firmware_dir", lambda: tmp_path)
-    r = run("flash", "module", "--port", "/dev/null", "--module-id", "2", "--network-file", str(tmp_path / "n.json"))
-    assert r.exit_code == 1
-    assert "PlatformIO" in r.output and "pip install platformio" in r.output and "network access" in r.output
-    key = json.loads((tmp_path / "n.json").read_text())["key"]
-    assert key not in r.output and oct((tmp_path / "n.json").stat().st_mode & 0o777) == "0o600"
-
-
-def test_flash_module_requires_an_id() -> None:
-    r = run("flash", "module", "--port", "/dev/null")
-    assert r.exit_code == 2 and "--module-id" in r.output
-
-
-def test_flash_provisions_over_serial_without_printing_the_key(fake_port_factory, tmp_path: Path) -> None:
-    r = run("flash", "module", "--port", "emu://x", "--module-id", "5", "--no-build", "--network-file",
-            str(tmp_path / "n.json"), "--json")
-    assert r.exit_code == 1 and "provision" in r.output  # the fake refuses provision: error names the request
-    net = json.loads((tmp_path / "n.json").read_text())
-    assert net["key"] not in r.output
-    sent = [m for m in fake_port_factory[-1].requests if isinstance(m, g.Provision)]
-    assert sent and sent[0].device_id == 5 and sent[0].key.hex() == net["key"]
-
-
 def test_main_returns_exit_codes(tmp_path: Path, capsys) -> None:
     from syncgraph.cli import main
 

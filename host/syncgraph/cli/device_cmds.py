@@ -206,27 +206,55 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
 
 
 @click.command()
-@click.argument("firmware", type=click.Choice(["module", "coordinator"]))
+@click.argument("firmware", metavar="ENV")
 @click.option("--port", required=True, metavar="PORT", help="serial port of the board")
 @click.option("--module-id", type=click.IntRange(0, 63), help="module id to provision (module firmware)")
 @click.option("--network-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
-              help="network id/key file (default ~/.config/syncgraph/network.json, created if missing)")
-@click.option("--no-build", is_flag=True, help="skip PlatformIO; only provision")
+              help="network id/key file (default ~/.config/syncgraph/network.json; a new one is written only "
+                   "after the device accepted its key)")
+@click.option("--project", type=click.Path(file_okay=False, path_type=Path), default=None,
+              help="the firmware/ folder of a syncgraph checkout (default: $SYNCGRAPH_FIRMWARE, then this "
+                   "checkout's firmware/)")
+@click.option("--no-build", is_flag=True, help="skip PlatformIO; only provision and reset the board")
+@click.option("--no-reset", is_flag=True, help="do not pulse the board's reset lines (DTR/RTS) after provisioning")
 @json_option
-def flash(firmware: str, port: str, module_id: int | None, network_file: Path | None, no_build: bool,
-          as_json: bool) -> None:
-    """Build and upload FIRMWARE with PlatformIO, then provision id and network key over serial."""
+def flash(firmware: str, port: str, module_id: int | None, network_file: Path | None, project: Path | None,
+          no_build: bool, no_reset: bool, as_json: bool) -> None:
+    """Build and upload ENV with PlatformIO, provision id and network key, then reset the board.
+
+    ENV is any firmware environment of firmware/platformio.ini: module, coordinator, module-s3,
+    coordinator-s3, module-c6, coordinator-c6, or one you added (its name starts with module or
+    coordinator). A failed build, upload or provisioning writes no new network file.
+    """
     from syncgraph import flash as fl
 
-    if firmware == "module" and module_id is None:
+    if no_build:
+        role = next((r for r in fl.ROLES if firmware == r or firmware.startswith(r + "-")), None)
+        if role is None:
+            raise click.UsageError(f"ENV {firmware!r} names neither a module nor a coordinator environment")
+        proj = None
+    else:
+        proj = fl.firmware_dir(project)
+        envs = fl.environments(proj)
+        if firmware not in envs:
+            raise click.UsageError(f"unknown ENV {firmware!r}; {proj / 'platformio.ini'} defines "
+                                   f"{', '.join(sorted(envs))}")
+        role = envs[firmware]
+    if role == "module" and module_id is None:
         raise click.UsageError("module firmware needs --module-id K")
-    net = fl.load_network(network_file or fl.DEFAULT_NETWORK_FILE)
-    if not no_build:
-        fl.build_and_upload(firmware, port)
+    net_path = network_file or fl.DEFAULT_NETWORK_FILE
+    fresh = not Path(net_path).exists()
+    net = fl.new_network() if fresh else fl.load_network(net_path)
+    if proj is not None:
+        fl.build_and_upload(firmware, port, proj)
     res = fl.provision(port, module_id or 0, net)
+    if fresh:
+        res["network_file"] = str(fl.save_network(net, net_path))
+    # The firmware reads its identity at boot: reset it so the new id and key take effect.
+    res["reset"] = False if no_reset else fl.reset_board(port)
     emit_json(res) if as_json else out.print(
         f"{firmware} on {port} provisioned: id {module_id or 0}, network {net.network_id}, "
-        f"key fingerprint {net.key_fingerprint()}")
+        f"key fingerprint {net.key_fingerprint()}" + (f" (new network, saved to {net_path})" if fresh else ""))
 
 
 @click.command()
