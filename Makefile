@@ -7,7 +7,7 @@ STAMP   := .venv/.installed
 JOBS    ?= 2
 FUZZ_SECONDS ?= 20
 
-.PHONY: all demo test generate check-generated build test-cpp test-asan cross fuzz test-py bench reliability clean
+.PHONY: pio-test all demo test generate check-generated build test-cpp test-asan cross fuzz test-py bench reliability clean
 
 all: build
 
@@ -58,6 +58,15 @@ bench: build
 # The full reliability campaign (issue 8's trial counts); writes reliability-report.md.
 reliability: build
 	bash tools/reliability.sh --fuzz $(FUZZ_SECONDS)
+
+# The core's unit tests the PlatformIO way (`pio test`), offline: PlatformIO
+# from PyPI in .venv-pio, tool-scons from the SCons wheel, doctest from Debian.
+# Not part of `make test` (a second build of the same tests, about 4 min).
+pio-test:
+	python3 -m venv .venv-pio
+	.venv-pio/bin/pip install -q platformio
+	PLATFORMIO_CORE_DIR=$(CURDIR)/.venv-pio/core PATH=$(CURDIR)/.venv-pio/bin:$$PATH bash firmware/esp32/pio-offline/setup-offline.sh
+	cd firmware && PLATFORMIO_CORE_DIR=$(CURDIR)/.venv-pio/core ../.venv-pio/bin/pio test -e native-offline
 
 clean:
 	rm -rf build build-asan build-fuzz build-cross out
