@@ -91,6 +91,19 @@ for sym in $undef; do
     fail=1
   fi
 done
+# The integer law's per-tick file must not call a single soft-float helper:
+# on the FPU-less C6 that is what makes it cheap.
+fixed_obj="$work/firmware_core_src_law_fixed.cpp.o"
+if [ -f "$fixed_obj" ]; then
+  float_calls=$("$nm_tool" -u "$fixed_obj" | awk '{print $NF}' | grep -E '^__.*(sf|df)[0-9]?$|^__float|^__fix' | tr '\n' ' ' || true)
+  if [ -n "$float_calls" ]; then
+    echo "cross_check: law_fixed.cpp calls soft-float helpers: $float_calls" >&2
+    fail=1
+  fi
+else
+  echo "cross_check: firmware/core/src/law_fixed.cpp was not compiled" >&2
+  fail=1
+fi
 # (sizes are still printed below; the exit status reports the failure)
 
 # sizeof the device objects on the 32-bit target, for every chip profile of
