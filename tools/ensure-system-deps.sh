@@ -7,6 +7,7 @@ need=()
 command -v clang++ >/dev/null || need+=(clang)
 ls /usr/lib/llvm-*/lib/clang/*/lib/linux/libclang_rt.fuzzer-x86_64.a >/dev/null 2>&1 || need+=(libclang-rt-14-dev)
 command -v riscv64-unknown-elf-g++ >/dev/null || need+=(gcc-riscv64-unknown-elf)
+command -v qemu-riscv32 >/dev/null || need+=(qemu-user)  # runs the rv32 instruction-count benchmark
 [ ${#need[@]} -eq 0 ] && exit 0
 if [ "$(id -u)" = 0 ]; then
   echo "installing Debian packages: ${need[*]}"

@@ -1,0 +1,92 @@
+"""Instructions the ESP32-C6 executes per control tick, counted exactly.
+
+Builds tick_program.cpp with the firmware core for rv32imac (the flags of the
+cross-compile check), runs it under qemu-riscv32 with the counting plugin for
+each table size, and prints one JSON object:
+
+    {"bench": "rv32_instructions", "clock_mhz": 160, "entries": [
+      {"path": "coordinator_tick" | "module_tick", "size": "paper" | "64x6" | "max",
+       "arith": "float", "instructions": N, "soft_float_instructions": N,
+       "us_at_cpi1": X, ...}, ...]}
+
+`instructions` is the mean over the measured ticks (each tick is counted on
+its own; min and max are given too). The program is deterministic, so the
+figures repeat exactly from run to run on any machine; they change only when
+the code (or the compiler) does. `us_at_cpi1` assumes one instruction per
+cycle at 160 MHz: an optimistic bound, since loads, taken branches and
+multiplies take more than one cycle on the C6.
+
+Usage: .venv/bin/python bench/rv32/bench_rv32.py [--sizes paper,64x6,max]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import rv32_count  # noqa: E402
+
+CLOCK_MHZ = 160  # ESP32-C6 CPU clock
+SIZES = {  # size -> (modules, edges), as tick_program.cpp builds them
+    "paper": (9, 156),
+    "64x6": (64, 768),
+    "max": (64, 8192),
+}
+MARKS = [("sg_mark_begin_0", "sg_mark_end_0"), ("sg_mark_begin_1", "sg_mark_end_1")]
+PATHS = ["coordinator_tick", "module_tick"]
+
+
+def entry(path: str, size: str, segments: list[rv32_count.Segment]) -> dict[str, object]:
+    if not segments:
+        raise rv32_count.CountError(f"no {path} was counted at size {size}")
+    n = [s.instructions for s in segments]
+    sf = [s.soft_float_instructions for s in segments]
+    mean = round(sum(n) / len(n))
+    modules, edges = SIZES[size]
+    return {
+        "path": path, "size": size, "arith": "float", "modules": modules, "nodes": 2 * modules, "edges": edges,
+        "instructions": mean, "soft_float_instructions": round(sum(sf) / len(sf)),
+        "instructions_min": min(n), "instructions_max": max(n), "ticks_counted": len(n),
+        "us_at_cpi1": round(mean / CLOCK_MHZ, 1),
+    }
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default=",".join(SIZES), help="comma-separated subset of " + ", ".join(SIZES))
+    ap.add_argument("--build-dir", type=Path, default=rv32_count.ROOT / "build" / "rv32")
+    args = ap.parse_args(argv)
+    sizes = [s for s in args.sizes.split(",") if s]
+    unknown = [s for s in sizes if s not in SIZES]
+    if unknown:
+        ap.error(f"unknown size(s) {', '.join(unknown)} (known: {', '.join(SIZES)})")
+    try:
+        rv32_count.require_tools()
+        plugin = rv32_count.build_plugin(args.build_dir)
+        elf = rv32_count.build_program(args.build_dir, "tick_program",
+                                       [Path(__file__).resolve().parent / "tick_program.cpp"])
+        entries = []
+        for size in sizes:
+            segs = rv32_count.count(elf, [size], MARKS, plugin)
+            for mark, path in enumerate(PATHS):
+                entries.append(entry(path, size, [s for s in segs if s.mark == mark]))
+    except rv32_count.CountError as e:
+        print(f"bench_rv32: {e}", file=sys.stderr)
+        return 1
+    print(json.dumps({
+        "bench": "rv32_instructions",
+        "target": "rv32imac/ilp32 -Os freestanding, libgcc soft-float (ESP32-C6 has no FPU)",
+        "compiler": rv32_count.compiler_version(),
+        "counter": "qemu-riscv32 TCG plugin, every executed instruction between markers",
+        "clock_mhz": CLOCK_MHZ,
+        "entries": entries,
+    }, indent=2))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
