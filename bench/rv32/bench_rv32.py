@@ -10,7 +10,10 @@ each table size, and prints one JSON object:
        "us_at_cpi1": X, ...}, ...]}
 
 `instructions` is the mean over the measured ticks (each tick is counted on
-its own; min and max are given too). The program is deterministic, so the
+its own; min and max are given too); `top_functions` is the flat profile
+(instructions spent in each function itself, per tick). The program's fake
+radio, serial link and store are not counted: only the core's own work and
+its calls into them. The program is deterministic, so the
 figures repeat exactly from run to run on any machine; they change only when
 the code (or the compiler) does. `us_at_cpi1` assumes one instruction per
 cycle at 160 MHz: an optimistic bound, since loads, taken branches and
@@ -38,20 +41,46 @@ SIZES = {  # size -> (modules, edges), as tick_program.cpp builds them
 }
 MARKS = [("sg_mark_begin_0", "sg_mark_end_0"), ("sg_mark_begin_1", "sg_mark_end_1")]
 PATHS = ["coordinator_tick", "module_tick"]
+# The program's fake hardware (radio bus, serial, store): not the chip's work.
+FAKE_HARDWARE = r"^\(anonymous namespace\)::Bench"
+TOP_FUNCTIONS = 8
 
 
-def entry(path: str, size: str, segments: list[rv32_count.Segment]) -> dict[str, object]:
+def short_name(name: str) -> str:
+    """A demangled name without its argument list (sg::compute_law(...) -> sg::compute_law)."""
+    anon = "(anonymous namespace)"
+    depth = 0
+    i = 0
+    while i < len(name):
+        if name.startswith(anon, i):
+            i += len(anon)
+            continue
+        ch = name[i]
+        if ch == "(" and depth == 0 and i > 0 and not name.endswith("operator", 0, i):
+            return name[:i]
+        depth += ch == "<"
+        depth -= ch == ">"
+        i += 1
+    return name
+
+
+def entry(path: str, size: str, segments: list[rv32_count.Segment],
+          profile: list[tuple[str, int]]) -> dict[str, object]:
     if not segments:
         raise rv32_count.CountError(f"no {path} was counted at size {size}")
     n = [s.instructions for s in segments]
     sf = [s.soft_float_instructions for s in segments]
     mean = round(sum(n) / len(n))
     modules, edges = SIZES[size]
+    total = max(1, sum(c for _, c in profile))
     return {
         "path": path, "size": size, "arith": "float", "modules": modules, "nodes": 2 * modules, "edges": edges,
         "instructions": mean, "soft_float_instructions": round(sum(sf) / len(sf)),
         "instructions_min": min(n), "instructions_max": max(n), "ticks_counted": len(n),
         "us_at_cpi1": round(mean / CLOCK_MHZ, 1),
+        "top_functions": [{"function": short_name(name), "instructions": round(n / len(segments)),
+                           "share": round(n / total, 3)}
+                          for name, n in profile[:TOP_FUNCTIONS]],
     }
 
 
@@ -71,9 +100,9 @@ def main(argv: list[str] | None = None) -> int:
                                        [Path(__file__).resolve().parent / "tick_program.cpp"])
         entries = []
         for size in sizes:
-            segs = rv32_count.count(elf, [size], MARKS, plugin)
+            counted = rv32_count.count(elf, [size], MARKS, plugin, exclude=FAKE_HARDWARE)
             for mark, path in enumerate(PATHS):
-                entries.append(entry(path, size, [s for s in segs if s.mark == mark]))
+                entries.append(entry(path, size, counted.of(mark), counted.profile.get(mark, [])))
     except rv32_count.CountError as e:
         print(f"bench_rv32: {e}", file=sys.stderr)
         return 1

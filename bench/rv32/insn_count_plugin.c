@@ -14,10 +14,13 @@
 // Arguments (-plugin FILE,config=PATH,out=PATH): the config file has lines
 //   mark <begin_addr> <end_addr>     one pair of marker functions (hex)
 //   softfloat <lo> <hi>              an address range [lo, hi) of soft-float code
+//   exclude <lo> <hi>                a range never counted (the benchmark's fake hardware)
+//   func <lo> <hi>                   a function, for the flat profile (index = order given)
 // A segment starts when the first instruction of a begin marker runs and
 // ends when the first instruction of its end marker runs; neither marker
-// instruction is counted. Each segment is written to `out` as one line:
-//   <mark index> <instructions> <soft-float instructions>
+// instruction is counted. Written to `out`, one line each:
+//   seg <mark index> <instructions> <soft-float instructions>
+//   func <mark index> <func index> <instructions, summed over that mark's segments>
 #include <inttypes.h>
 #include <stdbool.h>
 #include <stddef.h>
@@ -45,8 +48,10 @@ void qemu_plugin_register_atexit_cb(qemu_plugin_id_t id, atexit_cb cb, void* use
 
 __attribute__((visibility("default"))) int qemu_plugin_version = 1;
 
-enum { kPlain = 0, kSoftFloat = 1, kBegin = 2, kEnd = 3 };
-enum { kMaxMarks = 16, kMaxRanges = 128, kMaxSegments = 4096 };
+enum { kPlain = 0, kSoftFloat = 1, kBegin = 2, kEnd = 3, kExcluded = 4 };
+enum { kMaxMarks = 16, kMaxRanges = 128, kMaxSegments = 4096, kMaxFuncs = 8192 };
+// userdata: kind in bits 0-2, marker index in bits 3-6, function index + 1 above.
+enum { kKindBits = 3, kMarkBits = 4 };
 
 struct Range { uint64_t lo, hi; };
 struct Segment { unsigned mark; uint64_t insns, soft; };
@@ -55,6 +60,11 @@ static uint64_t mark_begin[kMaxMarks], mark_end[kMaxMarks];
 static unsigned n_marks;
 static struct Range soft[kMaxRanges];
 static unsigned n_soft;
+static struct Range excluded[kMaxRanges];
+static unsigned n_excluded;
+static struct Range funcs[kMaxFuncs];
+static unsigned n_funcs;
+static uint64_t func_insns[kMaxMarks][kMaxFuncs];
 static struct Segment segments[kMaxSegments];
 static unsigned n_segments;
 static bool overflow;
@@ -65,19 +75,19 @@ static bool counting;
 static unsigned current_mark;
 static uint64_t insns, soft_insns;
 
-// userdata packs the instruction's kind in the low 2 bits, the marker index above.
 static void on_insn(unsigned int vcpu, void* userdata) {
   (void)vcpu;
   const uintptr_t u = (uintptr_t)userdata;
-  const unsigned kind = (unsigned)(u & 3u);
+  const unsigned kind = (unsigned)(u & ((1u << kKindBits) - 1));
+  const unsigned mark = (unsigned)((u >> kKindBits) & ((1u << kMarkBits) - 1));
   if (kind == kBegin) {
     counting = true;
-    current_mark = (unsigned)(u >> 2);
+    current_mark = mark;
     insns = soft_insns = 0;
     return;
   }
   if (kind == kEnd) {
-    if (counting && (unsigned)(u >> 2) == current_mark) {
+    if (counting && mark == current_mark) {
       if (n_segments < kMaxSegments) {
         segments[n_segments++] = (struct Segment){current_mark, insns, soft_insns};
       } else {
@@ -87,20 +97,45 @@ static void on_insn(unsigned int vcpu, void* userdata) {
     counting = false;
     return;
   }
-  if (counting) {
+  if (counting && kind != kExcluded) {
     ++insns;
     if (kind == kSoftFloat) ++soft_insns;
+    const uintptr_t f = u >> (kKindBits + kMarkBits);
+    if (f != 0) ++func_insns[current_mark][f - 1];
   }
+}
+
+static bool in_ranges(const struct Range* r, unsigned n, uint64_t pc) {
+  for (unsigned i = 0; i < n; ++i)
+    if (pc >= r[i].lo && pc < r[i].hi) return true;
+  return false;
+}
+
+// funcs are sorted by address and do not overlap (the driver makes sure).
+static uintptr_t func_of(uint64_t pc) {
+  unsigned lo = 0, hi = n_funcs;
+  while (lo < hi) {
+    const unsigned mid = (lo + hi) / 2;
+    if (pc < funcs[mid].lo) {
+      hi = mid;
+    } else if (pc >= funcs[mid].hi) {
+      lo = mid + 1;
+    } else {
+      return (uintptr_t)mid + 1;
+    }
+  }
+  return 0;
 }
 
 static uintptr_t classify(uint64_t pc) {
   for (unsigned i = 0; i < n_marks; ++i) {
-    if (pc == mark_begin[i]) return ((uintptr_t)i << 2) | kBegin;
-    if (pc == mark_end[i]) return ((uintptr_t)i << 2) | kEnd;
+    if (pc == mark_begin[i]) return ((uintptr_t)i << kKindBits) | kBegin;
+    if (pc == mark_end[i]) return ((uintptr_t)i << kKindBits) | kEnd;
   }
-  for (unsigned i = 0; i < n_soft; ++i)
-    if (pc >= soft[i].lo && pc < soft[i].hi) return kSoftFloat;
-  return kPlain;
+  const uintptr_t f = func_of(pc) << (kKindBits + kMarkBits);
+  if (in_ranges(excluded, n_excluded, pc)) return f | kExcluded;
+  if (in_ranges(soft, n_soft, pc)) return f | kSoftFloat;
+  return f | kPlain;
 }
 
 static void on_translate(qemu_plugin_id_t id, struct qemu_plugin_tb* tb) {
@@ -122,7 +157,10 @@ static void on_exit_write(qemu_plugin_id_t id, void* userdata) {
     return;
   }
   for (unsigned i = 0; i < n_segments; ++i)
-    fprintf(f, "%u %" PRIu64 " %" PRIu64 "\n", segments[i].mark, segments[i].insns, segments[i].soft);
+    fprintf(f, "seg %u %" PRIu64 " %" PRIu64 "\n", segments[i].mark, segments[i].insns, segments[i].soft);
+  for (unsigned m = 0; m < n_marks; ++m)
+    for (unsigned i = 0; i < n_funcs; ++i)
+      if (func_insns[m][i] != 0) fprintf(f, "func %u %u %" PRIu64 "\n", m, i, func_insns[m][i]);
   if (overflow) fprintf(f, "overflow\n");
   fclose(f);
 }
@@ -143,6 +181,11 @@ static int read_config(const char* path) {
       ++n_marks;
     } else if (strcmp(word, "softfloat") == 0 && n_soft < kMaxRanges) {
       soft[n_soft++] = (struct Range){a, b};
+    } else if (strcmp(word, "exclude") == 0 && n_excluded < kMaxRanges) {
+      excluded[n_excluded++] = (struct Range){a, b};
+    } else if (strcmp(word, "func") == 0 && n_funcs < kMaxFuncs &&
+               (n_funcs == 0 || a >= funcs[n_funcs - 1].hi) && b > a) {
+      funcs[n_funcs++] = (struct Range){a, b};
     } else {
       fprintf(stderr, "insn_count_plugin: bad or too many config lines (%s)\n", word);
       rc = -1;

@@ -32,7 +32,9 @@ TARGET_FLAGS = ["-march=rv32imac_zicsr_zifencei", "-mabi=ilp32", "-ffreestanding
                 "-fno-rtti", "-Os", "-std=c++17", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror"]
 # The bench's own runtime must not have its loops turned into calls to itself.
 RT_FLAGS = ["-fno-builtin", "-fno-tree-loop-distribute-patterns"]
-PROGRAM_FLAGS = ["-fno-threadsafe-statics"]
+# The harness's fake hardware is excluded from the counts by address, so its
+# copy loops must stay in its own functions rather than become memcpy calls.
+PROGRAM_FLAGS = ["-fno-threadsafe-statics", "-fno-tree-loop-distribute-patterns"]
 
 # libgcc's single- and double-precision soft-float entry points, and the
 # count-leading-zeros helper those routines call on a core without Zbb.
@@ -52,6 +54,22 @@ class Segment:
     mark: int
     instructions: int
     soft_float_instructions: int
+
+
+@dataclass(frozen=True)
+class Counted:
+    """What one run counted: every segment, and a flat profile per marker pair.
+
+    profile[mark] lists (function, instructions) summed over that pair's
+    segments, largest first; instructions outside any sized symbol are
+    listed as "?".
+    """
+
+    segments: list[Segment]
+    profile: dict[int, list[tuple[str, int]]]
+
+    def of(self, mark: int) -> list[Segment]:
+        return [s for s in self.segments if s.mark == mark]
 
 
 def require_tools() -> None:
@@ -128,17 +146,24 @@ def build_program(build_dir: Path, name: str, sources: list[Path], with_core: bo
 
 
 def symbols(elf: Path) -> dict[str, tuple[int, int]]:
-    """Function symbols of the ELF: name -> (address, size)."""
-    out = subprocess.run([CROSS_NM, "-S", "--defined-only", str(elf)], capture_output=True, text=True,
+    """Function symbols of the ELF, C++ names demangled: name -> (address, size)."""
+    out = subprocess.run([CROSS_NM, "-S", "-C", "--defined-only", str(elf)], capture_output=True, text=True,
                          check=True).stdout
     table: dict[str, tuple[int, int]] = {}
     for line in out.splitlines():
-        parts = line.split()
-        if len(parts) == 4 and parts[2] in "tT":
-            table[parts[3]] = (int(parts[0], 16), int(parts[1], 16))
-        elif len(parts) == 3 and parts[1] in "tT":
-            table.setdefault(parts[2], (int(parts[0], 16), 0))
+        m = re.match(r"^([0-9a-f]+) (?:([0-9a-f]+) )?([tTwW]) (.+)$", line)
+        if m:
+            table.setdefault(m.group(4), (int(m.group(1), 16), int(m.group(2) or "0", 16)))
     return table
+
+
+def _functions(table: dict[str, tuple[int, int]]) -> list[tuple[str, int, int]]:
+    """Sized functions by address, without aliases or overlaps (the plugin's profile list)."""
+    out: list[tuple[str, int, int]] = []
+    for name, (a, size) in sorted(table.items(), key=lambda kv: (kv[1][0], kv[0])):
+        if size > 0 and (not out or a >= out[-1][2]):
+            out.append((name, a, a + size))
+    return out
 
 
 def soft_float_ranges(elf: Path) -> list[tuple[str, int, int]]:
@@ -146,13 +171,17 @@ def soft_float_ranges(elf: Path) -> list[tuple[str, int, int]]:
     return sorted((name, a, a + s) for name, (a, s) in symbols(elf).items() if s > 0 and SOFT_FLOAT_SYMBOL.match(name))
 
 
-def count(elf: Path, args: list[str], marks: list[tuple[str, str]], plugin: Path) -> list[Segment]:
-    """Run elf under qemu-riscv32 and return every counted segment.
+def count(elf: Path, args: list[str], marks: list[tuple[str, str]], plugin: Path,
+          exclude: str | None = None) -> Counted:
+    """Run elf under qemu-riscv32 and return every counted segment and the profile.
 
     marks: (begin symbol, end symbol) pairs; segment.mark is the pair's index.
+    exclude: a regular expression; instructions inside functions whose
+    (demangled) name matches are not counted.
     Raises CountError if the program exits non-zero (its checks failed).
     """
     table = symbols(elf)
+    funcs = _functions(table)
     lines = []
     for begin, end in marks:
         for sym in (begin, end):
@@ -160,6 +189,9 @@ def count(elf: Path, args: list[str], marks: list[tuple[str, str]], plugin: Path
                 raise CountError(f"marker {sym} not found in {elf.name}")
         lines.append(f"mark {table[begin][0]:x} {table[end][0]:x}")
     lines += [f"softfloat {lo:x} {hi:x}" for _, lo, hi in soft_float_ranges(elf)]
+    if exclude:
+        lines += [f"exclude {lo:x} {hi:x}" for name, lo, hi in funcs if re.search(exclude, name)]
+    lines += [f"func {lo:x} {hi:x}" for _, lo, hi in funcs]
     with tempfile.TemporaryDirectory(prefix="rv32count-") as tmp:
         cfg = Path(tmp) / "config"
         out = Path(tmp) / "segments"
@@ -174,12 +206,23 @@ def count(elf: Path, args: list[str], marks: list[tuple[str, str]], plugin: Path
         text = out.read_text().split("\n")
     if "overflow" in text:
         raise CountError(f"{elf.name}: more segments than the plugin keeps")
-    segs = []
+    segs: list[Segment] = []
+    profile: dict[int, list[tuple[str, int]]] = {}
     for line in text:
-        if line.strip():
-            m, n, sf = (int(x) for x in line.split())
+        parts = line.split()
+        if parts and parts[0] == "seg":
+            m, n, sf = (int(x) for x in parts[1:])
             segs.append(Segment(m, n, sf))
-    return segs
+        elif parts and parts[0] == "func":
+            m, i, n = (int(x) for x in parts[1:])
+            profile.setdefault(m, []).append((funcs[i][0], n))
+    for m, rows in profile.items():
+        total = sum(s.instructions for s in segs if s.mark == m)
+        unattributed = total - sum(n for _, n in rows)
+        if unattributed > 0:
+            rows.append(("?", unattributed))
+        rows.sort(key=lambda r: -r[1])
+    return Counted(segs, profile)
 
 
 def trace_count(elf: Path, args: list[str]) -> int:

@@ -67,7 +67,10 @@ void require(bool ok, Check c) {
 constexpr size_t kModulesMax = 64;
 constexpr uint32_t kStepUs = 1000;
 
-// ---- fake hardware, fixed capacities, no heap
+// ---- fake hardware, fixed capacities, no heap. Every function of a class
+// whose name starts with Bench is left out of the counts (bench_rv32.py
+// excludes them by name): copying frames between fake radios is not work
+// the chip does. What stays in is the core's call into the interface.
 
 class BenchClock : public sg::Clock {
  public:
@@ -151,25 +154,25 @@ class BenchSerial : public sg::SerialLink {
   }
 };
 
-struct Frame {
+struct BenchFrame {
   size_t len = 0;
   uint8_t bytes[proto::kMaxRadio] = {};
 };
 
 // A FIFO of radio frames; full means the frame is lost (as on air).
-class FrameQueue {
+class BenchFrameQueue {
  public:
-  FrameQueue(Frame* slots, size_t depth) : slots_(slots), depth_(depth) {}
+  BenchFrameQueue(BenchFrame* slots, size_t depth) : slots_(slots), depth_(depth) {}
   void push(const uint8_t* f, size_t len) {
     if (count_ == depth_ || len > proto::kMaxRadio) return;
-    Frame& d = slots_[(head_ + count_) % depth_];
+    BenchFrame& d = slots_[(head_ + count_) % depth_];
     for (size_t i = 0; i < len; ++i) d.bytes[i] = f[i];
     d.len = len;
     ++count_;
   }
   Status pop(uint8_t* buf, size_t cap, size_t* len) {
     if (count_ == 0) return Status::not_found;
-    const Frame& s = slots_[head_];
+    const BenchFrame& s = slots_[head_];
     head_ = (head_ + 1) % depth_;
     --count_;
     if (s.len > cap) return Status::buffer_too_small;
@@ -179,13 +182,13 @@ class FrameQueue {
   }
 
  private:
-  Frame* slots_;
+  BenchFrame* slots_;
   size_t depth_;
   size_t head_ = 0;
   size_t count_ = 0;
 };
 
-class Bus;
+class BenchBus;
 
 // One radio endpoint. The coordinator's frames reach every module; a
 // module's reports reach only the coordinator: on air the other modules
@@ -193,7 +196,7 @@ class Bus;
 // no part of the tick measured here.
 class BenchRadio : public sg::Radio {
  public:
-  BenchRadio(Bus* bus, bool is_coordinator, Frame* slots, size_t depth)
+  BenchRadio(BenchBus* bus, bool is_coordinator, BenchFrame* slots, size_t depth)
       : bus_(bus), coordinator_(is_coordinator), inbox_(slots, depth) {}
   Status send(const uint8_t* frame, size_t len) override;
   Status receive(uint8_t* buf, size_t cap, size_t* len) override { return inbox_.pop(buf, cap, len); }
@@ -201,12 +204,12 @@ class BenchRadio : public sg::Radio {
   uint32_t sent = 0;
 
  private:
-  Bus* bus_;
+  BenchBus* bus_;
   bool coordinator_;
-  FrameQueue inbox_;
+  BenchFrameQueue inbox_;
 };
 
-class Bus {
+class BenchBus {
  public:
   BenchRadio* coordinator = nullptr;
   BenchRadio* modules[kModulesMax] = {};
@@ -322,7 +325,7 @@ struct ModuleRig {
   BenchPwm pwm;
   BenchEncoder encoder;
   BenchStore store;
-  Frame inbox[64];
+  BenchFrame inbox[64];
   alignas(BenchRadio) uint8_t radio_bytes[sizeof(BenchRadio)];
   alignas(sg::Module) uint8_t module_bytes[sizeof(sg::Module)];
   BenchRadio* radio = nullptr;
@@ -333,8 +336,8 @@ struct World {
   BenchClock clock;
   BenchSerial serial;
   BenchStore store;
-  Bus bus;
-  Frame inbox[4 * kModulesMax];
+  BenchBus bus;
+  BenchFrame inbox[4 * kModulesMax];
   alignas(BenchRadio) uint8_t radio_bytes[sizeof(BenchRadio)];
   alignas(sg::Coordinator) uint8_t coordinator_bytes[sizeof(sg::Coordinator)];
   BenchRadio* radio = nullptr;

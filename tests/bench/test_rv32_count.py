@@ -75,7 +75,7 @@ def loop_program(tmp: Path, iterations: int) -> Path:
 @pytest.mark.parametrize("iterations", [1, 1000, 4321])
 def test_a_known_loop_is_counted_exactly(tmp_path: Path, plugin: Path, iterations: int) -> None:
     elf = loop_program(tmp_path, iterations)
-    segs = rv32_count.count(elf, [], MARK0, plugin)
+    segs = rv32_count.count(elf, [], MARK0, plugin).segments
     # `li` is one addi for a 12-bit signed immediate, lui + addi above 2047.
     li = 1 if iterations < 2048 else 2
     assert [(s.instructions, s.soft_float_instructions) for s in segs] == [(3 * iterations + li + 1, 0)]
@@ -97,13 +97,34 @@ def test_soft_float_instructions_are_attributed(tmp_path: Path, plugin: Path) ->
     elf = rv32_count.build_program(tmp_path, "float_main", [src], with_core=False)
     names = [name for name, _, _ in rv32_count.soft_float_ranges(elf)]
     assert "__mulsf3" in names
-    floats, ints = rv32_count.count(elf, [], MARK0, plugin)
+    counted = rv32_count.count(elf, [], MARK0, plugin)
+    floats, ints = counted.segments
     # Ten multiplies through libgcc's __mulsf3 (well over 20 instructions each)
     # plus the loop and the volatile loads and stores around them.
     assert floats.soft_float_instructions >= 10 * 20
     assert floats.instructions > floats.soft_float_instructions
     assert ints.soft_float_instructions == 0
     assert 0 < ints.instructions < floats.soft_float_instructions
+    # The flat profile of both segments adds up, and puts the soft-float
+    # instructions in the soft-float routines.
+    rows = dict(counted.profile[0])
+    assert sum(rows.values()) == floats.instructions + ints.instructions
+    soft = sum(n for name, n in rows.items() if rv32_count.SOFT_FLOAT_SYMBOL.match(name))
+    assert soft == floats.soft_float_instructions
+    assert rows["main"] == floats.instructions + ints.instructions - soft
+
+
+def test_excluded_functions_are_not_counted(tmp_path: Path, plugin: Path) -> None:
+    src = tmp_path / "float_main.cpp"
+    src.write_text(FLOAT_MAIN)
+    elf = rv32_count.build_program(tmp_path, "float_main", [src], with_core=False)
+    full = rv32_count.count(elf, [], MARK0, plugin)
+    cut = rv32_count.count(elf, [], MARK0, plugin, exclude=r"^__mulsf3$")
+    mulsf3 = dict(full.profile[0])["__mulsf3"]
+    assert mulsf3 > 0
+    assert cut.segments[0].instructions == full.segments[0].instructions - mulsf3
+    assert cut.segments[0].soft_float_instructions == full.segments[0].soft_float_instructions - mulsf3
+    assert "__mulsf3" not in dict(cut.profile[0])
 
 
 def test_a_failing_program_is_reported(tmp_path: Path, plugin: Path) -> None:
