@@ -39,6 +39,11 @@ SIZES = {  # size -> (modules, edges), as tick_program.cpp builds them
     "64x6": (64, 768),
     "max": (64, 8192),
 }
+# Arithmetic variants of the core to count: name -> extra compiler flags for
+# the core and the program. Only the float law exists today; a law chosen at
+# compile time for FPU-less chips is counted by adding its flags here, and
+# its entries then carry its name in "arith".
+ARITH: dict[str, list[str]] = {"float": []}
 MARKS = [("sg_mark_begin_0", "sg_mark_end_0"), ("sg_mark_begin_1", "sg_mark_end_1")]
 PATHS = ["coordinator_tick", "module_tick"]
 # The program's fake hardware (radio bus, serial, store): not the chip's work.
@@ -64,7 +69,7 @@ def short_name(name: str) -> str:
     return name
 
 
-def entry(path: str, size: str, segments: list[rv32_count.Segment],
+def entry(path: str, size: str, arith: str, segments: list[rv32_count.Segment],
           profile: list[tuple[str, int]]) -> dict[str, object]:
     if not segments:
         raise rv32_count.CountError(f"no {path} was counted at size {size}")
@@ -74,7 +79,7 @@ def entry(path: str, size: str, segments: list[rv32_count.Segment],
     modules, edges = SIZES[size]
     total = max(1, sum(c for _, c in profile))
     return {
-        "path": path, "size": size, "arith": "float", "modules": modules, "nodes": 2 * modules, "edges": edges,
+        "path": path, "size": size, "arith": arith, "modules": modules, "nodes": 2 * modules, "edges": edges,
         "instructions": mean, "soft_float_instructions": round(sum(sf) / len(sf)),
         "instructions_min": min(n), "instructions_max": max(n), "ticks_counted": len(n),
         "us_at_cpi1": round(mean / CLOCK_MHZ, 1),
@@ -96,13 +101,14 @@ def main(argv: list[str] | None = None) -> int:
     try:
         rv32_count.require_tools()
         plugin = rv32_count.build_plugin(args.build_dir)
-        elf = rv32_count.build_program(args.build_dir, "tick_program",
-                                       [Path(__file__).resolve().parent / "tick_program.cpp"])
         entries = []
-        for size in sizes:
-            counted = rv32_count.count(elf, [size], MARKS, plugin, exclude=FAKE_HARDWARE)
-            for mark, path in enumerate(PATHS):
-                entries.append(entry(path, size, counted.of(mark), counted.profile.get(mark, [])))
+        for arith, flags in ARITH.items():
+            elf = rv32_count.build_program(args.build_dir / arith, "tick_program",
+                                           [Path(__file__).resolve().parent / "tick_program.cpp"], extra_flags=flags)
+            for size in sizes:
+                counted = rv32_count.count(elf, [size], MARKS, plugin, exclude=FAKE_HARDWARE)
+                for mark, path in enumerate(PATHS):
+                    entries.append(entry(path, size, arith, counted.of(mark), counted.profile.get(mark, [])))
     except rv32_count.CountError as e:
         print(f"bench_rv32: {e}", file=sys.stderr)
         return 1

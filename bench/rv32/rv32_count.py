@@ -117,8 +117,15 @@ def _headers() -> list[Path]:
     return sorted((ROOT / "firmware/core/include").rglob("*.hpp")) + sorted((HERE / "shim").iterdir())
 
 
-def build_program(build_dir: Path, name: str, sources: list[Path], with_core: bool = True) -> Path:
-    """Compile sources (+ the firmware core, + start.S and rt.cpp) into one static rv32 ELF."""
+def build_program(build_dir: Path, name: str, sources: list[Path], with_core: bool = True,
+                  extra_flags: list[str] | None = None) -> Path:
+    """Compile sources (+ the firmware core, + start.S and rt.cpp) into one static rv32 ELF.
+
+    extra_flags go to the core and the sources (not to start.S and rt.cpp);
+    objects are reused from build_dir when newer than their inputs, so give
+    each set of extra_flags its own build_dir.
+    """
+    extra = list(extra_flags or [])
     build_dir.mkdir(parents=True, exist_ok=True)
     include = ["-I", str(HERE / "shim"), "-I", str(ROOT / "firmware/core/include")]
     headers = _headers()
@@ -136,9 +143,9 @@ def build_program(build_dir: Path, name: str, sources: list[Path], with_core: bo
     compile_one(HERE / "rt.cpp", RT_FLAGS)
     if with_core:
         for src in sorted((ROOT / "firmware/core/src").rglob("*.cpp")):
-            compile_one(src, [])
+            compile_one(src, extra)
     for src in sources:
-        compile_one(src, PROGRAM_FLAGS)
+        compile_one(src, PROGRAM_FLAGS + extra)
     elf = build_dir / f"{name}.elf"
     _run([CROSS_CXX, "-march=rv32imac_zicsr_zifencei", "-mabi=ilp32", "-nostdlib", "-nostartfiles", "-static",
           "-o", str(elf), *map(str, objects), str(libgcc_path())], f"linking {name}")
