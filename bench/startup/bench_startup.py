@@ -6,17 +6,21 @@ sglog's metadata holds the time `record` began (after the interpreter
 started and imported the package) and every frame after the handshake with
 its host time (Unix ns). So:
 
-    python_start_s  process launch -> `record` begins (interpreter, imports)
+    cli_start_s     process launch -> `record` begins (interpreter, imports, loading
+                    the topology file)
     connect_s       -> first frame of the push (spawn the emulator, handshake)
     push_s          -> the start request (table upload and commit)
-    first_tick_s    -> the first telemetry frame arrives (start, first sim_step, tick 0)
-    before_first_tick_s   the sum: launch -> first tick's telemetry
+    first_tick_s    -> the first telemetry of the running device arrives (start,
+                    first sim_step, the first tick of the run)
+    before_first_tick_s            the sum: launch -> that telemetry
+    in_record_before_first_tick_s  connect + push + first tick: what `record` itself spends
 
 Each configuration is run `--repeats` times; the median and the minimum are
 printed (the median is the figure to compare; the machine's load average is
 printed too, since wall times on a busy machine are longer). The packages
-that cost the CLI most to import are listed, as python_start_s is mostly
+that cost the CLI most to import are listed, as cli_start_s is mostly
 imports.
+
 Prints one JSON object: {"bench": "record_startup", "entries": [...]}.
 
 Usage: .venv/bin/python bench/startup/bench_startup.py [--repeats 5]
@@ -77,7 +81,7 @@ def phases(launch_ns: int, sglog: Path) -> dict[str, float]:
     if start_ns is None or tick_ns is None:
         raise RuntimeError(f"{sglog}: no start request or no telemetry logged")
     return {
-        "python_start_s": (started_ns - launch_ns) / 1e9,
+        "cli_start_s": (started_ns - launch_ns) / 1e9,
         "connect_s": (push_ns - started_ns) / 1e9,
         "push_s": (start_ns - push_ns) / 1e9,
         "first_tick_s": (tick_ns - start_ns) / 1e9,
@@ -99,20 +103,24 @@ def run_once(tmp: Path, name: str, topology: Path, url: str, i: int) -> dict[str
     return p
 
 
-def heaviest_imports(n: int = 5) -> list[dict[str, object]]:
-    """The third-party packages that cost the CLI most to import (python -X importtime)."""
+def import_costs(n: int = 5) -> dict[str, object]:
+    """What importing the CLI costs (python -X importtime): in all, and its heaviest third-party packages."""
     proc = subprocess.run([sys.executable, "-X", "importtime", "-c", "import syncgraph.cli"],
                           capture_output=True, text=True)
     seen: dict[str, int] = {}
+    cli_us = 0
     for line in proc.stderr.splitlines():
         parts = line.split("|")
         if len(parts) != 3 or not parts[1].strip().isdigit():
             continue
         name = parts[2].strip()
+        if name == "syncgraph.cli":
+            cli_us = int(parts[1])
         if "." not in name and not name.startswith("_") and name != "syncgraph":
             seen[name] = max(seen.get(name, 0), int(parts[1]))
     top = sorted(seen.items(), key=lambda kv: -kv[1])[:n]
-    return [{"package": k, "cumulative_import_s": round(us / 1e6, 4)} for k, us in top]
+    return {"import_syncgraph_cli_s": round(cli_us / 1e6, 4),
+            "heaviest": [{"package": k, "cumulative_import_s": round(us / 1e6, 4)} for k, us in top]}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -137,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
             entries.append(e)
     print(json.dumps({"bench": "record_startup", "recorded_seconds": 0.3, "cpus": os.cpu_count(),
                       "load_average_1min": round(os.getloadavg()[0], 2), "entries": entries,
-                      "heaviest_imports": heaviest_imports()}, indent=2))
+                      "imports": import_costs()}, indent=2))
     return 0
 
 
