@@ -25,21 +25,24 @@ from typing import Any, Iterator
 LABELS = ("bench", "benchmark", "path", "size", "arith", "name", "function", "modules", "edges", "mode")
 
 
-def objects(text: str, source: str) -> Iterator[dict[str, Any]]:
-    """Every top-level JSON object in text (benchmarks print one after another)."""
+def objects(text: str) -> Iterator[dict[str, Any]]:
+    """Every top-level JSON object in text, skipping the lines around them
+    (`make bench` also prints what make and the build print)."""
     dec = json.JSONDecoder()
     pos = 0
-    while True:
-        while pos < len(text) and text[pos].isspace():
-            pos += 1
-        if pos >= len(text):
-            return
-        try:
-            obj, pos = dec.raw_decode(text, pos)
-        except json.JSONDecodeError as e:
-            raise SystemExit(f"compare: {source}: not benchmark JSON at character {e.pos}: {e.msg}") from None
-        if isinstance(obj, dict):
-            yield obj
+    while pos < len(text):
+        if text[pos] == "{":
+            try:
+                obj, end = dec.raw_decode(text, pos)
+            except json.JSONDecodeError:
+                pass
+            else:
+                if isinstance(obj, dict):
+                    yield obj
+                pos = end
+                continue
+        nl = text.find("\n", pos)
+        pos = len(text) if nl < 0 else nl + 1
 
 
 def label(d: dict[str, Any]) -> str:
@@ -68,8 +71,10 @@ def number(v: float) -> str:
 
 def load(path: Path) -> dict[str, float]:
     out: dict[str, float] = {}
-    for obj in objects(path.read_text(), str(path)):
+    for obj in objects(path.read_text()):
         figures(obj, label(obj) or "?", out)
+    if not out:
+        raise SystemExit(f"compare: {path}: no benchmark JSON in it")
     return out
 
 

@@ -2,7 +2,8 @@
 // modules on an in-memory radio and serial link, the way the emulator does,
 // and brackets the parts the chip does every tick with marker calls:
 //   marker pair 0: Coordinator::tick() (track modules, sin/cos, the law,
-//                  order parameters, sealing the command frames, telemetry)
+//                  order parameters, sealing the command frames, telemetry;
+//                  the edge learner is not running)
 //   marker pair 1: Module::poll() of module 0 on the frames of that tick
 //                  (opening and checking each command frame, writing its
 //                  comparators)
