@@ -346,6 +346,7 @@ struct World {
   ModuleRig rigs[kModulesMax];
   size_t n_modules = 0;
   uint16_t seq = 1;
+  bool tick_just_ran = false;  ///< module 0's next poll takes that tick's frames
   BlobWriter blob;
   proto::TableChunk chunk;  // ~1 KB: kept off the stack
 };
@@ -414,13 +415,12 @@ void setup(World& w, const char* size) {
 
 // One 1 ms step. measure: bracket the tick (if one is due) and, in the step
 // after a tick, module 0's poll.
-bool g_tick_just_ran = false;
 
 void step(World& w, bool measure) {
   w.clock.t += kStepUs;
   for (size_t m = 0; m < w.n_modules; ++m) {
     sg::Module& mod = *w.rigs[m].module;
-    if (measure && m == 0 && g_tick_just_ran) {
+    if (measure && m == 0 && w.tick_just_ran) {
       sg_mark_begin_1();
       mod.poll();
       sg_mark_end_1();
@@ -429,14 +429,14 @@ void step(World& w, bool measure) {
     }
     mod.update();
   }
-  g_tick_just_ran = false;
+  w.tick_just_ran = false;
   w.coordinator->poll();
   if (w.clock.t >= w.coordinator->next_tick_us()) {
     if (measure) {
       sg_mark_begin_0();
       w.coordinator->tick();
       sg_mark_end_0();
-      g_tick_just_ran = true;
+      w.tick_just_ran = true;
     } else {
       w.coordinator->tick();
     }
