@@ -13,6 +13,8 @@ target_compile_options(sg_sim_models PRIVATE ${SG_WARNINGS})
 add_library(sg_sim_world STATIC
   src/world.cpp
   src/fd_serial.cpp
+  src/endpoint.cpp
+  src/scheduler.cpp
   src/cli_options.cpp)
 target_link_libraries(sg_sim_world PUBLIC sg_sim_models sg_core)
 target_compile_options(sg_sim_world PRIVATE ${SG_WARNINGS})

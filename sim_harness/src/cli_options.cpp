@@ -89,12 +89,15 @@ const char* emu_usage() {
          "  --fault TICK:NAME:TARGET[:VALUE]  inject a fault (schema fault name) when TICK ticks have run\n"
          "  --stdio                  serial protocol on stdin/stdout (diagnostics on stderr)\n"
          "  --pty                    open a pseudo-terminal and print its path on stdout\n"
-         "  --tcp PORT               listen on 127.0.0.1:PORT (0 = any free port, printed on stdout)\n";
+         "  --tcp PORT               listen on 127.0.0.1:PORT (0 = any free port, printed on stdout);\n"
+         "                           one client at a time, a second one is refused with a log frame\n"
+         "  --bind ADDR              --tcp: listen on this IPv4 address instead of 127.0.0.1\n";
 }
 
 bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::string* error) {
   EmuOptions o;
   bool have_modules = false;
+  bool bind_given = false;
   double spread_scale = 1.0;
   auto fail = [&](const std::string& msg) {
     *error = msg;
@@ -236,6 +239,10 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
       if (!parse_u64(v, 0, 65535, &u)) return bad("0..65535");
       o.io = IoMode::tcp;
       o.tcp_port = static_cast<int>(u);
+    } else if (a == "--bind") {
+      if (!need("an IPv4 address")) return false;
+      o.tcp_bind = v;
+      bind_given = true;
     } else {
       return fail("unknown option '" + a + "' (see --help)");
     }
@@ -246,6 +253,7 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
   }
   if (!have_modules) return fail("--modules N is required");
   if (o.io == IoMode::none) return fail("choose one of --stdio, --pty, --tcp PORT");
+  if (bind_given && o.io != IoMode::tcp) return fail("--bind only applies to --tcp");
   o.world.spread.resistance *= spread_scale;
   o.world.spread.ke *= spread_scale;
   o.world.spread.coulomb *= spread_scale;

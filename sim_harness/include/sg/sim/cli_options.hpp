@@ -23,6 +23,7 @@ struct EmuOptions {
   WorldOptions world{};
   IoMode io = IoMode::none;
   int tcp_port = 0;
+  std::string tcp_bind = "127.0.0.1";  ///< --bind: the address the TCP server listens on
   std::vector<ScheduledFault> faults;
   bool help = false;
   bool version = false;

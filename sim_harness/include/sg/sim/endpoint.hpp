@@ -1,0 +1,60 @@
+// The emulator's serial endpoints: stdin/stdout, a pseudo-terminal, or a TCP
+// socket. Each is the scheduler's HostPort over one FdSerialLink.
+//
+// TCP serves one client at a time. A client that connects while another is
+// served is refused at once: it receives one protocol `log` frame (level
+// error) saying the emulator is busy, and the connection is closed. The
+// listening socket binds to 127.0.0.1 unless another address is given.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "sg/sim/fd_serial.hpp"
+#include "sg/sim/scheduler.hpp"
+
+namespace sg::sim {
+
+class Endpoint final : public HostPort {
+ public:
+  explicit Endpoint(FdSerialLink& link) : link_(link) {}
+  ~Endpoint() override;
+  Endpoint(const Endpoint&) = delete;
+  Endpoint& operator=(const Endpoint&) = delete;
+
+  /// The protocol on this process's stdin/stdout.
+  void open_stdio();
+  /// Opens a pseudo-terminal; *name is the path a client opens. False with errno set on failure.
+  bool open_pty(std::string* name);
+  /// Listens on addr:port (port 0 = any free one); *bound is "ADDR:PORT".
+  /// False with *error naming what failed.
+  bool open_tcp(const std::string& addr, int port, std::string* bound, std::string* error);
+
+  bool connected() const override { return link_.attached(); }
+  bool input_ended() const override { return link_.input_ended(); }
+  bool output_failed() const override { return link_.output_failed(); }
+  bool has_request() const override { return link_.has_frame(); }
+  bool output_congested() const override { return link_.output_congested(); }
+  void service(int timeout_ms) override;
+  void drop_client() override;
+  bool accepts_new_clients() const override { return listen_ >= 0; }
+
+  /// Clients turned away because another one was being served.
+  uint64_t refused_clients() const { return refused_; }
+
+  /// Text of the log frame a refused client receives.
+  static constexpr const char* kBusyText = "syncgraph-emu is serving another client; connect again when it has left";
+
+ private:
+  void accept_waiting(int timeout_ms);
+  void refuse(int fd);
+
+  FdSerialLink& link_;
+  int master_ = -1;  // pty master
+  int slave_ = -1;   // kept open so the master never sees a hang-up between clients
+  int listen_ = -1;  // tcp
+  int client_ = -1;
+  uint64_t refused_ = 0;
+};
+
+}  // namespace sg::sim
