@@ -62,6 +62,7 @@ int main(int argc, char** argv) {
   install_stop_handlers();
 
   sg::sim::FdSerialLink link;
+  if (opt.world.lockstep) link.set_unread_timeout_us(sg::sim::FdSerialLink::kLockstepUnreadTimeoutUs);
   sg::sim::Endpoint endpoint(link);
   std::string name;
   switch (opt.io) {

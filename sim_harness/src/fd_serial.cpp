@@ -243,8 +243,10 @@ void FdSerialLink::pump(int timeout_ms, int wake_fd) {
   }
   // A peer that said it has nothing more to send but takes none of what it
   // asked for would hold the emulator forever.
-  if (in_closed_ && !out_closed_ && pending_output() > 0 && monotonic_us() - last_progress_us_ > kHalfClosedStallUs) {
-    out_closed_ = true;
+  if (!out_closed_ && pending_output() > 0) {
+    const uint64_t idle_us = monotonic_us() - last_progress_us_;
+    if (in_closed_ && idle_us > kHalfClosedStallUs) out_closed_ = true;
+    if (unread_timeout_us_ > 0 && output_congested() && idle_us > unread_timeout_us_) out_closed_ = true;
   }
 }
 

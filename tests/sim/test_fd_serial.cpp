@@ -184,6 +184,30 @@ TEST_CASE("a half-closed peer is seen, and let go when it takes no output") {
   link.detach();
 }
 
+TEST_CASE("with an unread timeout, a connected peer that takes nothing while congested is let go") {
+  Pair p;
+  FdSerialLink link;
+  link.attach(p.ours, p.ours);
+  link.set_unread_timeout_us(100000);
+  const auto reply = frame(sg::proto::Ack::kId, 0);
+  while (!link.output_congested()) REQUIRE(link.write(reply.data(), reply.size()) == sg::Status::ok);
+  for (int i = 0; i < 300 && !link.output_failed(); ++i) link.pump(10);
+  CHECK(link.output_failed());
+  CHECK_FALSE(link.input_ended());  // it never hung up: it just stopped reading
+  link.detach();
+}
+
+TEST_CASE("without an unread timeout a congested but connected peer is kept") {
+  Pair p;
+  FdSerialLink link;
+  link.attach(p.ours, p.ours);
+  const auto reply = frame(sg::proto::Ack::kId, 0);
+  while (!link.output_congested()) REQUIRE(link.write(reply.data(), reply.size()) == sg::Status::ok);
+  for (int i = 0; i < 30; ++i) link.pump(10);
+  CHECK_FALSE(link.output_failed());
+  link.detach();
+}
+
 TEST_CASE("a closed peer makes writes fail instead of blocking") {
   signal(SIGPIPE, SIG_IGN);  // as the emulator does: EPIPE is an answer, not a death
   Pair p;

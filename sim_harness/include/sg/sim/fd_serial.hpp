@@ -18,7 +18,9 @@
 //   logs, learner events) is always queued. A peer that lets more than
 //   kMaxUnreadOutput bytes pile up is not reading its replies: it is treated
 //   as gone. A peer whose input has ended and whose output accepts nothing
-//   for kHalfClosedStallUs is gone too.
+//   for kHalfClosedStallUs is gone too, and so (when an unread timeout is
+//   set, as lockstep does) is one that takes no output for that long while
+//   its queue is congested.
 #pragma once
 
 #include <cstdint>
@@ -46,6 +48,8 @@ class FdSerialLink final : public SerialLink {
   static constexpr size_t kMaxUnreadOutput = 4u << 20;
   /// A half-closed peer that accepts no output for this long is gone.
   static constexpr uint64_t kHalfClosedStallUs = 500000;
+  /// Lockstep's unread timeout: the simulation waits for its reader, but not forever.
+  static constexpr uint64_t kLockstepUnreadTimeoutUs = 2000000;
 
   FdSerialLink();
   ~FdSerialLink() override;
@@ -83,6 +87,10 @@ class FdSerialLink final : public SerialLink {
   /// Lockstep should not step while this holds: the reader is behind.
   bool output_congested() const { return pending_output() > kCongestedAbove; }
 
+  /// A peer that accepts no output for this long while output_congested()
+  /// is gone (0 = never: realtime drops telemetry instead).
+  void set_unread_timeout_us(uint64_t us) { unread_timeout_us_ = us; }
+
   /// Flips one bit in each of the next n bytes written (the corrupt_serial fault).
   void corrupt_next(uint32_t n, uint64_t seed);
 
@@ -116,6 +124,7 @@ class FdSerialLink final : public SerialLink {
   std::vector<uint8_t> out_;
   size_t out_pos_ = 0;
   uint64_t last_progress_us_ = 0;  // last time output was accepted (or became empty)
+  uint64_t unread_timeout_us_ = 0;
 
   uint32_t corrupt_left_ = 0;
   Rng corrupt_rng_;
