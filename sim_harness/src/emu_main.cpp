@@ -62,7 +62,14 @@ int main(int argc, char** argv) {
   install_stop_handlers();
 
   sg::sim::FdSerialLink link;
-  if (opt.world.lockstep) link.set_unread_timeout_us(sg::sim::FdSerialLink::kLockstepUnreadTimeoutUs);
+  // A TCP client that stops reading holds the one slot others wait for: let
+  // it go soon. A stdio or pty host is the only one; lockstep waits for it
+  // longer, realtime never (its telemetry is dropped instead).
+  if (opt.io == sg::sim::IoMode::tcp) {
+    link.set_unread_timeout_us(sg::sim::FdSerialLink::kTcpUnreadTimeoutUs);
+  } else if (opt.world.lockstep) {
+    link.set_unread_timeout_us(sg::sim::FdSerialLink::kLockstepUnreadTimeoutUs);
+  }
   sg::sim::Endpoint endpoint(link);
   std::string name;
   switch (opt.io) {

@@ -67,7 +67,10 @@ void Scheduler::run_due_faults() {
 void Scheduler::enter(SchedulerState next) {
   if (next == state_) return;
   const bool had_client = state_ == SchedulerState::serving || state_ == SchedulerState::finishing;
-  if (had_client && next == SchedulerState::no_client) port_.drop_client();
+  if (had_client && next == SchedulerState::no_client) {
+    port_.drop_client();
+    world_.cancel_sim_steps();
+  }
   state_ = next;
 }
 

@@ -242,6 +242,12 @@ bool World::send_due_acks() {
   return sent;
 }
 
+void World::cancel_sim_steps() {
+  ticks_target_ = ticks_run_;
+  acks_.clear();
+  if (fd_link_ != nullptr) fd_link_->set_gate(true);
+}
+
 Status World::on_sim_step(const proto::SimStep& m, uint16_t seq) {
   if (!opt_.lockstep) return Status::bad_state;
   ticks_target_ += m.ticks;

@@ -36,6 +36,11 @@ class FakeWorld final : public SimTarget {
     }
     return false;
   }
+  void cancel_sim_steps() override {
+    target = ticks;
+    ack_pending = false;
+    ++cancels;
+  }
   uint64_t now_us() const override { return now; }
   uint64_t ticks_run() const override { return ticks; }
   sg::Status fault(sg::proto::Fault f, uint32_t t, uint32_t) override {
@@ -48,7 +53,7 @@ class FakeWorld final : public SimTarget {
   }
 
   uint64_t now = 0, physics_us = 1000, tick_us = 10000;
-  uint64_t ticks = 0, target = 0, steps = 0, idle_polls = 0, acks = 0;
+  uint64_t ticks = 0, target = 0, steps = 0, idle_polls = 0, acks = 0, cancels = 0;
   bool ack_pending = false;
   std::vector<ScheduledFault> faults;  // at_tick holds the tick it ran at
 };
@@ -230,6 +235,26 @@ TEST_CASE("over TCP a host that leaves is replaced by the next one; lockstep tim
   run_steps(s, 100);
   CHECK(r.world.ticks == 5);
   CHECK(r.world.acks == 2);
+  CHECK(r.world.cancels == 1);
+}
+
+TEST_CASE("over TCP the ticks a vanished host asked for are forgotten, not run for the next one") {
+  Rig r;
+  r.port.tcp = true;
+  Scheduler s = r.make(true);
+  s.start();
+  r.world.ask(1000000);
+  run_steps(s, 10);
+  r.port.failed = true;  // it stopped reading and was let go
+  (void)s.step();
+  CHECK(s.state() == SchedulerState::no_client);
+  CHECK(r.world.ticks_pending() == 0);
+  CHECK(r.world.acks == 0);
+  const uint64_t ticks = r.world.ticks;
+  r.port.next_client_after_services = r.port.services + 1;
+  run_steps(s, 20);
+  CHECK(s.state() == SchedulerState::serving);
+  CHECK(r.world.ticks == ticks);
 }
 
 TEST_CASE("realtime keeps running while no TCP host is connected") {

@@ -48,8 +48,11 @@ class FdSerialLink final : public SerialLink {
   static constexpr size_t kMaxUnreadOutput = 4u << 20;
   /// A half-closed peer that accepts no output for this long is gone.
   static constexpr uint64_t kHalfClosedStallUs = 500000;
-  /// Lockstep's unread timeout: the simulation waits for its reader, but not forever.
+  /// Unread timeout of a stdio/pty host in lockstep: the simulation waits for
+  /// its reader, but not forever.
   static constexpr uint64_t kLockstepUnreadTimeoutUs = 2000000;
+  /// Unread timeout of a TCP client (other clients wait for its slot).
+  static constexpr uint64_t kTcpUnreadTimeoutUs = 500000;
 
   FdSerialLink();
   ~FdSerialLink() override;

@@ -11,8 +11,9 @@
 // the lost time is given up instead of being caught up in a burst.
 //
 // Faults given on the command line run as soon as their tick count is
-// reached. Over TCP a host that leaves is replaced by the next one; with stdio
-// or a pty the emulator ends when its host is gone.
+// reached. Over TCP a host that leaves is replaced by the next one (the ticks
+// it asked for and did not wait for are forgotten, so the next host is
+// answered at once); with stdio or a pty the emulator ends when its host is gone.
 #pragma once
 
 #include <cstdint>
@@ -59,6 +60,8 @@ class SimTarget {
   virtual void idle_poll() = 0;
   virtual uint64_t ticks_pending() const = 0;
   virtual bool send_due_acks() = 0;
+  /// The host that asked for the pending ticks is gone: forget them.
+  virtual void cancel_sim_steps() = 0;
   virtual uint64_t now_us() const = 0;
   virtual uint64_t ticks_run() const = 0;
   [[nodiscard]] virtual Status fault(proto::Fault f, uint32_t target, uint32_t value) = 0;
@@ -144,6 +147,7 @@ class WorldTarget final : public SimTarget {
   void idle_poll() override { w_.idle_poll(); }
   uint64_t ticks_pending() const override { return w_.ticks_pending(); }
   bool send_due_acks() override { return w_.send_due_acks(); }
+  void cancel_sim_steps() override { w_.cancel_sim_steps(); }
   uint64_t now_us() const override { return w_.now_us(); }
   uint64_t ticks_run() const override { return w_.ticks_run(); }
   [[nodiscard]] Status fault(proto::Fault f, uint32_t target, uint32_t value) override {

@@ -74,6 +74,9 @@ class World final : public SimHooks {
   uint64_t ticks_pending() const { return ticks_target_ - ticks_run_; }
   /// Sends the acks of completed sim_steps; returns true if one was sent.
   bool send_due_acks();
+  /// Forgets the sim_steps of a host that has gone: ticks not run yet are
+  /// not run, their acks are not sent, and requests are read again.
+  void cancel_sim_steps();
 
   uint64_t now_us() const { return now_us_; }
   uint64_t ticks_run() const { return ticks_run_; }
