@@ -105,6 +105,10 @@ void Endpoint::accept_waiting(int timeout_ms) {
       refuse(c);
       continue;
     }
+    // A large kernel send buffer is where a client that does not read hides
+    // megabytes from the link's accounting; a small one still fills loopback fast.
+    const int sndbuf = 64 << 10;
+    (void)setsockopt(c, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
     client_ = c;
     link_.attach(c, c);
     std::fprintf(stderr, "syncgraph-emu: client connected\n");
