@@ -76,7 +76,8 @@ def test_tcp_on_loopback_and_reconnect() -> None:
         p.wait(10)
 
 
-def test_realtime_clock_paces_ticks_and_refuses_sim_step() -> None:
+def test_realtime_clock_runs_without_sim_step_and_refuses_it() -> None:
+    # How closely it follows the wall clock is the scheduler's unit test (a fake clock), not a timing here.
     p = subprocess.Popen([str(emulator_path()), "--modules", "2", "--clock", "realtime", "--stdio"],
                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
     try:
@@ -88,18 +89,17 @@ def test_realtime_clock_paces_ticks_and_refuses_sim_step() -> None:
         assert p.stdin is not None and p.stdout is not None
         for i, m in enumerate(msgs):
             p.stdin.write(framing.encode_frame(m, i + 1))
-        t0 = time.monotonic()
         frames = []
         dec = framing.FrameDecoder()
-        while time.monotonic() - t0 < 1.2:
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline and sum(isinstance(f.message, g.Telemetry) for f in frames) < 3:
             data = os.read(p.stdout.fileno(), 65536)
             frames += [f for f in dec.feed(data) if isinstance(f, framing.Frame)]
-        elapsed = time.monotonic() - t0
         replies = {f.seq: f.message for f in frames if f.message.KIND == "reply"}
-        telemetry = [f.message for f in frames if isinstance(f.message, g.Telemetry)]
+        ticks = [f.message.tick for f in frames if isinstance(f.message, g.Telemetry)]
         assert isinstance(replies[6], g.Nack) and replies[6].status == g.Status.bad_state
-        # paced by the wall clock: about elapsed / 75 ms ticks, certainly not thousands
-        assert 0.5 * elapsed / 0.075 <= len(telemetry) <= elapsed / 0.075 + 3
+        assert len(ticks) >= 3  # time passed on its own: nobody asked for these ticks
+        assert ticks == sorted(ticks)
     finally:
         p.terminate()
         p.wait(10)
