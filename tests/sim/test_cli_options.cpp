@@ -59,6 +59,8 @@ TEST_CASE("bad values are refused with the option's name") {
       {{"--modules", "9"}, "--stdio"},
       {{"--stdio"}, "--modules"},
       {{"--modules", "9", "--seed"}, "--seed"},
+      {{"--modules", "9", "--bind", "0.0.0.0", "--stdio"}, "--bind"},
+      {{"--modules", "9", "--tcp", "0", "--bind"}, "--bind"},
   };
   for (const Case& c : cases) {
     EmuOptions o;
@@ -66,4 +68,14 @@ TEST_CASE("bad values are refused with the option's name") {
     CHECK_FALSE(parse(c.args, &o, &err));
     CHECK_MESSAGE(err.find(c.names) != std::string::npos, err);
   }
+}
+
+TEST_CASE("the TCP server binds to loopback unless --bind names another address") {
+  EmuOptions o;
+  std::string err;
+  REQUIRE(parse({"--modules", "2", "--tcp", "0"}, &o, &err));
+  CHECK(o.tcp_bind == "127.0.0.1");
+  REQUIRE(parse({"--modules", "2", "--tcp", "5000", "--bind", "0.0.0.0"}, &o, &err));
+  CHECK(o.tcp_bind == "0.0.0.0");
+  CHECK(o.tcp_port == 5000);
 }
