@@ -8,7 +8,8 @@ add_executable(sg_sim_tests
   test_cli_options.cpp
   test_scheduler.cpp
   test_fd_serial.cpp
-  test_endpoint.cpp)
+  test_endpoint.cpp
+  test_scheduler_world.cpp)
 target_link_libraries(sg_sim_tests PRIVATE sg_sim_world sg_doctest)
 target_compile_options(sg_sim_tests PRIVATE ${SG_WARNINGS})
 add_test(NAME sim_models COMMAND sg_sim_tests)
