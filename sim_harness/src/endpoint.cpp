@@ -129,6 +129,15 @@ void Endpoint::service(int timeout_ms) {
 }
 
 void Endpoint::drop_client() {
+  if (master_ >= 0) {
+    // A pty outlives its readers: what the one that stopped reading left
+    // behind is discarded, and the next program that opens it starts clean.
+    link_.detach();
+    (void)tcflush(slave_, TCIOFLUSH);
+    link_.attach(master_, master_);
+    std::fprintf(stderr, "syncgraph-emu: pty reader stopped reading; its pending output was discarded\n");
+    return;
+  }
   if (client_ < 0) return;
   if (!link_.output_failed()) link_.drain_output(200);  // the last replies of a host that stopped sending
   link_.detach();

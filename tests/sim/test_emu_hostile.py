@@ -7,9 +7,11 @@ from __future__ import annotations
 import signal
 import socket
 import subprocess
+import threading
 import time
 
 import pytest
+import serial
 
 import hostile_campaign as hc
 from emu_client import emulator_path
@@ -93,3 +95,35 @@ def test_stdio_host_that_stops_reading_does_not_hang_the_emulator() -> None:
         if p.poll() is None:
             p.kill()
             p.wait()
+
+
+def test_a_pty_reader_that_stops_reading_does_not_end_the_emulator() -> None:
+    p = subprocess.Popen([str(emulator_path()), "--modules", "2", "--pty"], stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    lines: list[str] = []
+    threading.Thread(target=lambda: lines.extend(iter(p.stderr.readline, "")), daemon=True).start()
+    try:
+        assert p.stdout is not None
+        path = p.stdout.readline().strip()
+        with serial.Serial(path, 115200, timeout=0.2) as port:
+            port.write(hc.framing.encode_frame(hc.g.SimStep(ticks=0xFFFFFFFF), 1))
+            port.flush()
+            # reads nothing: lockstep waits for it, then gives up on it
+            deadline = time.monotonic() + 30
+            while not any("stopped reading" in ln for ln in lines) and time.monotonic() < deadline:
+                time.sleep(0.05)
+        assert any("stopped reading" in ln for ln in lines), lines
+        with serial.Serial(path, 115200, timeout=0.2) as port:
+            port.write(b"\x00" + hc.hello_frame(7))
+            dec = hc.framing.FrameDecoder()
+            deadline = time.monotonic() + 10
+            info = None
+            while info is None and time.monotonic() < deadline:
+                for f in dec.feed(port.read(4096)):
+                    if isinstance(f, hc.framing.Frame) and isinstance(f.message, hc.g.Info) and f.seq == 7:
+                        info = f.message
+        assert info is not None
+        assert p.poll() is None
+    finally:
+        p.terminate()
+        p.wait(10)

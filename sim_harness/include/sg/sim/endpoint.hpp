@@ -1,6 +1,10 @@
 // The emulator's serial endpoints: stdin/stdout, a pseudo-terminal, or a TCP
 // socket. Each is the scheduler's HostPort over one FdSerialLink.
 //
+// stdio has one host for the emulator's life. A pty stays open between the
+// programs that use it; one that stops reading has its pending output
+// discarded and the pty serves the next.
+//
 // TCP serves one client at a time. A client that connects while another is
 // served is refused at once: it receives one protocol `log` frame (level
 // error) saying the emulator is busy, and the connection is closed. The
@@ -37,7 +41,8 @@ class Endpoint final : public HostPort {
   bool output_congested() const override { return link_.output_congested(); }
   void service(int timeout_ms) override;
   void drop_client() override;
-  bool accepts_new_clients() const override { return listen_ >= 0; }
+  /// TCP, and a pty (another program may open it after this one).
+  bool accepts_new_clients() const override { return listen_ >= 0 || master_ >= 0; }
 
   /// Clients turned away because another one was being served.
   uint64_t refused_clients() const { return refused_; }

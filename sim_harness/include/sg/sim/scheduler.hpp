@@ -13,7 +13,8 @@
 // Faults given on the command line run as soon as their tick count is
 // reached. Over TCP a host that leaves is replaced by the next one (the ticks
 // it asked for and did not wait for are forgotten, so the next host is
-// answered at once); with stdio or a pty the emulator ends when its host is gone.
+// answered at once), and a pty serves the next program that opens it; with
+// stdio the emulator ends when its host is gone.
 #pragma once
 
 #include <cstdint>
