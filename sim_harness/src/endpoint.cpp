@@ -8,6 +8,9 @@
 #include <termios.h>
 #include <unistd.h>
 
+#include <time.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -20,6 +23,7 @@ namespace sg::sim {
 Endpoint::~Endpoint() {
   link_.detach();
   if (client_ >= 0) close(client_);
+  if (waiting_ >= 0) close(waiting_);
   if (listen_ >= 0) close(listen_);
   if (slave_ >= 0) close(slave_);
   if (master_ >= 0) close(master_);
@@ -95,23 +99,47 @@ void Endpoint::refuse(int fd) {
   std::fprintf(stderr, "syncgraph-emu: refused a client: another one is being served\n");
 }
 
+static uint64_t monotonic_now_us() {
+  timespec ts{};
+  clock_gettime(CLOCK_MONOTONIC, &ts);
+  return static_cast<uint64_t>(ts.tv_sec) * 1000000u + static_cast<uint64_t>(ts.tv_nsec) / 1000u;
+}
+
+void Endpoint::serve(int c) {
+  // A large kernel send buffer is where a client that does not read hides
+  // megabytes from the link's accounting; a small one still fills loopback fast.
+  const int sndbuf = 64 << 10;
+  (void)setsockopt(c, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
+  client_ = c;
+  link_.attach(c, c);
+  std::fprintf(stderr, "syncgraph-emu: client connected\n");
+}
+
 void Endpoint::accept_waiting(int timeout_ms) {
   pollfd p{listen_, POLLIN, 0};
   if (poll(&p, 1, timeout_ms) <= 0) return;
   for (;;) {
     const int c = accept(listen_, nullptr, nullptr);
     if (c < 0) return;  // EAGAIN: nobody else waiting
-    if (client_ >= 0) {
+    if (client_ < 0) {
+      serve(c);
+    } else if (waiting_ < 0) {
+      waiting_ = c;
+      waiting_since_us_ = monotonic_now_us();
+    } else {
       refuse(c);
-      continue;
     }
-    // A large kernel send buffer is where a client that does not read hides
-    // megabytes from the link's accounting; a small one still fills loopback fast.
-    const int sndbuf = 64 << 10;
-    (void)setsockopt(c, SOL_SOCKET, SO_SNDBUF, &sndbuf, sizeof sndbuf);
-    client_ = c;
-    link_.attach(c, c);
-    std::fprintf(stderr, "syncgraph-emu: client connected\n");
+  }
+}
+
+void Endpoint::settle_waiting() {
+  if (waiting_ < 0) return;
+  if (client_ < 0) {
+    serve(waiting_);
+    waiting_ = -1;
+  } else if (monotonic_now_us() - waiting_since_us_ > kWaitingGraceUs) {
+    refuse(waiting_);
+    waiting_ = -1;
   }
 }
 
@@ -120,12 +148,15 @@ void Endpoint::service(int timeout_ms) {
     link_.pump(timeout_ms);
     return;
   }
+  settle_waiting();
   if (client_ < 0) {
     accept_waiting(timeout_ms);
     return;
   }
-  link_.pump(timeout_ms, listen_);  // wakes for a second client too: it hears at once it must wait
+  // Wakes for a newcomer too, and never sleeps past the end of its grace.
+  link_.pump(waiting_ >= 0 ? std::min(timeout_ms, 50) : timeout_ms, listen_);
   accept_waiting(0);
+  settle_waiting();
 }
 
 void Endpoint::drop_client() {

@@ -59,7 +59,7 @@ TEST_CASE("a second TCP client gets a log frame saying why, and the first keeps 
   REQUIRE(ep.connected());
 
   const int second = connect_to(bound);
-  for (int i = 0; i < 100 && ep.refused_clients() == 0; ++i) ep.service(10);
+  for (int i = 0; i < 300 && ep.refused_clients() == 0; ++i) ep.service(10);  // after the grace
   CHECK(ep.refused_clients() == 1);
   const std::vector<uint8_t> said = read_to_eof(second);
   close(second);
@@ -87,6 +87,31 @@ TEST_CASE("a second TCP client gets a log frame saying why, and the first keeps 
   CHECK(ep.connected());
   CHECK(ep.refused_clients() == 1);
   close(third);
+}
+
+TEST_CASE("a host that reconnects before its old connection's end was read is served, not refused") {
+  FdSerialLink link;
+  Endpoint ep(link);
+  std::string bound, err;
+  REQUIRE(ep.open_tcp("127.0.0.1", 0, &bound, &err));
+  const int first = connect_to(bound);
+  for (int i = 0; i < 100 && !ep.connected(); ++i) ep.service(10);
+  REQUIRE(ep.connected());
+  close(first);
+  const int again = connect_to(bound);  // at once, before the emulator has looked
+  bool dropped = false;
+  for (int i = 0; i < 100 && !(dropped && ep.connected()); ++i) {
+    ep.service(10);
+    if (ep.connected() && ep.input_ended()) {
+      ep.drop_client();  // what the scheduler does when its host has gone
+      dropped = true;
+    }
+  }
+  CHECK(dropped);
+  CHECK(ep.connected());
+  CHECK_FALSE(ep.input_ended());
+  CHECK(ep.refused_clients() == 0);
+  close(again);
 }
 
 TEST_CASE("an address that is not IPv4 is refused with a message naming --bind") {

@@ -61,7 +61,7 @@ class MemoryPort final : public HostPort {
   bool input_ended() const override { return false; }
   bool output_failed() const override { return false; }
   bool has_request() const override {
-    return std::memchr(link.in.data() + link.pos, 0, link.in.size() - link.pos) != nullptr;
+    return link.pos < link.in.size() && std::memchr(link.in.data() + link.pos, 0, link.in.size() - link.pos) != nullptr;
   }
   bool output_congested() const override { return false; }
   void service(int timeout_ms) override { clock.t_us += static_cast<uint64_t>(timeout_ms) * 1000u; }

@@ -6,9 +6,12 @@
 // discarded and the pty serves the next.
 //
 // TCP serves one client at a time. A client that connects while another is
-// served is refused at once: it receives one protocol `log` frame (level
-// error) saying the emulator is busy, and the connection is closed. The
-// listening socket binds to 127.0.0.1 unless another address is given.
+// served waits up to kWaitingGraceUs (a host that reconnects at once may
+// arrive before its old connection's end has been read); if the served
+// client is still there then, the newcomer is refused: it receives one
+// protocol `log` frame (level error) saying the emulator is busy, and the
+// connection is closed. Anyone arriving while one already waits is refused
+// at once. The listening socket binds to 127.0.0.1 unless told otherwise.
 #pragma once
 
 #include <cstdint>
@@ -47,18 +50,24 @@ class Endpoint final : public HostPort {
   /// Clients turned away because another one was being served.
   uint64_t refused_clients() const { return refused_; }
 
+  /// How long a client arriving while another is served may wait for it to leave.
+  static constexpr uint64_t kWaitingGraceUs = 500000;
   /// Text of the log frame a refused client receives.
   static constexpr const char* kBusyText = "syncgraph-emu is serving another client; connect again when it has left";
 
  private:
   void accept_waiting(int timeout_ms);
+  void serve(int fd);
   void refuse(int fd);
+  void settle_waiting();
 
   FdSerialLink& link_;
   int master_ = -1;  // pty master
   int slave_ = -1;   // kept open so the master never sees a hang-up between clients
   int listen_ = -1;  // tcp
   int client_ = -1;
+  int waiting_ = -1;              // tcp: the next client, accepted but not served yet
+  uint64_t waiting_since_us_ = 0;
   uint64_t refused_ = 0;
 };
 
