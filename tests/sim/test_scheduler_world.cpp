@@ -19,6 +19,7 @@ class MemoryLink final : public sg::SerialLink {
  public:
   size_t read(uint8_t* buf, size_t cap) override {
     const size_t n = std::min(cap, in.size() - pos);
+    if (n == 0) return 0;
     std::memcpy(buf, in.data() + pos, n);
     pos += n;
     return n;
