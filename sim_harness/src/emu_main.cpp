@@ -120,7 +120,8 @@ int main(int argc, char** argv) {
   // when the host has stopped reading.
   link.drain_output(300);
   if (link.dropped_telemetry() > 0 || link.overlong_runs() > 0) {
-    std::fprintf(stderr, "syncgraph-emu: %llu telemetry frames dropped for a slow reader, %llu over-long input runs dropped\n",
+    std::fprintf(stderr,
+                 "syncgraph-emu: %llu telemetry frames dropped for a slow reader, %llu over-long input runs dropped\n",
                  static_cast<unsigned long long>(link.dropped_telemetry()),
                  static_cast<unsigned long long>(link.overlong_runs()));
   }

@@ -48,7 +48,8 @@ class Emulator:
         assert self.proc.stdout is not None
         line = self.proc.stdout.readline().strip()
         if not line:
-            raise RuntimeError(f"the emulator printed no endpoint: {self.proc.stderr.read() if self.proc.stderr else ''}")
+            err = self.proc.stderr.read() if self.proc.stderr else ""
+            raise RuntimeError(f"the emulator printed no endpoint: {err}")
         host, port = line.rsplit(":", 1)
         self.address = (host, int(port))
 

@@ -90,7 +90,8 @@ TEST_CASE("lockstep on the real world: a sim_step runs its ticks, then is acked,
   WorldTarget target(world);
   FakeClock clock;
   MemoryPort port(link, clock);
-  Scheduler s(target, port, clock, true, {{3, sg::proto::Fault::cut_link, 1, 0}, {1, sg::proto::Fault::cut_link, 9, 0}});
+  Scheduler s(target, port, clock, true,
+              {{3, sg::proto::Fault::cut_link, 1, 0}, {1, sg::proto::Fault::cut_link, 9, 0}});
   s.start();
   auto run_ticks = [&](uint32_t n, uint16_t seq) {
     sg::proto::SimStep step;
