@@ -7,7 +7,7 @@ STAMP   := .venv/.installed
 JOBS    ?= 2
 FUZZ_SECONDS ?= 20
 
-.PHONY: all demo test generate check-generated build test-cpp test-asan cross fuzz test-py bench reliability clean
+.PHONY: all demo test generate check-generated build test-cpp test-asan cross idf-check fuzz test-py bench reliability clean
 
 all: build
 
@@ -41,13 +41,19 @@ test-asan: $(STAMP)
 cross:
 	bash tools/cross_check.sh
 
+# Both ESP32 images configured and compiled against the real ESP-IDF (esp32c6),
+# the core with the flags its float promise needs. Offline: $$IDF_PATH or the
+# snapshot beside the repository (tools/idf_check.sh says which it used).
+idf-check:
+	bash tools/idf_check.sh
+
 fuzz:
 	bash tools/fuzz.sh $(FUZZ_SECONDS)
 
 test-py: build
 	$(PY) -m pytest
 
-test: check-generated test-cpp test-asan cross fuzz test-py
+test: check-generated test-cpp test-asan cross idf-check fuzz test-py
 
 demo: build
 	.venv/bin/syncgraph demo --out out/demo
