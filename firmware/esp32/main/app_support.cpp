@@ -7,7 +7,7 @@
 
 namespace sg::esp {
 namespace {
-const char* const kTag = "syncgraph";
+const char* const kTag = "sg_app";
 }
 
 PwmConfig default_pwm_config() {

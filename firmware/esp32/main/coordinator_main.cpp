@@ -10,10 +10,11 @@
 #include "sg_esp/board_pins.hpp"
 #include "sg_esp/platform.hpp"
 
-namespace sg::esp {
 namespace {
-const char* const kTag = "syncgraph";
+const char* const kTag = "sg_coordinator";  // this file's log tag
 }
+
+namespace sg::esp {
 
 esp_err_t coordinator_app_create(CoordinatorApp* app) {
   if (app == nullptr) return ESP_ERR_INVALID_ARG;
@@ -84,7 +85,7 @@ extern "C" void app_main(void) {
   static sg::esp::CoordinatorApp app;
   sg::esp::abort_on_error(sg::esp::coordinator_app_create(&app), "coordinator drivers");
   sg::esp::abort_on_error(sg::esp::watchdog_configure(sg::esp::WatchdogConfig{}), "task watchdog");
-  ESP_LOGI("syncgraph", "coordinator image up; serial link takes over the console");
+  ESP_LOGI(kTag, "coordinator image up; serial link takes over the console");
   sg::esp::silence_console_logs();
   TaskHandle_t task = nullptr;
   if (xTaskCreatePinnedToCore(coordinator_control_task, "sg_coord", sg::esp::kControlStackBytes, &app,

@@ -10,6 +10,10 @@
 #include "sg_esp/board_pins.hpp"
 #include "sg_esp/platform.hpp"
 
+namespace {
+const char* const kTag = "sg_module";  // this file's log tag
+}
+
 namespace sg::esp {
 
 esp_err_t module_app_create(ModuleApp* app) {
@@ -76,7 +80,7 @@ extern "C" void app_main(void) {
   static sg::esp::ModuleApp app;
   sg::esp::abort_on_error(sg::esp::module_app_create(&app), "module drivers");
   sg::esp::abort_on_error(sg::esp::watchdog_configure(sg::esp::WatchdogConfig{}), "task watchdog");
-  ESP_LOGI("syncgraph", "module image up; serial link takes over the console");
+  ESP_LOGI(kTag, "module image up; serial link takes over the console");
   sg::esp::silence_console_logs();
   TaskHandle_t task = nullptr;
   if (xTaskCreatePinnedToCore(module_control_task, "sg_module", sg::esp::kControlStackBytes, &app,

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Makes `pio run -e native-offline -t exec` work without the PlatformIO
 # registry: PlatformIO always wants the tool-scons package, so assemble it
-# from the SCons wheel on PyPI into $PLATFORMIO_CORE_DIR (esp-idf-facts 6.5).
+# from the SCons wheel on PyPI into $PLATFORMIO_CORE_DIR.
 # Needs: pip (PyPI reachable), python3. The platform is ./hostplat.
 set -euo pipefail
 : "${PLATFORMIO_CORE_DIR:?set PLATFORMIO_CORE_DIR (e.g. export PLATFORMIO_CORE_DIR=\$HOME/.platformio-offline)}"

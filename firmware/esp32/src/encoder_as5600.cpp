@@ -9,6 +9,8 @@
 namespace sg::esp {
 namespace {
 
+const char* const kTag = "sg_as5600";
+
 struct LegSensor {
   i2c_master_bus_handle_t bus = nullptr;
   i2c_master_dev_handle_t dev = nullptr;
@@ -28,7 +30,8 @@ struct As5600Encoder final : EncoderInput {
     const LegSensor& leg = legs[index];
     const uint8_t reg = kAs5600RawAngleHigh;
     uint8_t bytes[2] = {0, 0};
-    const esp_err_t err = i2c_master_transmit_receive(leg.dev, &reg, 1, bytes, sizeof bytes, timeout_ms);
+    const esp_err_t err =
+        SG_ESP_CHECKED(kTag, i2c_master_transmit_receive(leg.dev, &reg, 1, bytes, sizeof bytes, timeout_ms));
     if (err != ESP_OK) return to_status(err);
     const uint16_t raw = as5600_raw_angle(bytes[0], bytes[1]);
     const auto delta = static_cast<int32_t>(raw) - static_cast<int32_t>(leg.zero_raw);
@@ -51,20 +54,19 @@ esp_err_t build_leg(const As5600EncoderConfig& config, const As5600LegConfig& pi
   bus_config.clk_source = I2C_CLK_SRC_DEFAULT;
   bus_config.glitch_ignore_cnt = 7;
   bus_config.flags.enable_internal_pullup = config.internal_pullups;
-  esp_err_t err = i2c_new_master_bus(&bus_config, &leg.bus);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, i2c_new_master_bus(&bus_config, &leg.bus));
 
   i2c_device_config_t dev_config = {};
   dev_config.dev_addr_length = I2C_ADDR_BIT_LEN_7;
   dev_config.device_address = kAs5600Address;
   dev_config.scl_speed_hz = config.scl_speed_hz;
-  return i2c_master_bus_add_device(leg.bus, &dev_config, &leg.dev);
+  return SG_ESP_CHECKED(kTag, i2c_master_bus_add_device(leg.bus, &dev_config, &leg.dev));
 }
 
 void release(As5600Encoder& encoder) {
   for (LegSensor& leg : encoder.legs) {
-    if (leg.dev != nullptr) (void)i2c_master_bus_rm_device(leg.dev);
-    if (leg.bus != nullptr) (void)i2c_del_master_bus(leg.bus);
+    if (leg.dev != nullptr) (void)SG_ESP_CHECKED(kTag, i2c_master_bus_rm_device(leg.dev));
+    if (leg.bus != nullptr) (void)SG_ESP_CHECKED(kTag, i2c_del_master_bus(leg.bus));
     leg = LegSensor{};
   }
 }

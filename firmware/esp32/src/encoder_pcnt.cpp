@@ -10,6 +10,8 @@
 namespace sg::esp {
 namespace {
 
+const char* const kTag = "sg_pcnt";
+
 struct LegCounter {
   pcnt_unit_handle_t unit = nullptr;
   pcnt_channel_handle_t chan_a = nullptr;
@@ -31,7 +33,7 @@ struct PcntEncoder final : EncoderInput {
     if (index > 1 || angle_rad == nullptr) return Status::bad_field;
     LegCounter& leg = legs[index];
     int count = 0;
-    const esp_err_t err = pcnt_unit_get_count(leg.unit, &count);
+    const esp_err_t err = SG_ESP_CHECKED(kTag, pcnt_unit_get_count(leg.unit, &count));
     if (err != ESP_OK) return to_status(err);
     // Modular difference: correct across the 32-bit wrap of the accumulator.
     const auto delta = static_cast<int32_t>(static_cast<uint32_t>(count) - static_cast<uint32_t>(leg.last_count));
@@ -49,15 +51,14 @@ esp_err_t new_channel(pcnt_unit_handle_t unit, int edge_gpio, int level_gpio, bo
   pcnt_chan_config_t chan_config = {};
   chan_config.edge_gpio_num = edge_gpio;
   chan_config.level_gpio_num = level_gpio;
-  esp_err_t err = pcnt_new_channel(unit, &chan_config, ret);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_new_channel(unit, &chan_config, ret));
   // 4x decoding: both edges of both phases count; the other phase's level
   // decides the sign. A and B use mirrored edge actions.
-  err = pcnt_channel_set_edge_action(
-      *ret, a_phase ? PCNT_CHANNEL_EDGE_ACTION_DECREASE : PCNT_CHANNEL_EDGE_ACTION_INCREASE,
-      a_phase ? PCNT_CHANNEL_EDGE_ACTION_INCREASE : PCNT_CHANNEL_EDGE_ACTION_DECREASE);
-  if (err != ESP_OK) return err;
-  return pcnt_channel_set_level_action(*ret, PCNT_CHANNEL_LEVEL_ACTION_KEEP, PCNT_CHANNEL_LEVEL_ACTION_INVERSE);
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_channel_set_edge_action(
+                                   *ret, a_phase ? PCNT_CHANNEL_EDGE_ACTION_DECREASE : PCNT_CHANNEL_EDGE_ACTION_INCREASE,
+                                   a_phase ? PCNT_CHANNEL_EDGE_ACTION_INCREASE : PCNT_CHANNEL_EDGE_ACTION_DECREASE));
+  return SG_ESP_CHECKED(kTag, pcnt_channel_set_level_action(*ret, PCNT_CHANNEL_LEVEL_ACTION_KEEP,
+                                                            PCNT_CHANNEL_LEVEL_ACTION_INVERSE));
 }
 
 esp_err_t build_leg(const PcntEncoderConfig& config, const PcntLegConfig& pins, LegCounter& leg) {
@@ -68,49 +69,41 @@ esp_err_t build_leg(const PcntEncoderConfig& config, const PcntLegConfig& pins, 
   unit_config.low_limit = -config.count_limit;
   unit_config.high_limit = config.count_limit;
   unit_config.flags.accum_count = 1;  // the driver adds each limit crossing to its accumulator
-  esp_err_t err = pcnt_new_unit(&unit_config, &leg.unit);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_new_unit(&unit_config, &leg.unit));
 
   pcnt_glitch_filter_config_t filter = {};
   filter.max_glitch_ns = config.glitch_ns;
-  err = pcnt_unit_set_glitch_filter(leg.unit, &filter);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_unit_set_glitch_filter(leg.unit, &filter));
 
-  err = new_channel(leg.unit, pins.a_gpio, pins.b_gpio, true, &leg.chan_a);
+  esp_err_t err = new_channel(leg.unit, pins.a_gpio, pins.b_gpio, true, &leg.chan_a);
   if (err != ESP_OK) return err;
   err = new_channel(leg.unit, pins.b_gpio, pins.a_gpio, false, &leg.chan_b);
   if (err != ESP_OK) return err;
   if (config.internal_pullups) {
-    err = gpio_set_pull_mode(static_cast<gpio_num_t>(pins.a_gpio), GPIO_PULLUP_ONLY);
-    if (err != ESP_OK) return err;
-    err = gpio_set_pull_mode(static_cast<gpio_num_t>(pins.b_gpio), GPIO_PULLUP_ONLY);
-    if (err != ESP_OK) return err;
+    SG_ESP_RETURN_ON_ERROR(kTag, gpio_set_pull_mode(static_cast<gpio_num_t>(pins.a_gpio), GPIO_PULLUP_ONLY));
+    SG_ESP_RETURN_ON_ERROR(kTag, gpio_set_pull_mode(static_cast<gpio_num_t>(pins.b_gpio), GPIO_PULLUP_ONLY));
   }
 
   // Watch points on both limits are what makes accum_count see overflows.
-  err = pcnt_unit_add_watch_point(leg.unit, config.count_limit);
-  if (err != ESP_OK) return err;
-  err = pcnt_unit_add_watch_point(leg.unit, -config.count_limit);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_unit_add_watch_point(leg.unit, config.count_limit));
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_unit_add_watch_point(leg.unit, -config.count_limit));
 
-  err = pcnt_unit_enable(leg.unit);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_unit_enable(leg.unit));
   leg.enabled = true;
   // Clearing after adding watch points makes them effective (and zeroes the accumulator).
-  err = pcnt_unit_clear_count(leg.unit);
-  if (err != ESP_OK) return err;
-  return pcnt_unit_start(leg.unit);
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_unit_clear_count(leg.unit));
+  return SG_ESP_CHECKED(kTag, pcnt_unit_start(leg.unit));
 }
 
 void release(PcntEncoder& encoder) {
   for (LegCounter& leg : encoder.legs) {
     if (leg.enabled) {
-      (void)pcnt_unit_stop(leg.unit);
-      (void)pcnt_unit_disable(leg.unit);
+      (void)SG_ESP_CHECKED(kTag, pcnt_unit_stop(leg.unit));
+      (void)SG_ESP_CHECKED(kTag, pcnt_unit_disable(leg.unit));
     }
-    if (leg.chan_b != nullptr) (void)pcnt_del_channel(leg.chan_b);
-    if (leg.chan_a != nullptr) (void)pcnt_del_channel(leg.chan_a);
-    if (leg.unit != nullptr) (void)pcnt_del_unit(leg.unit);
+    if (leg.chan_b != nullptr) (void)SG_ESP_CHECKED(kTag, pcnt_del_channel(leg.chan_b));
+    if (leg.chan_a != nullptr) (void)SG_ESP_CHECKED(kTag, pcnt_del_channel(leg.chan_a));
+    if (leg.unit != nullptr) (void)SG_ESP_CHECKED(kTag, pcnt_del_unit(leg.unit));
     leg = LegCounter{};
   }
 }

@@ -9,6 +9,8 @@
 namespace sg::esp {
 namespace {
 
+const char* const kTag = "sg_pwm";
+
 // One leg = one operator, one comparator and one or two generators.
 struct Leg {
   mcpwm_oper_handle_t oper = nullptr;
@@ -31,7 +33,7 @@ struct McpwmPwm final : PwmOutput {
     // bug upstream shows as an error rather than a silently saturated leg.
     // The driver would reject cmp > period too, but only after logging.
     if (index > 1 || cmp > config.period_ticks || legs[index].cmpr == nullptr) return Status::bad_field;
-    return to_status(mcpwm_comparator_set_compare_value(legs[index].cmpr, cmp));
+    return to_status(SG_ESP_CHECKED(kTag, mcpwm_comparator_set_compare_value(legs[index].cmpr, cmp)));
   }
 };
 
@@ -41,15 +43,14 @@ esp_err_t connect_generator(mcpwm_oper_handle_t oper, mcpwm_cmpr_handle_t cmpr, 
                             mcpwm_gen_handle_t* ret) {
   mcpwm_generator_config_t gen_config = {};
   gen_config.gen_gpio_num = gpio;  // only portable fields: no pull/OD flags (gone in 6.0)
-  esp_err_t err = mcpwm_new_generator(oper, &gen_config, ret);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_new_generator(oper, &gen_config, ret));
   // Singular setters only: the variadic ones were removed in ESP-IDF 6.0.
-  err = mcpwm_generator_set_action_on_timer_event(
-      *ret, MCPWM_GEN_TIMER_EVENT_ACTION(MCPWM_TIMER_DIRECTION_UP, MCPWM_TIMER_EVENT_EMPTY,
-                                         MCPWM_GEN_ACTION_HIGH));
-  if (err != ESP_OK) return err;
-  return mcpwm_generator_set_action_on_compare_event(
-      *ret, MCPWM_GEN_COMPARE_EVENT_ACTION(MCPWM_TIMER_DIRECTION_UP, cmpr, MCPWM_GEN_ACTION_LOW));
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_generator_set_action_on_timer_event(
+                                   *ret, MCPWM_GEN_TIMER_EVENT_ACTION(MCPWM_TIMER_DIRECTION_UP, MCPWM_TIMER_EVENT_EMPTY,
+                                                                      MCPWM_GEN_ACTION_HIGH)));
+  return SG_ESP_CHECKED(kTag, mcpwm_generator_set_action_on_compare_event(
+                                  *ret, MCPWM_GEN_COMPARE_EVENT_ACTION(MCPWM_TIMER_DIRECTION_UP, cmpr,
+                                                                       MCPWM_GEN_ACTION_LOW)));
 }
 
 esp_err_t configure_output_gpio(int gpio, uint32_t level) {
@@ -59,43 +60,39 @@ esp_err_t configure_output_gpio(int gpio, uint32_t level) {
   io.pull_up_en = GPIO_PULLUP_DISABLE;
   io.pull_down_en = GPIO_PULLDOWN_DISABLE;
   io.intr_type = GPIO_INTR_DISABLE;
-  const esp_err_t err = gpio_config(&io);
-  if (err != ESP_OK) return err;
-  return gpio_set_level(static_cast<gpio_num_t>(gpio), level);
+  SG_ESP_RETURN_ON_ERROR(kTag, gpio_config(&io));
+  return SG_ESP_CHECKED(kTag, gpio_set_level(static_cast<gpio_num_t>(gpio), level));
 }
 
-// Steps 2-7 of the fact sheet's order (1.6) for one leg.
+// One leg, in the order the MCPWM driver requires: operator, connected to the
+// timer before any comparator or generator action, then comparator, generators,
+// actions and a 0 % start value.
 esp_err_t build_leg(McpwmPwm& pwm, const PwmLegPins& pins, Leg& leg) {
   mcpwm_operator_config_t oper_config = {};
   oper_config.group_id = pwm.config.group_id;  // must be the timer's group
-  esp_err_t err = mcpwm_new_operator(&oper_config, &leg.oper);
-  if (err != ESP_OK) return err;
-  err = mcpwm_operator_connect_timer(leg.oper, pwm.timer);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_new_operator(&oper_config, &leg.oper));
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_operator_connect_timer(leg.oper, pwm.timer));
 
   mcpwm_comparator_config_t cmpr_config = {};
   cmpr_config.flags.update_cmp_on_tez = true;  // a new value never cuts a period short
-  err = mcpwm_new_comparator(leg.oper, &cmpr_config, &leg.cmpr);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_new_comparator(leg.oper, &cmpr_config, &leg.cmpr));
 
   // Direction is fixed per leg; the core only ever changes the duty.
   const bool in1_in2 = pwm.config.mode == BridgeMode::in1_in2;
   const int pwm_gpio = (in1_in2 && pins.reverse) ? pins.in2_gpio : pins.in1_gpio;
-  err = connect_generator(leg.oper, leg.cmpr, pwm_gpio, &leg.gen_pwm);
+  esp_err_t err = connect_generator(leg.oper, leg.cmpr, pwm_gpio, &leg.gen_pwm);
   if (err != ESP_OK) return err;
   if (in1_in2) {
     const int other_gpio = pins.reverse ? pins.in1_gpio : pins.in2_gpio;
     err = connect_generator(leg.oper, leg.cmpr, other_gpio, &leg.gen_other);
     if (err != ESP_OK) return err;
   }
-  err = mcpwm_comparator_set_compare_value(leg.cmpr, 0);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_comparator_set_compare_value(leg.cmpr, 0));
 
   if (in1_in2) {
     // bdc-style drive/coast: PWM on the driving input, the other held LOW.
-    err = mcpwm_generator_set_force_level(leg.gen_pwm, -1, true);
-    if (err != ESP_OK) return err;
-    return mcpwm_generator_set_force_level(leg.gen_other, 0, true);
+    SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_generator_set_force_level(leg.gen_pwm, -1, true));
+    return SG_ESP_CHECKED(kTag, mcpwm_generator_set_force_level(leg.gen_other, 0, true));
   }
   if (pins.in2_gpio >= 0) return configure_output_gpio(pins.in2_gpio, pins.reverse ? 1u : 0u);
   return ESP_OK;
@@ -103,18 +100,19 @@ esp_err_t build_leg(McpwmPwm& pwm, const PwmLegPins& pins, Leg& leg) {
 
 void release(McpwmPwm& pwm) {
   if (pwm.running) {
-    (void)mcpwm_timer_start_stop(pwm.timer, MCPWM_TIMER_STOP_EMPTY);
-    (void)mcpwm_timer_disable(pwm.timer);
+    (void)SG_ESP_CHECKED(kTag, mcpwm_timer_start_stop(pwm.timer, MCPWM_TIMER_STOP_EMPTY));
+    (void)SG_ESP_CHECKED(kTag, mcpwm_timer_disable(pwm.timer));
     pwm.running = false;
   }
+  // Tear-down goes on past a failure (logged) so every handle is released.
   for (Leg& leg : pwm.legs) {
-    if (leg.gen_other != nullptr) (void)mcpwm_del_generator(leg.gen_other);
-    if (leg.gen_pwm != nullptr) (void)mcpwm_del_generator(leg.gen_pwm);
-    if (leg.cmpr != nullptr) (void)mcpwm_del_comparator(leg.cmpr);
-    if (leg.oper != nullptr) (void)mcpwm_del_operator(leg.oper);
+    if (leg.gen_other != nullptr) (void)SG_ESP_CHECKED(kTag, mcpwm_del_generator(leg.gen_other));
+    if (leg.gen_pwm != nullptr) (void)SG_ESP_CHECKED(kTag, mcpwm_del_generator(leg.gen_pwm));
+    if (leg.cmpr != nullptr) (void)SG_ESP_CHECKED(kTag, mcpwm_del_comparator(leg.cmpr));
+    if (leg.oper != nullptr) (void)SG_ESP_CHECKED(kTag, mcpwm_del_operator(leg.oper));
     leg = Leg{};
   }
-  if (pwm.timer != nullptr) (void)mcpwm_del_timer(pwm.timer);
+  if (pwm.timer != nullptr) (void)SG_ESP_CHECKED(kTag, mcpwm_del_timer(pwm.timer));
   pwm.timer = nullptr;
 }
 
@@ -130,19 +128,17 @@ esp_err_t build(McpwmPwm& pwm) {
   timer_config.resolution_hz = pwm.config.resolution_hz;
   timer_config.count_mode = MCPWM_TIMER_COUNT_MODE_UP;
   timer_config.period_ticks = pwm.config.period_ticks;
-  esp_err_t err = mcpwm_new_timer(&timer_config, &pwm.timer);
-  if (err != ESP_OK) return err;
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_new_timer(&timer_config, &pwm.timer));
 
-  err = build_leg(pwm, pwm.config.left, pwm.legs[0]);
+  esp_err_t err = build_leg(pwm, pwm.config.left, pwm.legs[0]);
   if (err != ESP_OK) return err;
   err = build_leg(pwm, pwm.config.right, pwm.legs[1]);
   if (err != ESP_OK) return err;
 
-  err = mcpwm_timer_enable(pwm.timer);
-  if (err != ESP_OK) return err;
-  err = mcpwm_timer_start_stop(pwm.timer, MCPWM_TIMER_START_NO_STOP);
+  SG_ESP_RETURN_ON_ERROR(kTag, mcpwm_timer_enable(pwm.timer));
+  err = SG_ESP_CHECKED(kTag, mcpwm_timer_start_stop(pwm.timer, MCPWM_TIMER_START_NO_STOP));
   if (err != ESP_OK) {
-    (void)mcpwm_timer_disable(pwm.timer);
+    (void)SG_ESP_CHECKED(kTag, mcpwm_timer_disable(pwm.timer));
     return err;
   }
   pwm.running = true;
@@ -173,7 +169,9 @@ esp_err_t pwm_create(const PwmConfig& config, PwmHandle* ret) {
 
 esp_err_t pwm_delete(PwmHandle pwm) {
   if (pwm == nullptr) return ESP_ERR_INVALID_ARG;
-  if (pwm->config.enable_gpio >= 0) (void)gpio_set_level(static_cast<gpio_num_t>(pwm->config.enable_gpio), 0);
+  if (pwm->config.enable_gpio >= 0) {
+    (void)SG_ESP_CHECKED(kTag, gpio_set_level(static_cast<gpio_num_t>(pwm->config.enable_gpio), 0));
+  }
   release(*pwm);
   delete pwm;
   return ESP_OK;

@@ -54,6 +54,8 @@ struct EspNowRadio final : Radio {
 
 namespace {
 
+const char* const kTag = "sg_radio";
+
 // ESP-NOW gives callbacks no user pointer, so the one live radio is found here.
 std::atomic<EspNowRadio*> g_radio{nullptr};
 
@@ -82,7 +84,8 @@ void note_sent(esp_now_send_status_t status) {
   radio->in_flight.store(false, std::memory_order_release);
 }
 
-// The send callback's first parameter changed type in ESP-IDF 5.5.0 (fact sheet 4.1).
+// The send callback's first parameter changed type in ESP-IDF 5.5.0 (from the
+// peer's MAC address to a wifi_tx_info_t); the 5.4 form is kept for older trees.
 #if ESP_IDF_VERSION >= ESP_IDF_VERSION_VAL(5, 5, 0)
 void on_sent(const esp_now_send_info_t* tx_info, esp_now_send_status_t status) {
   (void)tx_info;
@@ -120,6 +123,7 @@ void radio_pump(RadioHandle radio) {
   if (err == ESP_OK) {
     ++radio->tx_frames;
   } else {
+    (void)log_if_failed(kTag, "esp_now_send(kBroadcast, frame, len)", err);
     ++radio->tx_send_errors;
     radio->in_flight.store(false, std::memory_order_release);
   }
@@ -133,19 +137,19 @@ esp_err_t radio_create(const RadioConfig& config, RadioHandle* ret) {
   radio->config = config;
   g_radio.store(radio, std::memory_order_release);
 
-  esp_err_t err = esp_now_init();
-  if (err == ESP_OK) err = esp_now_register_recv_cb(on_receive);
-  if (err == ESP_OK) err = esp_now_register_send_cb(on_sent);
+  esp_err_t err = SG_ESP_CHECKED(kTag, esp_now_init());
+  if (err == ESP_OK) err = SG_ESP_CHECKED(kTag, esp_now_register_recv_cb(on_receive));
+  if (err == ESP_OK) err = SG_ESP_CHECKED(kTag, esp_now_register_send_cb(on_sent));
   if (err == ESP_OK) {
     esp_now_peer_info_t peer = {};
     std::memcpy(peer.peer_addr, kBroadcast, sizeof kBroadcast);
     peer.channel = 0;  // the channel Wi-Fi is on
     peer.ifidx = WIFI_IF_STA;
     peer.encrypt = false;  // broadcast cannot be encrypted; frames carry SipHash tags
-    err = esp_now_add_peer(&peer);
+    err = SG_ESP_CHECKED(kTag, esp_now_add_peer(&peer));
   }
   if (err != ESP_OK) {
-    (void)esp_now_deinit();
+    (void)SG_ESP_CHECKED(kTag, esp_now_deinit());
     g_radio.store(nullptr, std::memory_order_release);
     delete radio;
     return err;
@@ -156,9 +160,9 @@ esp_err_t radio_create(const RadioConfig& config, RadioHandle* ret) {
 
 esp_err_t radio_delete(RadioHandle radio) {
   if (radio == nullptr || g_radio.load() != radio) return ESP_ERR_INVALID_ARG;
-  (void)esp_now_unregister_recv_cb();
-  (void)esp_now_unregister_send_cb();
-  const esp_err_t err = esp_now_deinit();
+  (void)SG_ESP_CHECKED(kTag, esp_now_unregister_recv_cb());
+  (void)SG_ESP_CHECKED(kTag, esp_now_unregister_send_cb());
+  const esp_err_t err = SG_ESP_CHECKED(kTag, esp_now_deinit());
   g_radio.store(nullptr, std::memory_order_release);
   delete radio;
   return err;

@@ -4,12 +4,16 @@
 
 #include "driver/uart.h"
 #include "freertos/FreeRTOS.h"
+#include "sg_esp/esp_status.hpp"
 #include "soc/soc_caps.h"
 #if SOC_USB_SERIAL_JTAG_SUPPORTED
 #include "driver/usb_serial_jtag.h"
 #endif
 
 namespace sg::esp {
+namespace {
+const char* const kTag = "sg_serial";
+}
 
 struct SerialPort final : SerialLink {
   SerialConfig config{};
@@ -34,7 +38,9 @@ struct SerialPort final : SerialLink {
     if (config.kind == SerialKind::uart) {
       // uart_write_bytes would block until the ring has room; ask first.
       size_t room = 0;
-      if (uart_get_tx_buffer_free_size(config.uart_port, &room) != ESP_OK) return Status::io_error;
+      if (SG_ESP_CHECKED(kTag, uart_get_tx_buffer_free_size(config.uart_port, &room)) != ESP_OK) {
+        return Status::io_error;
+      }
       if (room < len) return Status::busy;
       const int n = uart_write_bytes(config.uart_port, data, len);
       return n == static_cast<int>(len) ? Status::ok : Status::io_error;
@@ -60,11 +66,12 @@ esp_err_t start_uart(const SerialConfig& c) {
   uart_config.stop_bits = UART_STOP_BITS_1;
   uart_config.flow_ctrl = UART_HW_FLOWCTRL_DISABLE;
   uart_config.source_clk = UART_SCLK_DEFAULT;
-  esp_err_t err = uart_driver_install(c.uart_port, c.rx_buffer_bytes, c.tx_buffer_bytes, 0, nullptr, 0);
-  if (err != ESP_OK) return err;
-  err = uart_param_config(c.uart_port, &uart_config);
-  if (err == ESP_OK) err = uart_set_pin(c.uart_port, c.tx_gpio, c.rx_gpio, UART_PIN_NO_CHANGE, UART_PIN_NO_CHANGE);
-  if (err != ESP_OK) (void)uart_driver_delete(c.uart_port);
+  SG_ESP_RETURN_ON_ERROR(kTag, uart_driver_install(c.uart_port, c.rx_buffer_bytes, c.tx_buffer_bytes, 0, nullptr, 0));
+  esp_err_t err = SG_ESP_CHECKED(kTag, uart_param_config(c.uart_port, &uart_config));
+  if (err == ESP_OK) {
+    err = SG_ESP_CHECKED(kTag, uart_set_pin(c.uart_port, c.tx_gpio, c.rx_gpio, UART_PIN_NO_CHANGE, UART_PIN_NO_CHANGE));
+  }
+  if (err != ESP_OK) (void)SG_ESP_CHECKED(kTag, uart_driver_delete(c.uart_port));
   return err;
 }
 
@@ -82,7 +89,7 @@ esp_err_t serial_create(const SerialConfig& config, SerialHandle* ret) {
     usb_serial_jtag_driver_config_t usb_config = {};
     usb_config.tx_buffer_size = static_cast<uint32_t>(config.tx_buffer_bytes);
     usb_config.rx_buffer_size = static_cast<uint32_t>(config.rx_buffer_bytes);
-    err = usb_serial_jtag_driver_install(&usb_config);
+    err = SG_ESP_CHECKED(kTag, usb_serial_jtag_driver_install(&usb_config));
 #endif
   }
   if (err != ESP_OK) return err;
@@ -96,7 +103,7 @@ esp_err_t serial_create(const SerialConfig& config, SerialHandle* ret) {
 esp_err_t serial_delete(SerialHandle serial) {
   if (serial == nullptr) return ESP_ERR_INVALID_ARG;
   esp_err_t err = ESP_OK;
-  if (serial->config.kind == SerialKind::uart) err = uart_driver_delete(serial->config.uart_port);
+  if (serial->config.kind == SerialKind::uart) err = SG_ESP_CHECKED(kTag, uart_driver_delete(serial->config.uart_port));
   delete serial;
   return err;
 }

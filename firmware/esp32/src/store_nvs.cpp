@@ -5,9 +5,12 @@
 #include <new>
 
 #include "nvs.h"
+#include "sg_esp/esp_status.hpp"
 
 namespace sg::esp {
 namespace {
+
+const char* const kTag = "sg_store";
 
 constexpr uint32_t kMagic = 0x31524753;  // "SGR1" little-endian
 
@@ -66,7 +69,8 @@ struct NvsStore final : Store {
     key_name(key, slot, name);
     size_t size = sizeof scratch;
     const esp_err_t err = nvs_get_blob(nvs, name, scratch, &size);
-    if (err == ESP_ERR_NVS_NOT_FOUND) return state;
+    if (err == ESP_ERR_NVS_NOT_FOUND) return state;  // an empty slot is normal
+    (void)log_if_failed(kTag, "nvs_get_blob(nvs, name, scratch, &size)", err);
     state.present = true;
     if (err != ESP_OK || size < kStoreHeaderBytes) return state;
     const size_t len = get_u16(scratch + 8);
@@ -120,8 +124,10 @@ struct NvsStore final : Store {
 
     char name[NVS_KEY_NAME_MAX_SIZE];
     key_name(key, target, name);
-    if (nvs_set_blob(nvs, name, scratch, kStoreHeaderBytes + len) != ESP_OK) return Status::store_error;
-    if (nvs_commit(nvs) != ESP_OK) return Status::store_error;
+    if (SG_ESP_CHECKED(kTag, nvs_set_blob(nvs, name, scratch, kStoreHeaderBytes + len)) != ESP_OK) {
+      return Status::store_error;
+    }
+    if (SG_ESP_CHECKED(kTag, nvs_commit(nvs)) != ESP_OK) return Status::store_error;
     return Status::ok;
   }
 };
@@ -130,7 +136,7 @@ esp_err_t store_create(const StoreConfig& config, StoreHandle* ret) {
   if (ret == nullptr || config.nvs_namespace == nullptr) return ESP_ERR_INVALID_ARG;
   auto* store = new (std::nothrow) NvsStore();
   if (store == nullptr) return ESP_ERR_NO_MEM;
-  const esp_err_t err = nvs_open(config.nvs_namespace, NVS_READWRITE, &store->nvs);
+  const esp_err_t err = SG_ESP_CHECKED(kTag, nvs_open(config.nvs_namespace, NVS_READWRITE, &store->nvs));
   if (err != ESP_OK) {
     delete store;
     return err;

@@ -4,6 +4,7 @@
 
 #include "esp_task_wdt.h"
 #include "esp_timer.h"
+#include "sg_esp/esp_status.hpp"
 #include "soc/soc_caps.h"
 
 namespace sg::esp {
@@ -15,6 +16,8 @@ struct TickTimer {
 };
 
 namespace {
+
+const char* const kTag = "sg_timing";
 
 // esp_timer task context: must not block, so it only wakes the control task.
 void on_tick(void* arg) {
@@ -38,10 +41,10 @@ esp_err_t tick_timer_create(const TickTimerConfig& config, TickTimerHandle* ret)
   args.name = "sg_tick";
   // After a stall, run one catch-up tick rather than a burst of them.
   args.skip_unhandled_events = true;
-  esp_err_t err = esp_timer_create(&args, &tick->timer);
+  esp_err_t err = SG_ESP_CHECKED(kTag, esp_timer_create(&args, &tick->timer));
   if (err == ESP_OK) {
-    err = esp_timer_start_periodic(tick->timer, config.period_us);
-    if (err != ESP_OK) (void)esp_timer_delete(tick->timer);
+    err = SG_ESP_CHECKED(kTag, esp_timer_start_periodic(tick->timer, config.period_us));
+    if (err != ESP_OK) (void)SG_ESP_CHECKED(kTag, esp_timer_delete(tick->timer));
   }
   if (err != ESP_OK) {
     delete tick;
@@ -54,7 +57,8 @@ esp_err_t tick_timer_create(const TickTimerConfig& config, TickTimerHandle* ret)
 esp_err_t tick_timer_set_period(TickTimerHandle timer, uint64_t period_us) {
   if (timer == nullptr || period_us == 0) return ESP_ERR_INVALID_ARG;
   if (period_us == timer->period_us) return ESP_OK;
-  const esp_err_t err = esp_timer_restart(timer->timer, period_us);  // keeps it periodic (IDF >= 5.1)
+  // Keeps it periodic (ESP-IDF >= 5.1).
+  const esp_err_t err = SG_ESP_CHECKED(kTag, esp_timer_restart(timer->timer, period_us));
   if (err == ESP_OK) timer->period_us = period_us;
   return err;
 }
@@ -63,8 +67,8 @@ uint64_t tick_timer_period_us(TickTimerHandle timer) { return timer->period_us; 
 
 esp_err_t tick_timer_delete(TickTimerHandle timer) {
   if (timer == nullptr) return ESP_ERR_INVALID_ARG;
-  (void)esp_timer_stop(timer->timer);
-  const esp_err_t err = esp_timer_delete(timer->timer);
+  (void)SG_ESP_CHECKED(kTag, esp_timer_stop(timer->timer));
+  const esp_err_t err = SG_ESP_CHECKED(kTag, esp_timer_delete(timer->timer));
   delete timer;
   return err;
 }
@@ -76,13 +80,14 @@ esp_err_t watchdog_configure(const WatchdogConfig& config) {
   // core 0: a control task that never yields starves it and trips the dog.
   wdt.idle_core_mask = (1u << SOC_CPU_CORES_NUM) - 1u;
   wdt.trigger_panic = config.trigger_panic;
-  esp_err_t err = esp_task_wdt_reconfigure(&wdt);
-  if (err == ESP_ERR_INVALID_STATE) err = esp_task_wdt_init(&wdt);  // TWDT not started at boot
-  return err;
+  const esp_err_t err = esp_task_wdt_reconfigure(&wdt);
+  // Not started at boot (CONFIG_ESP_TASK_WDT_INIT=n): start it here instead.
+  if (err == ESP_ERR_INVALID_STATE) return SG_ESP_CHECKED(kTag, esp_task_wdt_init(&wdt));
+  return log_if_failed(kTag, "esp_task_wdt_reconfigure(&wdt)", err);
 }
 
-esp_err_t watchdog_watch_this_task() { return esp_task_wdt_add(nullptr); }
+esp_err_t watchdog_watch_this_task() { return SG_ESP_CHECKED(kTag, esp_task_wdt_add(nullptr)); }
 
-esp_err_t watchdog_feed() { return esp_task_wdt_reset(); }
+esp_err_t watchdog_feed() { return SG_ESP_CHECKED(kTag, esp_task_wdt_reset()); }
 
 }  // namespace sg::esp

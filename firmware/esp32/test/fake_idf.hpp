@@ -1,7 +1,11 @@
-// Recording fake of the ESP-IDF API model. Tests drive it (deliver radio
-// frames, fire timers, turn encoder shafts, cut the power during NVS writes)
-// and inspect what the glue asked the hardware to do. Test-only: it uses the
-// standard library freely and keeps its state in one global World.
+// Recording fake of the ESP-IDF functions the glue calls, compiled against the
+// real ESP-IDF headers: each fake is a definition of the real declaration
+// (extern "C", same signature), so a glue call that does not fit the real API
+// fails to compile here as it would on the chip. Tests drive the fake (deliver
+// radio frames, fire timers, turn encoder shafts, cut the power during NVS
+// writes) and inspect what the glue asked the hardware to do and what it
+// logged. Test-only: it uses the standard library freely and keeps its state
+// in one global World.
 #pragma once
 
 #include <cstdint>
@@ -16,6 +20,7 @@
 #include "driver/mcpwm_prelude.h"
 #include "driver/pulse_cnt.h"
 #include "driver/uart.h"
+#include "esp_log.h"
 #include "esp_now.h"
 #include "esp_task_wdt.h"
 #include "esp_timer.h"
@@ -103,8 +108,15 @@ struct Task {
   uint32_t notifications = 0;
 };
 
+struct LogLine {
+  esp_log_level_t level;
+  std::string tag;
+  std::string text;  // the formatted message, without ESP-IDF's level/time prefix
+};
+
 struct World {
-  std::vector<std::string> calls;                  // every model function called, in order
+  std::vector<std::string> calls;                  // every fake ESP-IDF function called, in order
+  std::vector<LogLine> logs;                       // every ESP_LOGx line, in order
   std::map<std::string, std::vector<esp_err_t>> failures;  // queued results per function
   int64_t now_us = 0;
 
@@ -161,6 +173,11 @@ struct World {
 
 World& world();
 void reset();
+/// Records a call of fn and returns the failure queued for it, else ESP_OK.
+esp_err_t enter(const char* fn);
+/// Index of the first log line whose tag is tag and whose text contains every
+/// one of the given fragments, or -1.
+long find_log(const std::string& tag, const std::vector<std::string>& fragments);
 /// The next call of fn returns err (queue several for several calls).
 void fail_next(const std::string& fn, esp_err_t err);
 /// Index of the first call named fn at or after from, or -1.
@@ -179,4 +196,20 @@ void espnow_complete_send(esp_now_send_status_t status);
 /// Fires an esp_timer callback as the esp_timer task would.
 void fire_esp_timer(size_t index);
 
+// ---- for the fake's own definitions (fake_idf.cpp, fake_idf_system.cpp)
+
+/// A fake's handle is a pointer to its state object.
+template <class T, class H>
+T* as(H handle) {
+  return reinterpret_cast<T*>(handle);
+}
+
 }  // namespace sgfake
+
+/// First line of a fake returning esp_err_t: record the call and return the
+/// failure a test queued for it, if any.
+#define SG_ENTER()                                       \
+  do {                                                   \
+    const esp_err_t sg_rc_ = ::sgfake::enter(__func__);  \
+    if (sg_rc_ != ESP_OK) return sg_rc_;                 \
+  } while (0)

@@ -163,7 +163,7 @@ TEST_CASE("platform: a full or outdated NVS partition is erased and re-initialis
   CHECK(sgfake::count_calls("nvs_flash_erase") == 0);
 }
 
-// Pin rules for the classic ESP32 (esp-idf-facts 3.3), checked on the defaults.
+// Pin rules for the classic ESP32 (see board_pins.hpp), checked on the defaults.
 #if CONFIG_IDF_TARGET_ESP32
 namespace {
 constexpr bool is_flash_pin(int p) { return p >= 6 && p <= 11; }

@@ -1,7 +1,8 @@
 // Every GPIO the images use, in one place, per chip. Change pins here (or
 // override a macro with build_flags = -DSG_PIN_...=N in platformio.ini).
 //
-// Rules behind the ESP32 (esp32dev / DevKitC) defaults (esp-idf-facts 3.3):
+// Rules behind the ESP32 (esp32dev / DevKitC) defaults (from the ESP32
+// datasheet's pin list and the DevKitC user guide):
 // - GPIO 6-11 belong to the SPI flash: never used.
 // - GPIO 34-39 are input-only and have NO internal pull-ups: used only for the
 //   quadrature encoder inputs, which therefore need external pull-ups

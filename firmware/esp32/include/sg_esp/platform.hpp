@@ -1,5 +1,6 @@
-// Start-up steps shared by both images, in the order ESP-NOW needs them
-// (esp-idf-facts 4.3). They return errors; only the main files abort.
+// Start-up steps shared by both images, in the order ESP-NOW needs them (NVS,
+// netif, default event loop, Wi-Fi started in station mode, then the channel;
+// ESP-IDF's ESP-NOW guide). They return errors; only the main files abort.
 #pragma once
 
 #include <cstdint>
