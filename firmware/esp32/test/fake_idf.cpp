@@ -48,6 +48,12 @@ long find_call(const std::string& fn, size_t from) {
   return -1;
 }
 
+bool called_before(const std::string& first, const std::string& then) {
+  const long a = find_call(first);
+  const long b = find_call(then);
+  return a >= 0 && b >= 0 && a < b;
+}
+
 size_t count_calls(const std::string& fn) {
   size_t n = 0;
   for (const auto& c : world().calls) n += c == fn ? 1 : 0;

@@ -183,6 +183,10 @@ void fail_next(const std::string& fn, esp_err_t err);
 /// Index of the first call named fn at or after from, or -1.
 long find_call(const std::string& fn, size_t from = 0);
 size_t count_calls(const std::string& fn);
+/// True only if both were called and the first call of `first` came before
+/// the first call of `then` (a plain index comparison would pass when `first`
+/// was never called, as find_call gives -1).
+bool called_before(const std::string& first, const std::string& then);
 
 /// Turns a PCNT unit's shaft by n counts (sign = direction), one count at a
 /// time, with the hardware's limit reset and the driver's accumulation.

@@ -70,10 +70,24 @@ TEST_CASE("pcnt: 4x quadrature with glitch filter, accumulation and watch points
       CHECK(ch->low == PCNT_CHANNEL_LEVEL_ACTION_INVERSE);
     }
   }
-  // Watch points are made effective by a clear after adding them, before start.
-  const long last_watch = sgfake::find_call("pcnt_unit_add_watch_point", 0);
-  CHECK(sgfake::find_call("pcnt_unit_clear_count", static_cast<size_t>(last_watch)) >= 0);
-  CHECK(sgfake::find_call("pcnt_unit_enable") < sgfake::find_call("pcnt_unit_start"));
+  // Per leg: watch points, enable, then a clear (which makes the watch points
+  // effective and zeroes the accumulator), then start. Every call must be there.
+  size_t from = 0;
+  for (int leg = 0; leg < 2; ++leg) {
+    CAPTURE(leg);
+    const long watch = sgfake::find_call("pcnt_unit_add_watch_point", from);
+    const long enable = sgfake::find_call("pcnt_unit_enable", from);
+    const long clear = sgfake::find_call("pcnt_unit_clear_count", from);
+    const long start = sgfake::find_call("pcnt_unit_start", from);
+    REQUIRE(watch >= 0);
+    REQUIRE(enable >= 0);
+    REQUIRE(clear >= 0);
+    REQUIRE(start >= 0);
+    CHECK(watch < enable);
+    CHECK(enable < clear);
+    CHECK(clear < start);
+    from = static_cast<size_t>(start) + 1;
+  }
   CHECK(w.gpio_pull.empty());  // GPIO 34-39: no internal pull-ups requested
   CHECK(pcnt_encoder_delete(enc) == ESP_OK);
 }

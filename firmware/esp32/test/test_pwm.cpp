@@ -119,10 +119,13 @@ TEST_CASE("pwm: calls follow the order that works on ESP-IDF 5.x and 6.0") {
     for (long i = 0; (i = sgfake::find_call("mcpwm_new_generator", static_cast<size_t>(i))) >= 0; ++i) last = i;
     return last;
   }();
-  CHECK(last_gen < sgfake::find_call("mcpwm_timer_enable"));
-  CHECK(sgfake::find_call("mcpwm_operator_connect_timer") < sgfake::find_call("mcpwm_comparator_set_compare_value"));
+  const long enable = sgfake::find_call("mcpwm_timer_enable");
+  REQUIRE(enable >= 0);
+  REQUIRE(last_gen >= 0);
+  CHECK(last_gen < enable);
+  CHECK(sgfake::called_before("mcpwm_operator_connect_timer", "mcpwm_comparator_set_compare_value"));
   CHECK(sgfake::count_calls("mcpwm_timer_start_stop") == 1);
-  CHECK(sgfake::find_call("gpio_set_level") > sgfake::find_call("mcpwm_timer_start_stop"));
+  CHECK(sgfake::called_before("mcpwm_timer_start_stop", "gpio_set_level"));
   CHECK(pwm_delete(pwm) == ESP_OK);
 }
 

@@ -43,7 +43,7 @@ TEST_CASE_FIXTURE(RadioFixture, "radio: ESP-NOW up with both callbacks and an un
   CHECK_FALSE(w.peers[0].encrypt);  // broadcast cannot be encrypted: frames carry tags
   CHECK(w.peers[0].ifidx == WIFI_IF_STA);
   CHECK(w.peers[0].channel == 0);
-  CHECK(sgfake::find_call("esp_now_init") < sgfake::find_call("esp_now_add_peer"));
+  CHECK(sgfake::called_before("esp_now_init", "esp_now_add_peer"));
   RadioHandle second = nullptr;
   CHECK(radio_create(RadioConfig{}, &second) == ESP_ERR_INVALID_STATE);  // one ESP-NOW stack
 }

@@ -74,9 +74,9 @@ TEST_CASE("module image: NVS before the store, legs at 0 % before the radio, the
   sgfake::reset();
   ModuleApp app;
   REQUIRE(module_app_create(&app) == ESP_OK);
-  CHECK(sgfake::find_call("nvs_flash_init") < sgfake::find_call("nvs_open"));
-  CHECK(sgfake::find_call("mcpwm_timer_start_stop") < sgfake::find_call("esp_wifi_start"));
-  CHECK(sgfake::find_call("esp_wifi_set_channel") < sgfake::find_call("esp_now_init"));
+  CHECK(sgfake::called_before("nvs_flash_init", "nvs_open"));
+  CHECK(sgfake::called_before("mcpwm_timer_start_stop", "esp_wifi_start"));
+  CHECK(sgfake::called_before("esp_wifi_set_channel", "esp_now_init"));
   auto& w = sgfake::world();
   REQUIRE(w.cmprs.size() == 2);
 
