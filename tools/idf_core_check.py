@@ -82,13 +82,12 @@ def main() -> int:
         hits = entries.get(rel)
         if not hits:
             return rel, False, False, "no ESP-IDF compile command (the sg_core component does not register it)"
-        for image, e in hits:
-            problem = float_flag_problem(shlex.split(e["command"]))
-            if problem:
-                return rel, False, False, f"[{image} image] {problem}"
+        problems = [f"[{image} image] {p}" for image, e in hits
+                    if (p := float_flag_problem(shlex.split(e["command"])))]
         image, e = hits[0]
-        good, out = compile_one(e, objdir / (rel.replace("/", "__") + ".o"))
-        return rel, good, True, f"[{image} image]" + ("" if good else "\n" + out)
+        compiled, out = compile_one(e, objdir / (rel.replace("/", "__") + ".o"))
+        head = "; ".join(problems) if problems else f"[{image} image]"
+        return rel, compiled, not problems, head + ("" if compiled else "\n" + out)
 
     compiled = flags_ok = 0
     jobs = int(os.environ.get("SG_JOBS", "2"))
@@ -97,7 +96,7 @@ def main() -> int:
             compiled += good
             flags_ok += flags
             head, _, rest = msg.partition("\n")
-            print(f"{'ok  ' if good else 'FAIL'} firmware/core/src/{rel}  {head}")
+            print(f"{'ok  ' if good and flags else 'FAIL'} firmware/core/src/{rel}  {head}")
             if rest:
                 print("\n".join("     " + line for line in rest.splitlines()[:200]))
     print(f"CORE {compiled} {flags_ok} {len(expected)}")
