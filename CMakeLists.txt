@@ -1,5 +1,5 @@
 # One CMake tree for everything compiled on the host: the firmware core, its
-# tests, the emulator, the ESP32 glue against its API model, and benchmarks.
+# tests, the emulator, the ESP32 glue against the real ESP-IDF headers, and benchmarks.
 cmake_minimum_required(VERSION 3.20)
 project(syncgraph LANGUAGES C CXX)
 
