@@ -18,12 +18,18 @@ set(SG_CORE_INCLUDE ${SG_FIRMWARE_DIR}/core/include)
 include(${CMAKE_CURRENT_SOURCE_DIR}/idf_tree.cmake)
 
 if(NOT SG_IDF_FOUND)
-  # No ESP-IDF: one test that says so, failing in CI, skipped locally.
+  # One test that says why: no ESP-IDF found fails in CI and is skipped
+  # locally; an ESP-IDF whose configure failed fails everywhere.
   string(REPLACE "\n" " " _reason "${SG_IDF_MISSING_REASON}")
   string(REPLACE "'" "" _reason "${_reason}")
   message(STATUS "ESP32 glue tests: no real ESP-IDF (${_reason})")
+  if(SG_IDF_MISSING_IS_SKIP)
+    set(_local_rc 77)
+  else()
+    set(_local_rc 1)
+  endif()
   add_test(NAME esp32_glue_real_idf
-           COMMAND sh -c "echo 'ESP32 glue tests need the real ESP-IDF headers: ${_reason}'; [ \"$CI\" = true ] && exit 1; exit 77")
+           COMMAND sh -c "echo 'ESP32 glue tests need the real ESP-IDF headers: ${_reason}'; [ \"$CI\" = true ] && exit 1; exit ${_local_rc}")
   set_tests_properties(esp32_glue_real_idf PROPERTIES SKIP_RETURN_CODE 77)
   return()
 endif()

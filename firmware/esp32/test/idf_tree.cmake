@@ -8,7 +8,8 @@
 # so the host build sees exactly the declarations the chip build sees.
 #
 # Sets SG_IDF_FOUND, and then SG_IDF_TARGET, SG_IDF_VERSION, SG_IDF_CONFIG_DIR,
-# SG_IDF_INCLUDE_DIRS, SG_IDF_DEFINES; else SG_IDF_MISSING_REASON.
+# SG_IDF_INCLUDE_DIRS, SG_IDF_DEFINES; else SG_IDF_MISSING_REASON and
+# SG_IDF_MISSING_IS_SKIP (ON when no ESP-IDF was found at all).
 get_filename_component(_sg_repo ${CMAKE_CURRENT_LIST_DIR}/../../.. ABSOLUTE)
 set(_sg_export ${CMAKE_BINARY_DIR}/idf-host)
 set(_sg_inputs
@@ -20,6 +21,14 @@ set(_sg_inputs
   ${_sg_repo}/firmware/esp32/components/sg_esp32/CMakeLists.txt
   ${_sg_repo}/tools/idf_check.sh
   ${_sg_repo}/tools/idf_host_flags.py)
+# A new snapshot or ESP-IDF release at the same path must re-export too.
+if(DEFINED ENV{SG_IDF_HARNESS})
+  set(_sg_harness $ENV{SG_IDF_HARNESS})
+else()
+  set(_sg_harness ${_sg_repo}/../shared/esp-idf)
+endif()
+list(APPEND _sg_inputs ${_sg_harness}/check.sh ${_sg_harness}/SOURCES.md
+     $ENV{IDF_PATH}/components/esp_common/include/esp_idf_version.h)
 # Re-run the export only when an input or the chosen tree changes (it takes
 # half a minute); CMake re-configures when one of these files changes.
 set(_sg_key "IDF_PATH=$ENV{IDF_PATH};SG_IDF_HARNESS=$ENV{SG_IDF_HARNESS}")
@@ -53,9 +62,14 @@ if(NOT _sg_old_key STREQUAL _sg_key)
       message(WARNING "tools/idf_check.sh reported failures (exit ${_sg_rc}):\n${_sg_out}\n${_sg_err}")
     endif()
   elseif(_sg_rc EQUAL 3)
+    # No ESP-IDF at all: the glue tests are skipped locally, fail in CI.
     string(STRIP "${_sg_out}\n${_sg_err}" SG_IDF_MISSING_REASON)
+    set(SG_IDF_MISSING_IS_SKIP ON)
   else()
-    string(STRIP "tools/idf_check.sh --export failed (exit ${_sg_rc}): ${_sg_out}\n${_sg_err}" SG_IDF_MISSING_REASON)
+    # An ESP-IDF is there but its configure failed: that is a failure everywhere.
+    string(STRIP "tools/idf_check.sh --export failed (exit ${_sg_rc}): ${_sg_last}" SG_IDF_MISSING_REASON)
+    set(SG_IDF_MISSING_IS_SKIP OFF)
+    message(WARNING "${_sg_out}\n${_sg_err}")
   endif()
 endif()
 
