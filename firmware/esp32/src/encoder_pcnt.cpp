@@ -54,9 +54,9 @@ esp_err_t new_channel(pcnt_unit_handle_t unit, int edge_gpio, int level_gpio, bo
   SG_ESP_RETURN_ON_ERROR(kTag, pcnt_new_channel(unit, &chan_config, ret));
   // 4x decoding: both edges of both phases count; the other phase's level
   // decides the sign. A and B use mirrored edge actions.
-  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_channel_set_edge_action(
-                                   *ret, a_phase ? PCNT_CHANNEL_EDGE_ACTION_DECREASE : PCNT_CHANNEL_EDGE_ACTION_INCREASE,
-                                   a_phase ? PCNT_CHANNEL_EDGE_ACTION_INCREASE : PCNT_CHANNEL_EDGE_ACTION_DECREASE));
+  const pcnt_channel_edge_action_t rising = a_phase ? PCNT_CHANNEL_EDGE_ACTION_DECREASE : PCNT_CHANNEL_EDGE_ACTION_INCREASE;
+  const pcnt_channel_edge_action_t falling = a_phase ? PCNT_CHANNEL_EDGE_ACTION_INCREASE : PCNT_CHANNEL_EDGE_ACTION_DECREASE;
+  SG_ESP_RETURN_ON_ERROR(kTag, pcnt_channel_set_edge_action(*ret, rising, falling));
   return SG_ESP_CHECKED(kTag, pcnt_channel_set_level_action(*ret, PCNT_CHANNEL_LEVEL_ACTION_KEEP,
                                                             PCNT_CHANNEL_LEVEL_ACTION_INVERSE));
 }
