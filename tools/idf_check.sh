@@ -53,8 +53,8 @@ err=$(mktemp)
 trap 'rm -f "$out" "$err"' EXIT
 SG_KEEP_WORK=1 bash "$harness/check.sh" "$repo" >"$out" 2>"$err"
 harness_rc=$?
-grep -v '^check.sh: work dir ' "$err" >&2
 work=$(sed -n 's/^check.sh: work dir \(.*\) (kept)$/\1/p' "$err" | tail -1)
+if [ -n "$keep_requested" ]; then cat "$err" >&2; else grep -v '^check.sh: work dir ' "$err" >&2; fi
 harness_line=$(tail -1 "$out")
 sed '$d' "$out"
 cleanup_work() { [ -z "$keep_requested" ] && [ -n "$work" ] && rm -rf "$work"; }
