@@ -7,4 +7,7 @@ file(GLOB SG_CORE_SOURCES CONFIGURE_DEPENDS
   ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/*.cpp)
 add_library(sg_core STATIC ${SG_CORE_SOURCES})
 target_include_directories(sg_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_options(sg_core PRIVATE ${SG_WARNINGS} -fno-exceptions -fno-rtti)
+# -ffp-contract=off: the law's float path gives the same bits here as on the
+# chip only if no compiler fuses a*b+c (GCC's ISO mode already does not, clang
+# and GNU mode may).
+target_compile_options(sg_core PRIVATE ${SG_WARNINGS} -fno-exceptions -fno-rtti -ffp-contract=off)

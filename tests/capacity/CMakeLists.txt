@@ -7,7 +7,7 @@ file(GLOB SG_CORE_SMALL_SOURCES CONFIGURE_DEPENDS
 add_library(sg_core_esp32_profile STATIC ${SG_CORE_SMALL_SOURCES})
 target_include_directories(sg_core_esp32_profile PUBLIC ${CMAKE_SOURCE_DIR}/firmware/core/include)
 target_compile_definitions(sg_core_esp32_profile PUBLIC SG_CAPACITY_PROFILE=SG_CAPACITY_ESP32)
-target_compile_options(sg_core_esp32_profile PRIVATE ${SG_WARNINGS} -fno-exceptions -fno-rtti)
+target_compile_options(sg_core_esp32_profile PRIVATE ${SG_WARNINGS} -fno-exceptions -fno-rtti -ffp-contract=off)
 
 add_executable(sg_capacity_tests test_small_chip.cpp)
 target_include_directories(sg_capacity_tests PRIVATE ${CMAKE_SOURCE_DIR}/tests/core)
