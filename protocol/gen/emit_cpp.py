@@ -50,6 +50,10 @@ def _struct_decl(m: Message, out: list[str]) -> None:
     if m.link in ("serial", "radio"):
         out.append(f"  static constexpr uint8_t kId = 0x{m.id:02X};\n")
         out.append(f"  static constexpr const char* kName = \"{m.name}\";\n")
+        out.append(f"  static constexpr bool kIdempotent = {'true' if m.idempotent else 'false'};"
+                   "  ///< only reads: safe to resend after a lost reply\n")
+    if m.link == "serial":
+        out.append(f"  static constexpr size_t kMinBody = {m.min_body};  ///< serial body with every variable field empty\n")
     if m.fixed:
         out.append(f"  static constexpr size_t kSize = {m.max_size};\n")
     out.append(f"  static constexpr size_t kMinSize = {m.min_size};\n")
@@ -94,6 +98,7 @@ def messages_hpp(s: Schema) -> str:
     o.append(f"inline constexpr size_t kMaxRadioBody = {s.max_radio_body};\n\n")
     for name, value, meaning in s.constants:
         o.append(f"inline constexpr uint32_t {k_name(name)} = {value}u;  ///< {_doc(meaning)}\n")
+    o.append(f"inline constexpr size_t kStatCount = {s.stat_count};  ///< counters a device keeps (Stat runs 0..kStatCount-1)\n")
     o.append("\n")
 
     for e in s.enums.values():

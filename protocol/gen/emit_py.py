@@ -202,6 +202,9 @@ def _class(m: Message, o: list[str], consts: list[str]) -> None:
         o.append(f"    ID: ClassVar[int] = 0x{m.id:02X}\n")
         o.append(f'    LINK: ClassVar[str] = "{m.link}"\n    KIND: ClassVar[str] = "{m.kind}"\n')
         o.append(f"    REPLY: ClassVar[str | None] = {m.reply!r}\n" if m.reply else "    REPLY: ClassVar[str | None] = None\n")
+        o.append(f"    IDEMPOTENT: ClassVar[bool] = {m.idempotent}\n")
+    if m.link == "serial":
+        o.append(f"    MIN_BODY: ClassVar[int] = {m.min_body}  # serial body with every variable field empty\n")
     o.append(f'    NAME: ClassVar[str] = "{m.name}"\n')
     if m.fixed:
         o.append(f"    SIZE: ClassVar[int] = {m.max_size}\n")
@@ -325,6 +328,7 @@ def emit(s: Schema) -> dict[str, str]:
     o.append(f"MAX_SERIAL_FRAME = {mb + mb // 254 + 2}  # COBS(max body) plus the 0x00 delimiter\n\n")
     for name, value, meaning in s.constants:
         o.append(f"{name} = {value}  # {meaning}\n")
+    o.append(f"STAT_COUNT = {s.stat_count}  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)\n")
     for e in s.enums.values():
         o.append(f"\n\nclass {e.type_name}(IntEnum):\n    \"\"\"{e.meaning}\"\"\"\n\n")
         for v in e.values:
@@ -357,5 +361,7 @@ def emit(s: Schema) -> dict[str, str]:
     o.extend(f"    {m.id}: {m.type_name},\n" for m in s.radio())
     o.append("}\nMESSAGES_BY_NAME: dict[str, type] = {\n")
     o.extend(f"    \"{m.name}\": {m.type_name},\n" for m in s.structs)
-    o.append("}\n")
+    o.append("}\n# Requests that only read: a host may resend one after a lost reply.\n")
+    names = ", ".join(f'"{m.name}"' for m in s.idempotent_requests())
+    o.append(f"IDEMPOTENT_REQUESTS: frozenset[str] = frozenset({{{names}}})\n")
     return {"host/syncgraph/proto/generated.py": "".join(o)}

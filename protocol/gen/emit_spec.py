@@ -61,9 +61,12 @@ def tables(s: Schema) -> str:
         for b in fl.bits:
             o.append(f"| {b.bit} | 0x{1 << b.bit:02X} | `{b.name}` | {_cell(b.meaning)} |\n")
         o.append("\n")
-    o.append("### Serial messages\n\n| id | name | kind | reply | payload | meaning |\n|---|---|---|---|---|---|\n")
+    o.append("### Serial messages\n\nA request marked *idempotent* only reads; a host may resend it after a lost "
+             "reply. Any other request is sent once: after a timeout the host re-reads the state instead.\n\n"
+             "| id | name | kind | reply | payload | meaning |\n|---|---|---|---|---|---|\n")
     for m in s.serial():
-        o.append(f"| 0x{m.id:02X} | [`{m.name}`](#msg-{m.name}) | {m.kind} | {m.reply or ''} | {_wire(m)} | "
+        kind = m.kind + (", idempotent" if m.idempotent else "")
+        o.append(f"| 0x{m.id:02X} | [`{m.name}`](#msg-{m.name}) | {kind} | {m.reply or ''} | {_wire(m)} | "
                  f"{_cell(m.meaning)} |\n")
     o.append("\n")
     for m in s.serial():

@@ -154,6 +154,7 @@ class Message:
     meaning: str
     fields: list[Field]
     reply: str = ""
+    idempotent: bool = False  # a serial request that only reads, safe to resend after a lost reply
 
     @property
     def type_name(self) -> str:
@@ -170,6 +171,12 @@ class Message:
     @property
     def fixed(self) -> bool:
         return all(f.type.fixed for f in self.fields)
+
+    @property
+    def min_body(self) -> int:
+        """Serial body bytes (header, payload, crc) with every variable field empty: the
+        overhead a sender subtracts from max_body to know how much data fits."""
+        return SERIAL_HEADER_SIZE + self.min_size + CRC_SIZE
 
 
 @dataclass
@@ -193,6 +200,14 @@ class Schema:
 
     def radio(self) -> list[Message]:
         return [m for m in self.messages if m.link == "radio"]
+
+    def idempotent_requests(self) -> list[Message]:
+        return [m for m in self.serial() if m.idempotent]
+
+    @property
+    def stat_count(self) -> int:
+        """Counters a device keeps: the stat enum runs 0..n-1 (checked at load)."""
+        return len(self.enums["stat"].values)
 
     def message(self, name: str) -> Message:
         for m in self.messages:
@@ -338,6 +353,13 @@ def build(raw: dict) -> Schema:
         enums[name] = Enum(name, rep, spec.get("meaning", ""), values)
     if "status" not in enums:
         raise SchemaError("enums.status is required (it is the Status of every call)")
+    if "stat" not in enums:
+        raise SchemaError("enums.stat is required (it indexes the stats reply)")
+    # A stat value is an index into the device's counter array, so the values
+    # must be exactly 0..n-1: a gap would be a counter nobody can name.
+    stat_values = sorted(v.value for v in enums["stat"].values)
+    if stat_values != list(range(len(stat_values))):
+        raise SchemaError(f"enums.stat: values must run 0..{len(stat_values) - 1} without gaps, got {stat_values}")
 
     flags: dict[str, Flags] = {}
     for name, spec in raw.get("flags", {}).items():
@@ -366,7 +388,12 @@ def build(raw: dict) -> Schema:
         if link == "serial" and kind not in ("request", "reply", "event"):
             raise SchemaError(f"message {name}: serial kind must be request, reply or event")
         fields = _parse_fields(spec.get("fields", []), enums, f"message {name}")
-        messages.append(Message(name, mid, link, kind, spec.get("meaning", ""), fields, spec.get("reply", "")))
+        idem = spec.get("idempotent", False)
+        if not isinstance(idem, bool):
+            raise SchemaError(f"message {name}: idempotent must be true or false")
+        if idem and (link, kind) != ("serial", "request"):
+            raise SchemaError(f"message {name}: only a serial request can be idempotent")
+        messages.append(Message(name, mid, link, kind, spec.get("meaning", ""), fields, spec.get("reply", ""), idem))
 
     names = [m.name for m in messages]
     if len(set(names)) != len(names):
@@ -406,6 +433,10 @@ def build(raw: dict) -> Schema:
     schema.canonical = canonical_json(raw)
     schema.fingerprint = _crc32c(schema.canonical)
 
+    counters = next((f for f in schema.message("stats").fields if f.name == "counters"), None) \
+        if "stats" in names else None
+    if counters is not None and counters.type.count < schema.stat_count:
+        raise SchemaError(f"message stats: counters holds {counters.type.count}, enums.stat names {schema.stat_count}")
     for m in schema.serial():
         if m.max_size > schema.max_serial_payload:
             raise SchemaError(f"message {m.name}: up to {m.max_size} payload bytes, max_body allows "

@@ -32,6 +32,8 @@ def _f32(x: float) -> float:
 
 SCALAR_RANGE = {"u8": (0, 0xFF), "u16": (0, 0xFFFF), "u32": (0, 0xFFFFFFFF), "u64": (0, 2**64 - 1),
                 "i8": (-128, 127), "i16": (-32768, 32767), "i32": (-2**31, 2**31 - 1)}
+# Enums that were a bare u8 field when the vectors were first written.
+DRAWN_AS_REPR = {"log_level"}
 TEXTS = ["", "ok", "table applied", "tick overrun at 75 ms", "héllo wörld ✓", "µs → ∞"]
 
 
@@ -44,6 +46,13 @@ class Maker:
 
     def value(self, cls, name: str, spelled: str, mode: str, count: int | None) -> Any:
         g, rng = self.g, self.rng
+        if spelled in DRAWN_AS_REPR:
+            # Drawn exactly as the u8 it replaced, so the random stream (and every
+            # vector written after this field) stays byte-identical.
+            members = list(g.ENUMS[spelled])
+            if mode == "min":
+                return members[0]
+            return members[-1] if mode == "max" else members[rng.randint(0, 0xFF) % len(members)]
         if spelled in g.ENUMS:
             members = list(g.ENUMS[spelled])
             return members[0] if mode == "min" else rng.choice(members)
@@ -320,6 +329,7 @@ def _invalid_payloads(g, rng) -> dict:
     cases.append((g.ModuleControl, "enum_bad", b"\x01\x07", "bad_field"))
     cases.append((g.SimFault, "enum_bad_then_short", b"\x63\x01", "bad_field"))
     cases.append((g.Info, "firmware_version_too_long", b"\x01" + bytes(4) + b"\x19" + b"a" * 25, "bad_length"))
+    cases.append((g.Log, "level_not_a_log_level", b"\x04\x00", "bad_field"))
     cases.append((g.Log, "overlong_utf8", b"\x00\x02\xc0\xaf", "bad_field"))
     cases.append((g.Log, "surrogate_utf8", b"\x00\x03\xed\xa0\x80", "bad_field"))
     cases.append((g.Log, "truncated_utf8", b"\x00\x02\xe2\x82", "bad_field"))

@@ -171,6 +171,18 @@ inline RadioOp random_enum(Rng& rng, RadioOp*) {
   static const RadioOp all[] = {RadioOp::deactivate, RadioOp::reactivate, RadioOp::arm, RadioOp::estop};
   return all[rng() % (sizeof all / sizeof all[0])];
 }
+inline LogLevel enum_from(const json::Value& v, LogLevel*) {
+  const std::string& n = v.str();
+  if (n == "debug") return LogLevel::debug;
+  if (n == "info") return LogLevel::info;
+  if (n == "warning") return LogLevel::warning;
+  if (n == "error") return LogLevel::error;
+  throw std::runtime_error("not a log_level: " + n);
+}
+inline LogLevel random_enum(Rng& rng, LogLevel*) {
+  static const LogLevel all[] = {LogLevel::debug, LogLevel::info, LogLevel::warning, LogLevel::error};
+  return all[rng() % (sizeof all / sizeof all[0])];
+}
 inline Stat enum_from(const json::Value& v, Stat*) {
   const std::string& n = v.str();
   if (n == "serial_frames_rx") return Stat::serial_frames_rx;
@@ -619,7 +631,7 @@ inline void randomize(Rng& rng, LearnerEvent* m) {
 }
 
 inline void from_json(const json::Value& f, Log* m) {
-  m->level = static_cast<uint8_t>(f["level"].u64());
+  m->level = enum_from(f["level"], static_cast<LogLevel*>(nullptr));
   {
     const std::string& b = f["text"].str();
     if (b.size() > 96) throw std::runtime_error("text: too long");
@@ -629,7 +641,7 @@ inline void from_json(const json::Value& f, Log* m) {
 }
 
 inline void randomize(Rng& rng, Log* m) {
-  m->level = static_cast<uint8_t>(rng());
+  m->level = random_enum(rng, static_cast<LogLevel*>(nullptr));
   m->text.size = static_cast<uint8_t>(rng() % (96 + 1));
   for (size_t i = 0; i < m->text.size; ++i) m->text.data[i] = static_cast<char>(0x20 + rng() % 0x5F);
 }

@@ -25,10 +25,10 @@ Status Coordinator::begin() {
   Status result = Status::ok;
   const Status id = load_identity(store_, &identity_);
   provisioned_ = id == Status::ok;
-  if (id == Status::not_found) send_log(1, "not provisioned: radio off until provisioned");
+  if (id == Status::not_found) send_log(proto::LogLevel::info, "not provisioned: radio off until provisioned");
   if (id != Status::ok && id != Status::not_found) {
     result = Status::store_error;
-    send_log(3, "identity record corrupt: radio off, provision again");
+    send_log(proto::LogLevel::error, "identity record corrupt: radio off, provision again");
   }
 
   uint32_t latched = 0;
@@ -37,13 +37,13 @@ Status Coordinator::begin() {
   if (es == Status::store_error) {
     estop_ = true;  // cannot tell whether a stop was latched: assume it was
     result = Status::store_error;
-    send_log(3, "estop record corrupt: emergency stop latched, arm to clear");
+    send_log(proto::LogLevel::error, "estop record corrupt: emergency stop latched, arm to clear");
   }
 
   size_t len = 0;
   const Status cs = store_.load(StoreKey::calibration, calib_, sizeof calib_, &len);
   if (cs != Status::ok || len != sizeof calib_ || calib_[0] != 1) {
-    if (cs != Status::not_found) send_log(2, "calibration record corrupt: every curve cleared");
+    if (cs != Status::not_found) send_log(proto::LogLevel::warning, "calibration record corrupt: every curve cleared");
     fill_bytes(calib_, 0, sizeof calib_);
     calib_[0] = 1;  // record version; every entry invalid
   }
@@ -51,14 +51,14 @@ Status Coordinator::begin() {
   floors_ok_ = load_module_epochs() == Status::ok;
   if (!floors_ok_) {
     result = Status::store_error;
-    send_log(3, "module epoch record corrupt: radio off until provisioned with a new key");
+    send_log(proto::LogLevel::error, "module epoch record corrupt: radio off until provisioned with a new key");
   }
 
   uint32_t boot = 0;
   const Status be = load_u32(store_, StoreKey::boot_epoch, &boot);
   if (be == Status::store_error) {
     result = Status::store_error;
-    send_log(3, "boot epoch record corrupt: radio off until provisioned with a new key");
+    send_log(proto::LogLevel::error, "boot epoch record corrupt: radio off until provisioned with a new key");
   }
   epoch_ = boot + 1;
   counter_ = cfg_.first_counter;
@@ -69,7 +69,7 @@ Status Coordinator::begin() {
   if (epoch_ok_ && save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
     epoch_ok_ = false;
     result = Status::store_error;
-    send_log(3, "boot epoch not saved: radio off this boot");
+    send_log(proto::LogLevel::error, "boot epoch not saved: radio off this boot");
   }
   // The radio stays silent without an identity, a persisted fresh epoch and
   // the replay floors (send_radio, drain_radio): an epoch that may repeat or

@@ -16,7 +16,7 @@ void Coordinator::bump_epoch() {
   // to their fail-safe) until the next begin().
   if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
     epoch_ok_ = false;
-    send_log(3, "epoch not saved: radio off until reboot");
+    send_log(proto::LogLevel::error, "epoch not saved: radio off until reboot");
   }
 }
 

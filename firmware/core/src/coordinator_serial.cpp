@@ -356,7 +356,7 @@ bool Coordinator::same_network(const Identity& id) const {
   return diff == 0 && id.network_id == identity_.network_id;
 }
 
-void Coordinator::send_log(uint8_t level, const char* text) {
+void Coordinator::send_log(proto::LogLevel level, const char* text) {
   // Log lines are static texts chosen in the core: they never carry key bytes.
   proto::Log lg;
   lg.level = level;

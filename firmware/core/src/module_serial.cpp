@@ -100,7 +100,7 @@ void Module::on_serial(SerialLink& link) {
     // The module has no link at begin(): the boot problem goes out with the first service.
     boot_note_sent_ = true;
     proto::Log lg;
-    lg.level = 3;
+    lg.level = proto::LogLevel::error;
     set_text(&lg.text, boot_note_);
     size_t len = 0;
     if (proto::encode(lg, body_, sizeof body_, &len) == Status::ok) {

@@ -10,6 +10,7 @@ import click
 
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
 from syncgraph.errors import DeviceLost, SyncgraphError
+from syncgraph.proto import generated as g
 from syncgraph.topology.loader import load_topology
 
 
@@ -162,11 +163,11 @@ def _module_cmd(name: str, doc: str) -> click.Command:
 
 @click.command()
 @port_option
-@click.option("--modules", type=click.IntRange(1, 64), help="modules to calibrate (default: the active table's)")
+@click.option("--modules", type=click.IntRange(1, g.MAX_MODULES), help="modules to calibrate (default: the active table's)")
 @click.option("--steps", type=click.IntRange(3, 200), default=14, show_default=True, help="comparator steps")
-@click.option("--cmp-min", type=click.IntRange(0, 2000), default=300, show_default=True,
+@click.option("--cmp-min", type=click.IntRange(0, g.TOP), default=300, show_default=True,
               help="lowest comparator of the sweep")
-@click.option("--cmp-max", type=click.IntRange(0, 2000), default=2000, show_default=True,
+@click.option("--cmp-max", type=click.IntRange(0, g.TOP), default=g.TOP, show_default=True,
               help="highest comparator of the sweep")
 @click.option("--settle", type=float, default=2.0, show_default=True, help="device seconds before measuring")
 @click.option("--measure", type=float, default=4.0, show_default=True, help="device seconds measured per step")
@@ -208,7 +209,7 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
 @click.command()
 @click.argument("firmware", type=click.Choice(["module", "coordinator"]))
 @click.option("--port", required=True, metavar="PORT", help="serial port of the board")
-@click.option("--module-id", type=click.IntRange(0, 63), help="module id to provision (module firmware)")
+@click.option("--module-id", type=click.IntRange(0, g.MAX_MODULES - 1), help="module id to provision (module firmware)")
 @click.option("--network-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="network id/key file (default ~/.config/syncgraph/network.json, created if missing)")
 @click.option("--no-build", is_flag=True, help="skip PlatformIO; only provision")

@@ -8,6 +8,7 @@ from typing import Any
 import click
 
 from syncgraph.cli.common import emit_json, json_option, out
+from syncgraph.proto import generated as g
 
 
 @click.group()
@@ -48,9 +49,9 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
     f: Any = cmd
     for key in reversed(extra):
         f = opts[key](f)
-    f = click.option("--modules", type=click.IntRange(1, 64), help="modules N (default 9)")(f)
+    f = click.option("--modules", type=click.IntRange(1, g.MAX_MODULES), help="modules N (default 9)")(f)
     f = click.option("--seed", type=int, help="seed of random choices (default 1)")(f)
-    f = click.option("--base", type=click.IntRange(0, 2000), help="base comparator of every node (default 1000)")(f)
+    f = click.option("--base", type=click.IntRange(0, g.TOP), help="base comparator of every node (default 1000)")(f)
     f = click.option("--mean-hz", type=float, help="natural frequencies: mean (instead of --base)")(f)
     f = click.option("--std-hz", type=float, help="natural frequencies: standard deviation (default 0.2)")(f)
     f = click.option("--freq-seed", type=int, help="natural frequencies: seed (default --seed)")(f)
@@ -143,8 +144,8 @@ def export_cmd(file: Path, graphml: Path | None, edgelist: Path | None) -> None:
 @topology.command("import")
 @click.argument("source", type=click.Path(dir_okay=False, exists=True, path_type=Path))
 @click.option("-o", "--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), required=True)
-@click.option("--modules", type=click.IntRange(1, 64), help="modules (edge lists: required)")
-@click.option("--base", type=click.IntRange(0, 2000), default=None, help="base comparator for nodes without one")
+@click.option("--modules", type=click.IntRange(1, g.MAX_MODULES), help="modules (edge lists: required)")
+@click.option("--base", type=click.IntRange(0, g.TOP), default=None, help="base comparator for nodes without one")
 def import_cmd(source: Path, out_file: Path, modules: int | None, base: int | None) -> None:
     """Convert a GraphML file or a networkx edge list (nodes L<m>/R<m>, edge weights) to a topology file."""
     from syncgraph.topology import nx_io

@@ -19,7 +19,7 @@ PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
 MAX_BODY = 1280
 MAX_RADIO = 250
-FINGERPRINT = 0x9612E816
+FINGERPRINT = 0xF7A7C76E
 SERIAL_HEADER_SIZE = 4
 CRC_SIZE = 4
 MAX_SERIAL_PAYLOAD = 1272
@@ -45,6 +45,7 @@ BROADCAST_ID = 255  # radio target id meaning every module
 RADIO_CMP_PER_FRAME = 64  # comparators in one radio command frame
 TABLE_FORMAT = 1  # graph-table blob format byte
 KEY_BYTES = 16  # network key length (SipHash-2-4 key)
+STAT_COUNT = 13  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
 
 
 class Status(IntEnum):
@@ -171,8 +172,17 @@ class RadioOp(IntEnum):
     estop = 4  # emergency stop: legs to 0, latched until arm
 
 
+class LogLevel(IntEnum):
+    """how serious a device log line is"""
+
+    debug = 0  # detail for whoever debugs the firmware
+    info = 1  # a normal event worth noting
+    warning = 2  # something was repaired or dropped; the device carries on
+    error = 3  # a function is off until someone acts (provision, arm, reboot)
+
+
 class Stat(IntEnum):
-    """index of a counter in the stats reply"""
+    """index of a counter in the stats reply (values run 0..n-1: a device keeps exactly n counters)"""
 
     serial_frames_rx = 0  # good serial frames received
     serial_frames_tx = 1  # serial frames sent
@@ -365,7 +375,7 @@ _G_Telemetry_1 = (('r_left', 2, None), ('psi_left', 2, None), ('r_right', 2, Non
 _S_LearnerEvent_0 = struct.Struct('<HIBBfffBB')
 _G_LearnerEvent_0 = (('decision', 2, None), ('tick', 4, None), ('candidate', 1, None), ('action', 1, LearnerAction), ('reward', 4, None), ('error_before_rad', 4, None), ('error_after_rad', 4, None), ('positive', 1, None), ('negative', 1, None),)
 _S_Log_0 = struct.Struct('<B')
-_G_Log_0 = (('level', 1, None),)
+_G_Log_0 = (('level', 1, LogLevel),)
 _S_SimStep_0 = struct.Struct('<I')
 _G_SimStep_0 = (('ticks', 4, None),)
 _S_SimFault_0 = struct.Struct('<BBI')
@@ -400,6 +410,8 @@ class Hello:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = 'info'
+    IDEMPOTENT: ClassVar[bool] = True
+    MIN_BODY: ClassVar[int] = 13  # serial body with every variable field empty
     NAME: ClassVar[str] = "hello"
     SIZE: ClassVar[int] = 5
     MIN_SIZE: ClassVar[int] = 5
@@ -438,6 +450,8 @@ class Info:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "reply"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 40  # serial body with every variable field empty
     NAME: ClassVar[str] = "info"
     MIN_SIZE: ClassVar[int] = 32
     MAX_SIZE: ClassVar[int] = 56
@@ -511,6 +525,8 @@ class Ack:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "reply"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 8  # serial body with every variable field empty
     NAME: ClassVar[str] = "ack"
     SIZE: ClassVar[int] = 0
     MIN_SIZE: ClassVar[int] = 0
@@ -541,6 +557,8 @@ class Nack:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "reply"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 12  # serial body with every variable field empty
     NAME: ClassVar[str] = "nack"
     MIN_SIZE: ClassVar[int] = 4
     MAX_SIZE: ClassVar[int] = 68
@@ -599,6 +617,8 @@ class TableBegin:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 16  # serial body with every variable field empty
     NAME: ClassVar[str] = "table_begin"
     SIZE: ClassVar[int] = 8
     MIN_SIZE: ClassVar[int] = 8
@@ -637,6 +657,8 @@ class TableChunk:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 14  # serial body with every variable field empty
     NAME: ClassVar[str] = "table_chunk"
     MIN_SIZE: ClassVar[int] = 6
     MAX_SIZE: ClassVar[int] = 1030
@@ -690,6 +712,8 @@ class TableCommit:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 12  # serial body with every variable field empty
     NAME: ClassVar[str] = "table_commit"
     SIZE: ClassVar[int] = 4
     MIN_SIZE: ClassVar[int] = 4
@@ -727,6 +751,8 @@ class TableAbort:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 8  # serial body with every variable field empty
     NAME: ClassVar[str] = "table_abort"
     SIZE: ClassVar[int] = 0
     MIN_SIZE: ClassVar[int] = 0
@@ -757,6 +783,8 @@ class TableRead:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = 'table_data'
+    IDEMPOTENT: ClassVar[bool] = True
+    MIN_BODY: ClassVar[int] = 14  # serial body with every variable field empty
     NAME: ClassVar[str] = "table_read"
     SIZE: ClassVar[int] = 6
     MIN_SIZE: ClassVar[int] = 6
@@ -795,6 +823,8 @@ class TableData:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "reply"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 22  # serial body with every variable field empty
     NAME: ClassVar[str] = "table_data"
     MIN_SIZE: ClassVar[int] = 14
     MAX_SIZE: ClassVar[int] = 1038
@@ -850,6 +880,8 @@ class SetBases:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 10  # serial body with every variable field empty
     NAME: ClassVar[str] = "set_bases"
     MIN_SIZE: ClassVar[int] = 2
     MAX_SIZE: ClassVar[int] = 258
@@ -903,6 +935,8 @@ class SetTick:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 12  # serial body with every variable field empty
     NAME: ClassVar[str] = "set_tick"
     SIZE: ClassVar[int] = 4
     MIN_SIZE: ClassVar[int] = 4
@@ -940,6 +974,8 @@ class RunControl:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 9  # serial body with every variable field empty
     NAME: ClassVar[str] = "run_control"
     SIZE: ClassVar[int] = 1
     MIN_SIZE: ClassVar[int] = 1
@@ -982,6 +1018,8 @@ class ModuleControl:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 10  # serial body with every variable field empty
     NAME: ClassVar[str] = "module_control"
     SIZE: ClassVar[int] = 2
     MIN_SIZE: ClassVar[int] = 2
@@ -1025,6 +1063,8 @@ class Provision:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 27  # serial body with every variable field empty
     NAME: ClassVar[str] = "provision"
     SIZE: ClassVar[int] = 19
     MIN_SIZE: ClassVar[int] = 19
@@ -1068,6 +1108,8 @@ class GetStats:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = 'stats'
+    IDEMPOTENT: ClassVar[bool] = True
+    MIN_BODY: ClassVar[int] = 8  # serial body with every variable field empty
     NAME: ClassVar[str] = "get_stats"
     SIZE: ClassVar[int] = 0
     MIN_SIZE: ClassVar[int] = 0
@@ -1098,6 +1140,8 @@ class Stats:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "reply"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 9  # serial body with every variable field empty
     NAME: ClassVar[str] = "stats"
     MIN_SIZE: ClassVar[int] = 1
     MAX_SIZE: ClassVar[int] = 129
@@ -1145,6 +1189,8 @@ class CalibSet:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 25  # serial body with every variable field empty
     NAME: ClassVar[str] = "calib_set"
     SIZE: ClassVar[int] = 17
     MIN_SIZE: ClassVar[int] = 17
@@ -1187,6 +1233,8 @@ class CalibGet:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = 'calib_data'
+    IDEMPOTENT: ClassVar[bool] = True
+    MIN_BODY: ClassVar[int] = 9  # serial body with every variable field empty
     NAME: ClassVar[str] = "calib_get"
     SIZE: ClassVar[int] = 1
     MIN_SIZE: ClassVar[int] = 1
@@ -1224,6 +1272,8 @@ class CalibData:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "reply"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 26  # serial body with every variable field empty
     NAME: ClassVar[str] = "calib_data"
     SIZE: ClassVar[int] = 18
     MIN_SIZE: ClassVar[int] = 18
@@ -1267,6 +1317,8 @@ class LearnerConfig:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 27  # serial body with every variable field empty
     NAME: ClassVar[str] = "learner_config"
     SIZE: ClassVar[int] = 19
     MIN_SIZE: ClassVar[int] = 19
@@ -1309,6 +1361,8 @@ class LearnerCandidates:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 12  # serial body with every variable field empty
     NAME: ClassVar[str] = "learner_candidates"
     MIN_SIZE: ClassVar[int] = 4
     MAX_SIZE: ClassVar[int] = 196
@@ -1392,6 +1446,8 @@ class LearnerControl:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 9  # serial body with every variable field empty
     NAME: ClassVar[str] = "learner_control"
     SIZE: ClassVar[int] = 1
     MIN_SIZE: ClassVar[int] = 1
@@ -1434,6 +1490,8 @@ class LearnerStatus:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = 'learner_state'
+    IDEMPOTENT: ClassVar[bool] = True
+    MIN_BODY: ClassVar[int] = 8  # serial body with every variable field empty
     NAME: ClassVar[str] = "learner_status"
     SIZE: ClassVar[int] = 0
     MIN_SIZE: ClassVar[int] = 0
@@ -1464,6 +1522,8 @@ class LearnerState:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "reply"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 19  # serial body with every variable field empty
     NAME: ClassVar[str] = "learner_state"
     SIZE: ClassVar[int] = 11
     MIN_SIZE: ClassVar[int] = 11
@@ -1507,6 +1567,8 @@ class Telemetry:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "event"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 36  # serial body with every variable field empty
     NAME: ClassVar[str] = "telemetry"
     MIN_SIZE: ClassVar[int] = 28
     MAX_SIZE: ClassVar[int] = 668
@@ -1602,6 +1664,8 @@ class LearnerEvent:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "event"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 30  # serial body with every variable field empty
     NAME: ClassVar[str] = "learner_event"
     SIZE: ClassVar[int] = 22
     MIN_SIZE: ClassVar[int] = 22
@@ -1652,18 +1716,24 @@ class Log:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "event"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 10  # serial body with every variable field empty
     NAME: ClassVar[str] = "log"
     MIN_SIZE: ClassVar[int] = 2
     MAX_SIZE: ClassVar[int] = 98
-    FIELD_TYPES: ClassVar[dict[str, str]] = {"level": "u8", "text": "str"}
+    FIELD_TYPES: ClassVar[dict[str, str]] = {"level": "log_level", "text": "str"}
 
-    level: int = 0
+    level: LogLevel
     text: str = ""
+
+    def __post_init__(self) -> None:
+        if type(self.level) is not LogLevel:
+            object.__setattr__(self, 'level', _coerce_enum(LogLevel, self.level, 'log.level'))
 
     def encode(self) -> bytes:
         """The payload bytes; raises ProtocolError naming the first bad field."""
         parts: list[bytes] = []
-        parts.append(_S_Log_0.pack(_int(self.level, 0, 255, 'log.level')))
+        parts.append(_S_Log_0.pack(_coerce_enum(LogLevel, self.level, 'log.level')))
         b = _text(self.text, 96, 'log.text')
         parts.append(struct.pack('<B', len(b)) + b)
         return b"".join(parts)
@@ -1678,6 +1748,7 @@ class Log:
             _short('log', p, o, _G_Log_0)
         level, = _S_Log_0.unpack_from(p, o)
         o += 1
+        level = _denum(LogLevel, level, 'log', 'level')
         if n < o + 1:
             raise _ends('log', 'text', n, o + 1)
         c = p[o]
@@ -1704,6 +1775,8 @@ class SimStep:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 12  # serial body with every variable field empty
     NAME: ClassVar[str] = "sim_step"
     SIZE: ClassVar[int] = 4
     MIN_SIZE: ClassVar[int] = 4
@@ -1741,6 +1814,8 @@ class SimFault:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 14  # serial body with every variable field empty
     NAME: ClassVar[str] = "sim_fault"
     SIZE: ClassVar[int] = 6
     MIN_SIZE: ClassVar[int] = 6
@@ -1785,6 +1860,8 @@ class SimPlant:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 14  # serial body with every variable field empty
     NAME: ClassVar[str] = "sim_plant"
     SIZE: ClassVar[int] = 6
     MIN_SIZE: ClassVar[int] = 6
@@ -1829,6 +1906,8 @@ class SimRadio:
     LINK: ClassVar[str] = "serial"
     KIND: ClassVar[str] = "request"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    MIN_BODY: ClassVar[int] = 32  # serial body with every variable field empty
     NAME: ClassVar[str] = "sim_radio"
     SIZE: ClassVar[int] = 24
     MIN_SIZE: ClassVar[int] = 24
@@ -1871,6 +1950,7 @@ class RadioCommand:
     LINK: ClassVar[str] = "radio"
     KIND: ClassVar[str] = "command"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
     NAME: ClassVar[str] = "radio_command"
     MIN_SIZE: ClassVar[int] = 11
     MAX_SIZE: ClassVar[int] = 139
@@ -1927,6 +2007,7 @@ class RadioReport:
     LINK: ClassVar[str] = "radio"
     KIND: ClassVar[str] = "report"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
     NAME: ClassVar[str] = "radio_report"
     SIZE: ClassVar[int] = 13
     MIN_SIZE: ClassVar[int] = 13
@@ -1968,6 +2049,7 @@ class RadioControl:
     LINK: ClassVar[str] = "radio"
     KIND: ClassVar[str] = "control"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
     NAME: ClassVar[str] = "radio_control"
     SIZE: ClassVar[int] = 6
     MIN_SIZE: ClassVar[int] = 6
@@ -2013,6 +2095,7 @@ class RadioHeartbeat:
     LINK: ClassVar[str] = "radio"
     KIND: ClassVar[str] = "heartbeat"
     REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
     NAME: ClassVar[str] = "radio_heartbeat"
     SIZE: ClassVar[int] = 5
     MIN_SIZE: ClassVar[int] = 5
@@ -2169,6 +2252,7 @@ ENUMS: dict[str, type] = {
     "plant_param": PlantParam,
     "radio_kind": RadioKind,
     "radio_op": RadioOp,
+    "log_level": LogLevel,
     "stat": Stat,
 }
 FIELD_MAX: dict[str, dict[str, int]] = {  # max count of each variable-length field
@@ -2298,3 +2382,5 @@ MESSAGES_BY_NAME: dict[str, type] = {
     "graph_table_header": GraphTableHeader,
     "graph_table_edge": GraphTableEdge,
 }
+# Requests that only read: a host may resend one after a lost reply.
+IDEMPOTENT_REQUESTS: frozenset[str] = frozenset({"hello", "table_read", "get_stats", "calib_get", "learner_status"})

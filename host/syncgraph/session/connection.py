@@ -31,8 +31,8 @@ class FrameSink(Protocol):
 RX, TX, MARK = 0, 1, 2
 """Directions in a frame log: from the device, to the device, a host note (JSON, e.g. a gap)."""
 
-IDEMPOTENT = {"hello", "get_stats", "table_read", "calib_get", "learner_status"}
-"""Requests that are safe to send again when a reply is lost."""
+IDEMPOTENT = g.IDEMPOTENT_REQUESTS
+"""Requests that are safe to send again when a reply is lost (the schema marks them)."""
 
 
 def status_name(code: int) -> str:

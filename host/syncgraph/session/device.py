@@ -28,8 +28,6 @@ from syncgraph.topology.model import Topology
 Progress = Callable[[float, float], None]
 """Called with (done, total) in device seconds (or bytes, for a push)."""
 
-_CHUNK_OVERHEAD = g.SERIAL_HEADER_SIZE + g.CRC_SIZE + 4 + 2  # header, crc, offset u32, count u16
-
 
 class Device:
     """An open, handshaken session with a device.
@@ -128,7 +126,8 @@ class Device:
                                 f"{self.info.max_edges}", source=t.source, path="edges")
         blob = t.to_blob()
         h = t.table_hash()
-        chunk = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - _CHUNK_OVERHEAD))
+        # A chunk fills what the device's body limit leaves after table_chunk's own fields.
+        chunk = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - g.TableChunk.MIN_BODY))
         self.conn.request(g.TableBegin(total_len=len(blob), hash=h))
         try:
             for off in range(0, len(blob), chunk):
@@ -153,7 +152,8 @@ class Device:
 
     def read_table(self) -> tuple[int, bytes]:
         """Read back the active table: (hash, blob)."""
-        step = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - _CHUNK_OVERHEAD - 8))
+        # Ask for no more than fits in one table_data reply within the device's body limit.
+        step = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - g.TableData.MIN_BODY))
         first = self.conn.request(g.TableRead(offset=0, max_len=step), g.TableData)
         data = bytearray(first.data)
         while len(data) < first.total_len:

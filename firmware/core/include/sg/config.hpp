@@ -23,8 +23,8 @@ inline constexpr uint8_t kBroadcastId = proto::kBroadcastId;
 /// NACK detail meaning "no particular item".
 inline constexpr uint16_t kNoDetail = 0xFFFF;
 
-/// Number of counters in the stats reply (entries of the schema's `stat` enum).
-inline constexpr size_t kStatCount = static_cast<size_t>(proto::Stat::tables_rejected) + 1;
+/// Number of counters in the stats reply: the schema counts the `stat` enum.
+inline constexpr size_t kStatCount = proto::kStatCount;
 
 /// Graph-table blob layout ([blob.graph_table] in the schema).
 inline constexpr size_t kTableHeaderBytes = proto::GraphTableHeader::kSize;

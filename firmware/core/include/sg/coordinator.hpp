@@ -187,7 +187,7 @@ class Coordinator {
 
   void enter_estop();
   void count(proto::Stat s, uint32_t n = 1);
-  void send_log(uint8_t level, const char* text);
+  void send_log(proto::LogLevel level, const char* text);
   Status write_frame(size_t len);
   Status load_module_epochs();
   Status raise_module_epoch(uint8_t module, uint32_t epoch);

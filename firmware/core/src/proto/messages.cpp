@@ -1136,7 +1136,8 @@ bool operator==(const LearnerEvent& a, const LearnerEvent& b) {
 Status encode(const Log& m, uint8_t* out, size_t cap, size_t* len) {
   if (len == nullptr || (out == nullptr && cap != 0)) return Status::buffer_too_small;
   Writer w{out, cap, 0, false};
-  put(w, m.level);
+  if (!is_valid(m.level)) return Status::bad_field;
+  put(w, static_cast<uint8_t>(m.level));
   if (m.text.size > 96) return Status::bad_length;
   put(w, static_cast<uint8_t>(m.text.size));
   w.raw(m.text.data, m.text.size);
@@ -1148,8 +1149,13 @@ Status encode(const Log& m, uint8_t* out, size_t cap, size_t* len) {
 Status decode(const uint8_t* in, size_t len, Log* m) {
   if (m == nullptr || (in == nullptr && len != 0)) return Status::bad_length;
   Reader r{in, len, 0};
-  if (!r.has(1)) return Status::bad_length;
-  get(r, &m->level);
+  {
+    if (!r.has(1)) return Status::bad_length;
+    uint8_t raw;
+    get(r, &raw);
+    m->level = static_cast<LogLevel>(raw);
+    if (!is_valid(m->level)) return Status::bad_field;
+  }
   {
     if (!r.has(1)) return Status::bad_length;
     uint8_t count;

@@ -17,7 +17,7 @@ inline constexpr uint8_t kProtocolVersion = 1;
 inline constexpr uint8_t kRadioVersion = 1;
 inline constexpr size_t kMaxBody = 1280;  ///< serial body limit, version..crc
 inline constexpr size_t kMaxRadio = 250;  ///< radio frame limit (ESP-NOW payload)
-inline constexpr uint32_t kFingerprint = 0x9612E816u;  ///< CRC-32C of the canonical schema
+inline constexpr uint32_t kFingerprint = 0xF7A7C76Eu;  ///< CRC-32C of the canonical schema
 inline constexpr size_t kSerialHeaderSize = 4;  ///< version, msg_id, seq
 inline constexpr size_t kCrcSize = 4;
 inline constexpr size_t kMaxSerialPayload = 1272;
@@ -42,6 +42,7 @@ inline constexpr uint32_t kBroadcastId = 255u;  ///< radio target id meaning eve
 inline constexpr uint32_t kRadioCmpPerFrame = 64u;  ///< comparators in one radio command frame
 inline constexpr uint32_t kTableFormat = 1u;  ///< graph-table blob format byte
 inline constexpr uint32_t kKeyBytes = 16u;  ///< network key length (SipHash-2-4 key)
+inline constexpr size_t kStatCount = 13;  ///< counters a device keeps (Stat runs 0..kStatCount-1)
 
 /// what answers the handshake
 enum class Role : uint8_t {
@@ -110,7 +111,14 @@ enum class RadioOp : uint8_t {
   arm = 3,  ///< leave fail-safe or emergency stop; accept commands again
   estop = 4,  ///< emergency stop: legs to 0, latched until arm
 };
-/// index of a counter in the stats reply
+/// how serious a device log line is
+enum class LogLevel : uint8_t {
+  debug = 0,  ///< detail for whoever debugs the firmware
+  info = 1,  ///< a normal event worth noting
+  warning = 2,  ///< something was repaired or dropped; the device carries on
+  error = 3,  ///< a function is off until someone acts (provision, arm, reboot)
+};
+/// index of a counter in the stats reply (values run 0..n-1: a device keeps exactly n counters)
 enum class Stat : uint8_t {
   serial_frames_rx = 0,  ///< good serial frames received
   serial_frames_tx = 1,  ///< serial frames sent
@@ -274,6 +282,21 @@ inline const char* to_string(RadioOp v) {
   }
   return "unknown";
 }
+inline bool is_valid(LogLevel v) {
+  switch (static_cast<uint8_t>(v)) {
+    case 0: case 1: case 2: case 3: return true;
+    default: return false;
+  }
+}
+inline const char* to_string(LogLevel v) {
+  switch (v) {
+    case LogLevel::debug: return "debug";
+    case LogLevel::info: return "info";
+    case LogLevel::warning: return "warning";
+    case LogLevel::error: return "error";
+  }
+  return "unknown";
+}
 inline bool is_valid(Stat v) {
   switch (static_cast<uint8_t>(v)) {
     case 0: case 1: case 2: case 3: case 4: case 5: case 6: case 7: case 8: case 9: case 10: case 11: case 12: return true;
@@ -342,6 +365,8 @@ struct String {
 struct Hello {
   static constexpr uint8_t kId = 0x01;
   static constexpr const char* kName = "hello";
+  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 13;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 5;
   static constexpr size_t kMinSize = 5;
   static constexpr size_t kMaxSize = 5;
@@ -357,6 +382,8 @@ inline bool operator!=(const Hello& a, const Hello& b) { return !(a == b); }
 struct Info {
   static constexpr uint8_t kId = 0x02;
   static constexpr const char* kName = "info";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 40;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 32;
   static constexpr size_t kMaxSize = 56;
   uint8_t protocol_version = {};  ///< device's protocol version
@@ -382,6 +409,8 @@ inline bool operator!=(const Info& a, const Info& b) { return !(a == b); }
 struct Ack {
   static constexpr uint8_t kId = 0x03;
   static constexpr const char* kName = "ack";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
   static constexpr size_t kMaxSize = 0;
@@ -395,6 +424,8 @@ inline bool operator!=(const Ack& a, const Ack& b) { return !(a == b); }
 struct Nack {
   static constexpr uint8_t kId = 0x04;
   static constexpr const char* kName = "nack";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 4;
   static constexpr size_t kMaxSize = 68;
   Status status = Status::ok;  ///< why
@@ -410,6 +441,8 @@ inline bool operator!=(const Nack& a, const Nack& b) { return !(a == b); }
 struct TableBegin {
   static constexpr uint8_t kId = 0x10;
   static constexpr const char* kName = "table_begin";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 16;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 8;
   static constexpr size_t kMinSize = 8;
   static constexpr size_t kMaxSize = 8;
@@ -425,6 +458,8 @@ inline bool operator!=(const TableBegin& a, const TableBegin& b) { return !(a ==
 struct TableChunk {
   static constexpr uint8_t kId = 0x11;
   static constexpr const char* kName = "table_chunk";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 6;
   static constexpr size_t kMaxSize = 1030;
   uint32_t offset = {};  ///< position of data in the blob [bytes]
@@ -439,6 +474,8 @@ inline bool operator!=(const TableChunk& a, const TableChunk& b) { return !(a ==
 struct TableCommit {
   static constexpr uint8_t kId = 0x12;
   static constexpr const char* kName = "table_commit";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 4;
   static constexpr size_t kMinSize = 4;
   static constexpr size_t kMaxSize = 4;
@@ -453,6 +490,8 @@ inline bool operator!=(const TableCommit& a, const TableCommit& b) { return !(a 
 struct TableAbort {
   static constexpr uint8_t kId = 0x13;
   static constexpr const char* kName = "table_abort";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
   static constexpr size_t kMaxSize = 0;
@@ -466,6 +505,8 @@ inline bool operator!=(const TableAbort& a, const TableAbort& b) { return !(a ==
 struct TableRead {
   static constexpr uint8_t kId = 0x14;
   static constexpr const char* kName = "table_read";
+  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
   static constexpr size_t kMaxSize = 6;
@@ -481,6 +522,8 @@ inline bool operator!=(const TableRead& a, const TableRead& b) { return !(a == b
 struct TableData {
   static constexpr uint8_t kId = 0x15;
   static constexpr const char* kName = "table_data";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 22;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 14;
   static constexpr size_t kMaxSize = 1038;
   uint32_t total_len = {};  ///< active blob length [bytes]
@@ -497,6 +540,8 @@ inline bool operator!=(const TableData& a, const TableData& b) { return !(a == b
 struct SetBases {
   static constexpr uint8_t kId = 0x20;
   static constexpr const char* kName = "set_bases";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 10;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 2;
   static constexpr size_t kMaxSize = 258;
   uint8_t first = {};  ///< first node
@@ -511,6 +556,8 @@ inline bool operator!=(const SetBases& a, const SetBases& b) { return !(a == b);
 struct SetTick {
   static constexpr uint8_t kId = 0x21;
   static constexpr const char* kName = "set_tick";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 4;
   static constexpr size_t kMinSize = 4;
   static constexpr size_t kMaxSize = 4;
@@ -525,6 +572,8 @@ inline bool operator!=(const SetTick& a, const SetTick& b) { return !(a == b); }
 struct RunControl {
   static constexpr uint8_t kId = 0x22;
   static constexpr const char* kName = "run_control";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 1;
   static constexpr size_t kMinSize = 1;
   static constexpr size_t kMaxSize = 1;
@@ -539,6 +588,8 @@ inline bool operator!=(const RunControl& a, const RunControl& b) { return !(a ==
 struct ModuleControl {
   static constexpr uint8_t kId = 0x23;
   static constexpr const char* kName = "module_control";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 10;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 2;
   static constexpr size_t kMinSize = 2;
   static constexpr size_t kMaxSize = 2;
@@ -554,6 +605,8 @@ inline bool operator!=(const ModuleControl& a, const ModuleControl& b) { return 
 struct Provision {
   static constexpr uint8_t kId = 0x24;
   static constexpr const char* kName = "provision";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 27;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 19;
   static constexpr size_t kMinSize = 19;
   static constexpr size_t kMaxSize = 19;
@@ -570,6 +623,8 @@ inline bool operator!=(const Provision& a, const Provision& b) { return !(a == b
 struct GetStats {
   static constexpr uint8_t kId = 0x25;
   static constexpr const char* kName = "get_stats";
+  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
   static constexpr size_t kMaxSize = 0;
@@ -583,6 +638,8 @@ inline bool operator!=(const GetStats& a, const GetStats& b) { return !(a == b);
 struct Stats {
   static constexpr uint8_t kId = 0x26;
   static constexpr const char* kName = "stats";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 1;
   static constexpr size_t kMaxSize = 129;
   Array<uint32_t, 32> counters = {};  ///< counter values
@@ -596,6 +653,8 @@ inline bool operator!=(const Stats& a, const Stats& b) { return !(a == b); }
 struct CalibSet {
   static constexpr uint8_t kId = 0x27;
   static constexpr const char* kName = "calib_set";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 25;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 17;
   static constexpr size_t kMinSize = 17;
   static constexpr size_t kMaxSize = 17;
@@ -615,6 +674,8 @@ inline bool operator!=(const CalibSet& a, const CalibSet& b) { return !(a == b);
 struct CalibGet {
   static constexpr uint8_t kId = 0x28;
   static constexpr const char* kName = "calib_get";
+  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 1;
   static constexpr size_t kMinSize = 1;
   static constexpr size_t kMaxSize = 1;
@@ -629,6 +690,8 @@ inline bool operator!=(const CalibGet& a, const CalibGet& b) { return !(a == b);
 struct CalibData {
   static constexpr uint8_t kId = 0x29;
   static constexpr const char* kName = "calib_data";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 26;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 18;
   static constexpr size_t kMinSize = 18;
   static constexpr size_t kMaxSize = 18;
@@ -649,6 +712,8 @@ inline bool operator!=(const CalibData& a, const CalibData& b) { return !(a == b
 struct LearnerConfig {
   static constexpr uint8_t kId = 0x30;
   static constexpr const char* kName = "learner_config";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 27;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 19;
   static constexpr size_t kMinSize = 19;
   static constexpr size_t kMaxSize = 19;
@@ -668,6 +733,8 @@ inline bool operator!=(const LearnerConfig& a, const LearnerConfig& b) { return 
 struct LearnerCandidates {
   static constexpr uint8_t kId = 0x31;
   static constexpr const char* kName = "learner_candidates";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 4;
   static constexpr size_t kMaxSize = 196;
   uint8_t clear = {};  ///< 1 empties the candidate set first
@@ -684,6 +751,8 @@ inline bool operator!=(const LearnerCandidates& a, const LearnerCandidates& b) {
 struct LearnerControl {
   static constexpr uint8_t kId = 0x32;
   static constexpr const char* kName = "learner_control";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 1;
   static constexpr size_t kMinSize = 1;
   static constexpr size_t kMaxSize = 1;
@@ -698,6 +767,8 @@ inline bool operator!=(const LearnerControl& a, const LearnerControl& b) { retur
 struct LearnerStatus {
   static constexpr uint8_t kId = 0x33;
   static constexpr const char* kName = "learner_status";
+  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
   static constexpr size_t kMaxSize = 0;
@@ -711,6 +782,8 @@ inline bool operator!=(const LearnerStatus& a, const LearnerStatus& b) { return 
 struct LearnerState {
   static constexpr uint8_t kId = 0x34;
   static constexpr const char* kName = "learner_state";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 19;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 11;
   static constexpr size_t kMinSize = 11;
   static constexpr size_t kMaxSize = 11;
@@ -731,6 +804,8 @@ inline bool operator!=(const LearnerState& a, const LearnerState& b) { return !(
 struct Telemetry {
   static constexpr uint8_t kId = 0x40;
   static constexpr const char* kName = "telemetry";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 36;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 28;
   static constexpr size_t kMaxSize = 668;
   uint32_t tick = {};  ///< tick index since start
@@ -754,6 +829,8 @@ inline bool operator!=(const Telemetry& a, const Telemetry& b) { return !(a == b
 struct LearnerEvent {
   static constexpr uint8_t kId = 0x41;
   static constexpr const char* kName = "learner_event";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 30;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 22;
   static constexpr size_t kMinSize = 22;
   static constexpr size_t kMaxSize = 22;
@@ -776,9 +853,11 @@ inline bool operator!=(const LearnerEvent& a, const LearnerEvent& b) { return !(
 struct Log {
   static constexpr uint8_t kId = 0x42;
   static constexpr const char* kName = "log";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 10;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 2;
   static constexpr size_t kMaxSize = 98;
-  uint8_t level = {};  ///< 0 debug, 1 info, 2 warning, 3 error
+  LogLevel level = LogLevel::debug;  ///< how serious
   String<96> text = {};  ///< message
 };
 [[nodiscard]] Status encode(const Log& m, uint8_t* out, size_t cap, size_t* len);
@@ -790,6 +869,8 @@ inline bool operator!=(const Log& a, const Log& b) { return !(a == b); }
 struct SimStep {
   static constexpr uint8_t kId = 0x50;
   static constexpr const char* kName = "sim_step";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 4;
   static constexpr size_t kMinSize = 4;
   static constexpr size_t kMaxSize = 4;
@@ -804,6 +885,8 @@ inline bool operator!=(const SimStep& a, const SimStep& b) { return !(a == b); }
 struct SimFault {
   static constexpr uint8_t kId = 0x51;
   static constexpr const char* kName = "sim_fault";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
   static constexpr size_t kMaxSize = 6;
@@ -820,6 +903,8 @@ inline bool operator!=(const SimFault& a, const SimFault& b) { return !(a == b);
 struct SimPlant {
   static constexpr uint8_t kId = 0x52;
   static constexpr const char* kName = "sim_plant";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
   static constexpr size_t kMaxSize = 6;
@@ -836,6 +921,8 @@ inline bool operator!=(const SimPlant& a, const SimPlant& b) { return !(a == b);
 struct SimRadio {
   static constexpr uint8_t kId = 0x53;
   static constexpr const char* kName = "sim_radio";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 32;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 24;
   static constexpr size_t kMinSize = 24;
   static constexpr size_t kMaxSize = 24;
@@ -855,6 +942,7 @@ inline bool operator!=(const SimRadio& a, const SimRadio& b) { return !(a == b);
 struct RadioCommand {
   static constexpr uint8_t kId = 0x01;
   static constexpr const char* kName = "radio_command";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
   static constexpr size_t kMinSize = 11;
   static constexpr size_t kMaxSize = 139;
   uint32_t tick = {};  ///< coordinator tick index
@@ -872,6 +960,7 @@ inline bool operator!=(const RadioCommand& a, const RadioCommand& b) { return !(
 struct RadioReport {
   static constexpr uint8_t kId = 0x02;
   static constexpr const char* kName = "radio_report";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
   static constexpr size_t kSize = 13;
   static constexpr size_t kMinSize = 13;
   static constexpr size_t kMaxSize = 13;
@@ -890,6 +979,7 @@ inline bool operator!=(const RadioReport& a, const RadioReport& b) { return !(a 
 struct RadioControl {
   static constexpr uint8_t kId = 0x03;
   static constexpr const char* kName = "radio_control";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
   static constexpr size_t kMaxSize = 6;
@@ -907,6 +997,7 @@ inline bool operator!=(const RadioControl& a, const RadioControl& b) { return !(
 struct RadioHeartbeat {
   static constexpr uint8_t kId = 0x04;
   static constexpr const char* kName = "radio_heartbeat";
+  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
   static constexpr size_t kSize = 5;
   static constexpr size_t kMinSize = 5;
   static constexpr size_t kMaxSize = 5;
