@@ -17,6 +17,8 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import table_vectors
+
 
 def _load(root: Path):
     sys.path.insert(0, str(root / "host"))
@@ -154,7 +156,7 @@ def emit(root: Path) -> dict[str, str]:
     out["protocol/vectors/invalid_radio.json"] = _dump(_invalid_radio(g, framing, rng))
     out["protocol/vectors/invalid_payload.json"] = _dump(_invalid_payloads(g, rng))
     out["protocol/vectors/cobs_crc.json"] = _dump(_cobs_crc(framing, rng))
-    out["protocol/vectors/graph_table.json"] = _dump(_tables(g, table_blob, rng))
+    out["protocol/vectors/tables.json"] = _dump(table_vectors.tables(g, table_blob, rng))
     return out
 
 
@@ -364,56 +366,3 @@ def _cobs_crc(framing, rng) -> dict:
         crc_v.append({"data": d.hex(), "crc": framing.crc32c(d)})
     return {"about": "COBS encodings (PyPI cobs package) and CRC-32C values (PyPI crc32c package)",
             "cobs": cobs_v, "crc32c": crc_v}
-
-
-# ---------------------------------------------------------------- graph tables
-def _tables(g, tb, rng) -> dict:
-    from syncgraph.proto.errors import ProtocolError
-
-    valid = []
-    for modules, n_edges, tick in ((1, 2, 0), (2, 5, 75000), (8, 40, 5000), (64, 500, 100000)):
-        nodes = 2 * modules
-        bases = [rng.randrange(g.TOP + 1) for _ in range(nodes)]
-        pairs = rng.sample([(s, d) for s in range(nodes) for d in range(nodes) if s != d], n_edges)
-        edges = [(s, d, _f32(rng.uniform(-500, 500))) for s, d in pairs]
-        blob = tb.encode_table(modules, tick, bases, edges)
-        valid.append({"modules": modules, "tick_period_us": tick, "bases": bases,
-                      "edges": [list(e) for e in edges], "blob": blob.hex(), "hash": tb.table_hash(blob)})
-
-    base = tb.encode_table(2, 0, [100, 200, 300, 400], [(0, 1, 1.5), (2, 3, -2.0), (1, 0, 0.25)])
-
-    def patch(off: int, data: bytes, blob: bytes = base) -> bytes:
-        return blob[:off] + data + blob[off + len(data):]
-
-    edge0 = tb.HEADER_SIZE + 8
-    invalid = [
-        ("shorter_than_header", base[:9], "table_bad_format", None),
-        ("bad_format_byte", patch(0, b"\x02"), "table_bad_format", None),
-        ("too_many_modules", patch(1, bytes([g.MAX_MODULES + 1])), "table_capacity", None),
-        ("reserved_not_zero", patch(2, b"\x01\x00"), "table_bad_format", None),
-        ("tick_below_min", patch(4, struct.pack("<I", g.TICK_MIN_US - 1)), "bad_tick_period", None),
-        ("tick_above_max", patch(4, struct.pack("<I", g.TICK_MAX_US + 1)), "bad_tick_period", None),
-        ("too_many_edges", patch(8, struct.pack("<H", g.MAX_EDGES + 1)), "table_capacity", None),
-        ("length_mismatch_extra_byte", base + b"\x00", "table_bad_format", None),
-        ("length_mismatch_missing_edge", base[:-6], "table_bad_format", None),
-        ("base_above_top", patch(tb.HEADER_SIZE + 4, struct.pack("<H", g.TOP + 1)), "table_bad_comparator", 2),
-        ("edge_node_outside", patch(edge0 + 6, b"\x04"), "table_bad_node", 1),
-        ("self_loop", patch(edge0 + 7, b"\x02"), "table_self_loop", 1),
-        ("weight_nan", patch(edge0 + 2, struct.pack("<f", float("nan"))), "table_bad_weight", 0),
-        ("weight_inf", patch(edge0 + 2, struct.pack("<f", float("-inf"))), "table_bad_weight", 0),
-        ("weight_above_max", patch(edge0 + 14, struct.pack("<f", g.MAX_ABS_WEIGHT * 1.01)), "table_bad_weight", 2),
-        ("duplicate_edge", patch(edge0 + 12, b"\x00\x01"), "table_duplicate_edge", 2),
-    ]
-    inv = []
-    for name, blob, want, detail in invalid:
-        try:
-            tb.decode_table(blob)
-            got, got_detail = "ok", None
-        except ProtocolError as exc:
-            got, got_detail = exc.status.name, exc.detail
-        assert got == want and (detail is None or got_detail == detail), \
-            f"graph-table vector {name}: Python gives {got}/{got_detail}, vector says {want}/{detail}"
-        inv.append({"name": name, "blob": blob.hex(), "status": want, "detail": detail})
-    return {"about": "graph-table blobs (SPEC.md 'Graph-table blob'): valid ones with their CRC-32C hash, invalid ones "
-                     "with the status and offending item index (detail; null where the rule names no item)",
-            "valid": valid, "invalid": inv}

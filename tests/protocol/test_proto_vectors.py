@@ -15,7 +15,6 @@ from syncgraph.proto import generated as g
 from syncgraph.proto.errors import ProtocolError
 from syncgraph.proto.fields_json import from_fields, to_fields
 from syncgraph.proto.siphash import siphash24
-from syncgraph.proto.table_blob import decode_table, encode_table, table_hash
 
 SERIAL = load("serial.json")["vectors"]
 RADIO = load("radio.json")["vectors"]
@@ -112,19 +111,3 @@ def test_siphash_reference_vectors():
     assert len(doc["outputs"]) == 64
     for n, want in enumerate(doc["outputs"]):
         assert siphash24(key, bytes(range(n))) == int(want, 16), n
-
-
-def test_graph_table_vectors():
-    doc = load("graph_table.json")
-    for v in doc["valid"]:
-        blob = encode_table(v["modules"], v["tick_period_us"], v["bases"], [tuple(e) for e in v["edges"]])
-        assert blob.hex() == v["blob"]
-        assert table_hash(blob) == v["hash"]
-        t = decode_table(blob)
-        assert list(t.bases) == v["bases"] and [list(e) for e in t.edges] == v["edges"]
-    for v in doc["invalid"]:
-        with pytest.raises(ProtocolError) as err:
-            decode_table(bytes.fromhex(v["blob"]))
-        assert err.value.status.name == v["status"], v["name"]
-        if v["detail"] is not None:
-            assert err.value.detail == v["detail"], v["name"]

@@ -22,6 +22,8 @@ from .errors import ProtocolError
 from .generated import Status
 
 _HEADER = struct.Struct("<BBHIH")
+# Byte offsets of the header fields: a fault in one of them names its offset as the detail.
+_AT_FORMAT, _AT_MODULES, _AT_RESERVED, _AT_TICK, _AT_EDGE_COUNT = 0, 1, 2, 4, 8
 _EDGE = struct.Struct("<BBf")
 HEADER_SIZE = _HEADER.size
 EDGE_SIZE = _EDGE.size
@@ -89,16 +91,17 @@ def decode_table(blob: bytes) -> GraphTable:
         raise ProtocolError(Status.table_bad_format, f"blob of {n} bytes is shorter than its {HEADER_SIZE}-byte header")
     fmt, modules, reserved, tick, edge_count = _HEADER.unpack_from(blob, 0)
     if fmt != g.TABLE_FORMAT:
-        raise ProtocolError(Status.table_bad_format, f"format byte {fmt}, expected {g.TABLE_FORMAT}")
+        raise ProtocolError(Status.table_bad_format, f"format byte {fmt}, expected {g.TABLE_FORMAT}", _AT_FORMAT)
     if modules > g.MAX_MODULES:
-        raise ProtocolError(Status.table_capacity, f"{modules} modules, at most {g.MAX_MODULES}")
+        raise ProtocolError(Status.table_capacity, f"{modules} modules, at most {g.MAX_MODULES}", _AT_MODULES)
     if reserved != 0:
-        raise ProtocolError(Status.table_bad_format, f"reserved field is {reserved}, must be 0")
+        raise ProtocolError(Status.table_bad_format, f"reserved field is {reserved}, must be 0", _AT_RESERVED)
     if tick != 0 and not g.TICK_MIN_US <= tick <= g.TICK_MAX_US:
         raise ProtocolError(Status.bad_tick_period,
-                            f"tick_period_us {tick} outside {g.TICK_MIN_US}..{g.TICK_MAX_US} (0 keeps the current)")
+                            f"tick_period_us {tick} outside {g.TICK_MIN_US}..{g.TICK_MAX_US} (0 keeps the current)",
+                            _AT_TICK)
     if edge_count > g.MAX_EDGES:
-        raise ProtocolError(Status.table_capacity, f"{edge_count} edges, at most {g.MAX_EDGES}")
+        raise ProtocolError(Status.table_capacity, f"{edge_count} edges, at most {g.MAX_EDGES}", _AT_EDGE_COUNT)
     want = blob_size(modules, edge_count)
     if n != want:
         raise ProtocolError(Status.table_bad_format,
