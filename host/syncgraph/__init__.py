@@ -12,24 +12,10 @@ Importing the package registers pyserial's ``emu://`` URL handler.
 
 from __future__ import annotations
 
-from typing import Any
+from syncgraph.link.url_handler import register_url_handler
+from syncgraph.session.device import connect
+from syncgraph.version import __version__
 
-__version__ = "0.1.0"
+__all__ = ["__version__", "connect"]
 
-
-def connect(url: str | None = None, **kwargs: Any) -> Any:
-    """Open ``url`` and handshake; see :func:`syncgraph.session.device.connect`."""
-    from syncgraph.session.device import connect as _connect
-
-    return _connect(url, **kwargs)
-
-
-def _register() -> None:
-    try:
-        from syncgraph.link import register_url_handler
-    except ImportError:  # pyserial missing: the package still imports for offline use
-        return
-    register_url_handler()
-
-
-_register()
+register_url_handler()

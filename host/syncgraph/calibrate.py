@@ -10,6 +10,7 @@ device (calib_set) and in a host JSON file that topologies can name in
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable
@@ -18,10 +19,11 @@ import numpy as np
 
 from syncgraph.errors import CalibrationError, DeviceError
 from syncgraph.proto import generated as g
+from syncgraph.proto.table_blob import decode_table
 from syncgraph.recording.model import Recording
 from syncgraph.session.device import Device
 from syncgraph.topology.calibration import Calibration, Curve, fit_curve
-from syncgraph.topology.model import Topology, node_name
+from syncgraph.topology.model import Edge, Topology, node_index, node_name
 
 
 @dataclass
@@ -110,7 +112,6 @@ def calibrate(dev: Device, modules: int, *, steps: int = 14, cmp_min: int = 300,
 
 def store_curves(dev: Device, result: CalibrationResult) -> None:
     """Write every fitted curve to the device (calib_set per leg)."""
-    from syncgraph.topology.model import node_index
 
     for name, curve in result.curves.items():
         dev.calib_set(node_index(name, g.MAX_MODULES), curve)
@@ -130,7 +131,6 @@ def _active_table(dev: Device) -> Topology | None:
     if not dev.info.modules and not dev.modules:
         return None
     try:
-        from syncgraph.proto.table_blob import decode_table
 
         _, blob = dev.read_table()
         t = decode_table(blob)
@@ -141,7 +141,6 @@ def _active_table(dev: Device) -> Topology | None:
 
 def _topology_from_decoded(t: object) -> Topology | None:
     """Adapt table_blob.decode_table's result (object or tuple) to a Topology."""
-    from syncgraph.topology.model import Edge
 
     try:
         modules = getattr(t, "modules", None)
@@ -159,7 +158,6 @@ def _topology_from_decoded(t: object) -> Topology | None:
 
 def save_calibration(result: CalibrationResult, path: str | Path) -> Path:
     """Write the host calibration file (curves plus the measured points)."""
-    import json
 
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)

@@ -8,12 +8,14 @@ and DIR/summary.json.
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
 
+from syncgraph.plots import plot_run
 from syncgraph.recording.files import run_metadata, run_paths, save_run
 from syncgraph.recording.model import Recording
 from syncgraph.recording.sglog import SglogWriter
@@ -37,7 +39,6 @@ def run_demo(out: str | Path, *, url: str = DEFAULT_URL, modules: int = 9, secon
              k: float = 300.0, g: float = 450.0, progress: Callable[[float, float], None] | None = None
              ) -> dict[str, Any]:
     """Run the demo and return a summary (paths and steady-state numbers)."""
-    from syncgraph.plots import plot_run
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
@@ -70,7 +71,6 @@ def run_demo(out: str | Path, *, url: str = DEFAULT_URL, modules: int = 9, secon
     png = plot_run(rec, out / "demo.png", title=f"demo: {modules} modules, inter links negative then positive")
     result = {"out": str(out), "files": {k2: str(v) for k2, v in paths.items()} | {"png": str(png)},
               "samples": len(rec), "device_seconds": rec.duration_s(), "summary": summary}
-    import json
 
     (out / "summary.json").write_text(json.dumps(result, indent=2) + "\n")
     return result

@@ -5,7 +5,7 @@
     .venv/bin/python protocol/gen/generate.py --check    # exit 1 naming stale outputs
 
 Outputs: the C++ codec (firmware/core/include/sg/proto, firmware/core/src/proto),
-the Python codec (host/syncgraph/proto/generated.py), the message tables in
+the Python codec (host/syncgraph/proto/generated.py and status.py), the message tables in
 protocol/SPEC.md and the test vectors in protocol/vectors/. Vectors are made
 by the *Python* codec on disk, after it has been (re)written, so a C++ test
 that reads them compares the two codecs.

@@ -15,7 +15,7 @@ from typing import Sequence
 import numpy as np
 
 from syncgraph.experiments.rig import Candidate, LearnerSettings
-from syncgraph.experiments.trace import LearnerEvent, Trace
+from syncgraph.recording.model import Recording, from_angles
 from syncgraph.topology.model import Topology
 
 TICK_S = 0.075
@@ -79,10 +79,10 @@ class FakeRig:
     def close(self) -> None:
         pass
 
-    def run(self, seconds: float) -> Trace:
+    def run(self, seconds: float) -> Recording:
         ticks = int(round(seconds / TICK_S))
         ts, th, ac = [], [], []
-        events: list[LearnerEvent] = []
+        events: list[dict] = []
         for _ in range(ticks):
             self.seen = np.where(self.active, self.theta, self.seen)
             if self.learner and self.learner["running"] and self.tick >= self.learner["next_tick"]:
@@ -103,7 +103,7 @@ class FakeRig:
             self.tick += 1
         self.device_seconds += ticks * TICK_S
         n = 2 * self.modules
-        return Trace(np.array(ts), np.array(th).reshape(-1, n), np.array(ac).reshape(-1, n), events)
+        return from_angles(np.array(ts), np.array(th).reshape(-1, n), np.array(ac).reshape(-1, n), events)
 
     # ------------------------------------------------------------------ internals
     def _weights(self) -> np.ndarray:
@@ -124,7 +124,7 @@ class FakeRig:
         d = math.atan2(zl.imag, zl.real) - math.atan2(zr.imag, zr.real) - s.target_rad
         return abs(math.atan2(math.sin(d), math.cos(d)))
 
-    def _decide(self) -> LearnerEvent | None:
+    def _decide(self) -> dict | None:
         L = self.learner
         s = L["s"]
         L["next_tick"] = self.tick + int(round(s.period_ms / 1000 / TICK_S))
@@ -164,9 +164,12 @@ class FakeRig:
         L["trying"] = (i, err)
         return self._event(L, i, "try_link", 0.0, err, err)
 
-    def _event(self, L: dict, cand: int, action: str, reward: float, before: float, after: float) -> LearnerEvent:
+    def _event(self, L: dict, cand: int, action: str, reward: float, before: float, after: float) -> dict:
+        # The fields of a learner_event as a recording holds them, with the device time of the decision.
         pos = sum(1 for i in self.learned if L["c"][i].sign > 0)
-        return LearnerEvent(self.t, L["t"], cand, action, reward, before, after, pos, len(self.learned) - pos)
+        return {"t_s": self.t, "tick": self.tick, "decision": L["t"], "candidate": cand, "action": action,
+                "reward": reward, "error_before_rad": before, "error_after_rad": after, "positive": pos,
+                "negative": len(self.learned) - pos}
 
 
 def install() -> None:

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from syncgraph.experiments import analysis as an
+from syncgraph import analysis as an
 from syncgraph.experiments import metrics as mt
 
 

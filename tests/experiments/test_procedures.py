@@ -18,6 +18,7 @@ from click.testing import CliRunner
 sys.path.insert(0, str(Path(__file__).parent))
 import fake_rig  # noqa: E402
 
+from syncgraph.cli.app import cli  # noqa: E402
 from syncgraph.experiments import cbe, common, faults, gait, lf_compare, phase, report, reproduce, sparse, sweep  # noqa: E402
 
 fake_rig.install()
@@ -170,16 +171,7 @@ def test_report_rows_follow_the_numbers():
     assert rows["the leader's loss is the leader-follower network's worst case"][3] is False
 
 
-def test_cli_registers_experiment_and_reproduce(tmp_path):
-    import click
-
-    from syncgraph.experiments import register
-
-    @click.group()
-    def cli():
-        pass
-
-    register(cli)
+def test_the_syncgraph_cli_runs_an_experiment_and_refuses_an_unknown_one(tmp_path):
     r = CliRunner().invoke(cli, ["experiment", "sweep", "--out", str(tmp_path), "--port", "fake://", "--trials", "1",
                                  "--quick", "--json"])
     assert r.exit_code == 0, r.output

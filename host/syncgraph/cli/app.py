@@ -4,16 +4,16 @@ from __future__ import annotations
 
 import click
 
-import syncgraph
+from syncgraph.cli import device_cmds, experiment_cmds, offline_cmds, topology_cmds
+from syncgraph.errors import SyncgraphError
+from syncgraph.proto.errors import ProtocolError
+from syncgraph.version import __version__
 
 
 class SafeGroup(click.Group):
     """A group that turns expected failures into one-line click errors (exit status 1, no traceback)."""
 
     def invoke(self, ctx: click.Context) -> object:
-        from syncgraph.errors import SyncgraphError
-        from syncgraph.proto.errors import ProtocolError
-
         try:
             return super().invoke(ctx)
         except (SyncgraphError, ProtocolError) as e:
@@ -24,7 +24,7 @@ class SafeGroup(click.Group):
 
 
 @click.group(cls=SafeGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
-@click.version_option(syncgraph.__version__, prog_name="syncgraph")
+@click.version_option(__version__, prog_name="syncgraph")
 def cli() -> None:
     """syncgraph: push synchronization graphs to a robot collective (or its emulator) and record it.
 
@@ -33,13 +33,7 @@ def cli() -> None:
     """
 
 
-from syncgraph.cli import device_cmds, offline_cmds, topology_cmds  # noqa: E402
-
-for _mod in (device_cmds, offline_cmds):
+for _mod in (device_cmds, offline_cmds, experiment_cmds):
     for _cmd in _mod.COMMANDS:
         cli.add_command(_cmd)
 cli.add_command(topology_cmds.topology)
-
-from syncgraph import experiments as _experiments  # noqa: E402
-
-_experiments.register(cli)

@@ -8,14 +8,20 @@ from typing import Any, Callable
 
 import click
 
+from syncgraph import flash as fl
+from syncgraph.calibrate import calibrate as run_cal, save_calibration, store_curves
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
-from syncgraph.errors import DeviceLost, SyncgraphError
+from syncgraph.demo import DEFAULT_URL, run_demo
+from syncgraph.errors import DeviceError, DeviceLost, SyncgraphError
+from syncgraph.experiments.reproduce import reproduce
 from syncgraph.proto import generated as g
+from syncgraph.recording.files import run_metadata, run_paths, save_run
+from syncgraph.recording.sglog import SglogWriter
+from syncgraph.session.device import connect
 from syncgraph.topology.loader import load_topology
 
 
 def _connect(port: str | None, **kw):  # noqa: ANN202
-    from syncgraph.session.device import connect
 
     return connect(port, **kw)
 
@@ -71,8 +77,6 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
     and noted in RUN.sglog. If it does not come back within --reconnect-s, or on Ctrl-C,
     everything received so far is saved and the command fails.
     """
-    from syncgraph.recording.files import run_metadata, run_paths, save_run
-    from syncgraph.recording.sglog import SglogWriter
 
     topo = load_topology(topo_file) if topo_file else None
     paths = run_paths(run)
@@ -178,8 +182,6 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
               measure: float,
               out_file: Path, as_json: bool) -> None:
     """Measure each leg's comparator -> frequency curve; store it on the device and in --out."""
-    from syncgraph.calibrate import calibrate as run_cal, save_calibration, store_curves
-    from syncgraph.errors import DeviceError
 
     with _connect(port) as dev:
         n = modules or dev.modules
@@ -217,7 +219,6 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
 def flash(firmware: str, port: str, module_id: int | None, network_file: Path | None, no_build: bool,
           as_json: bool) -> None:
     """Build and upload FIRMWARE with PlatformIO, then provision id and network key over serial."""
-    from syncgraph import flash as fl
 
     if firmware == "module" and module_id is None:
         raise click.UsageError("module firmware needs --module-id K")
@@ -243,12 +244,10 @@ def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, e
          as_json: bool) -> None:
     """Emulator + 9-module two-subgraph topology, inter links negative then positive, then quick
     sweep / phase / learner experiments with a report; writes everything to --out."""
-    from syncgraph.demo import DEFAULT_URL, run_demo
 
     with progress_bar("demo", seconds) as bar:
         res = run_demo(out_dir, url=port or DEFAULT_URL, seconds=seconds, k=k, g=g_, progress=bar)
     if experiments:
-        from syncgraph.experiments.reproduce import reproduce
 
         exp = reproduce(out_dir / "experiments", quick=True, only=["sweep", "phase", "cbe"],
                         progress=not as_json)

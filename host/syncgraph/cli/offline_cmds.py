@@ -2,19 +2,23 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import click
 
 from syncgraph.cli.common import emit_json, json_option, out
 from syncgraph.errors import SyncgraphError
+from syncgraph.link.ports import list_serial_ports
+from syncgraph.plots import plot_run
+from syncgraph.recording.files import run_metadata, run_paths, save_run
+from syncgraph.recording.replay import replay as replay_log
 
 
 @click.command()
 @json_option
 def ports(as_json: bool) -> None:
     """List serial ports; candidates are known ESP32 USB bridges (CP210x, CH340/CH9102/CH343, Espressif, FTDI)."""
-    from syncgraph.link.ports import list_serial_ports
 
     found = list_serial_ports()
     if as_json:
@@ -34,15 +38,12 @@ def ports(as_json: bool) -> None:
 
 def _load_run(run: Path):  # noqa: ANN202
     """Recording of RUN (its .sglog) and its metadata (.json when present)."""
-    import json
 
-    from syncgraph.recording.files import run_paths
-    from syncgraph.recording.replay import replay
 
     paths = run_paths(run)
     if not paths["sglog"].exists():
         raise SyncgraphError(f"{paths['sglog']} not found (give the run name used with `record --out`)")
-    meta_log, rec, counts = replay(paths["sglog"])
+    meta_log, rec, counts = replay_log(paths["sglog"])
     meta = json.loads(paths["json"].read_text()) if paths["json"].exists() else {}
     return paths, meta_log, meta, rec, counts
 
@@ -53,7 +54,6 @@ def _load_run(run: Path):  # noqa: ANN202
 @json_option
 def replay(run: Path, out_run: Path | None, as_json: bool) -> None:
     """Decode RUN.sglog (the raw frame log) and summarise it; optionally rewrite CSV/JSON from it."""
-    from syncgraph.recording.files import run_metadata, save_run
 
     paths, meta_log, meta, rec, counts = _load_run(run)
     if out_run:
@@ -79,7 +79,6 @@ def replay(run: Path, out_run: Path | None, as_json: bool) -> None:
 @json_option
 def plot(run: Path, png: Path | None, as_json: bool) -> None:
     """Draw phases, order parameters and the left-right phase difference of RUN to a PNG."""
-    from syncgraph.plots import plot_run
 
     paths, _, _, rec, _ = _load_run(run)
     if not len(rec):

@@ -9,6 +9,11 @@ import click
 
 from syncgraph.cli.common import emit_json, json_option, out
 from syncgraph.proto import generated as g
+from syncgraph.topology import nx_io
+from syncgraph.topology.build import FAMILIES, build_family
+from syncgraph.topology.loader import load_topology
+from syncgraph.topology.model import node_name
+from syncgraph.topology.report import describe
 
 
 @click.group()
@@ -32,7 +37,6 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
     }
 
     def cmd(**o: Any) -> None:
-        from syncgraph.topology.build import build_family
 
         target: Path = o.pop("out_file")
         as_json = o.pop("as_json")
@@ -63,7 +67,6 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
 
 
 def _register() -> None:
-    from syncgraph.topology.build import FAMILIES
 
     extra = {"complete": ["k"], "regular": ["d", "k"], "phase": ["k", "g", "total", "positive"],
              "leader-follower": ["g", "leader", "leader_sign"]}
@@ -79,7 +82,6 @@ _register()
 @click.option("-o", "--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), help="write instead of print")
 def expand(file: Path, out_file: Path | None) -> None:
     """Validate FILE and print its canonical form (every shorthand expanded)."""
-    from syncgraph.topology.loader import load_topology
 
     text = load_topology(file).to_toml()
     if out_file:
@@ -94,9 +96,6 @@ def expand(file: Path, out_file: Path | None) -> None:
 @json_option
 def show(file: Path, edges: bool, as_json: bool) -> None:
     """Nodes, edges, degrees, connectivity and node connectivity of each subgraph of FILE."""
-    from syncgraph.topology.loader import load_topology
-    from syncgraph.topology.model import node_name
-    from syncgraph.topology.report import describe
 
     t = load_topology(file)
     d = describe(t)
@@ -127,8 +126,6 @@ def show(file: Path, edges: bool, as_json: bool) -> None:
 @click.option("--edgelist", type=click.Path(dir_okay=False, path_type=Path), help="write a networkx edge list")
 def export_cmd(file: Path, graphml: Path | None, edgelist: Path | None) -> None:
     """Write FILE as GraphML and/or a networkx edge list."""
-    from syncgraph.topology import nx_io
-    from syncgraph.topology.loader import load_topology
 
     if not graphml and not edgelist:
         raise click.UsageError("give --graphml and/or --edgelist")
@@ -148,7 +145,6 @@ def export_cmd(file: Path, graphml: Path | None, edgelist: Path | None) -> None:
 @click.option("--base", type=click.IntRange(0, g.TOP), default=None, help="base comparator for nodes without one")
 def import_cmd(source: Path, out_file: Path, modules: int | None, base: int | None) -> None:
     """Convert a GraphML file or a networkx edge list (nodes L<m>/R<m>, edge weights) to a topology file."""
-    from syncgraph.topology import nx_io
 
     if source.suffix.lower() in (".graphml", ".xml"):
         t = nx_io.read_graphml(source, base=base)

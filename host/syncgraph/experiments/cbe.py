@@ -16,11 +16,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import analysis as an
+from syncgraph import analysis as an
+from syncgraph.plots import plot_cbe
+from syncgraph.recording.model import Recording
 from . import procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
 from .rig import Candidate, LearnerSettings, Rig
-from .trace import Trace
 
 NAME = "cbe"
 PAPER = "Fig. 5"
@@ -50,7 +51,7 @@ def candidates(modules: int, target_rad: float, rng: np.random.Generator, n_majo
 
 
 def learn(rig: Rig, target_rad: float, settings: LearnerSettings, cands: Sequence[Candidate], timeout_s: float,
-          chunk_s: float = 2.7, verify_s: float = 0.0) -> tuple[Trace, dict[str, Any]]:
+          chunk_s: float = 2.7, verify_s: float = 0.0) -> tuple[Recording, dict[str, Any]]:
     """One episode: clear links, configure, start, run until the learner locks or ``timeout_s`` passes.
 
     With ``verify_s`` > 0 a lock must also hold: if the low-passed phase error leaves epsilon
@@ -62,11 +63,11 @@ def learn(rig: Rig, target_rad: float, settings: LearnerSettings, cands: Sequenc
     rig.learner_configure(settings, cands)
     rig.learner_start()
     trace = rig.run(chunk_s)
-    t0 = float(trace.t_s[0]) if len(trace) else 0.0
+    t0 = float(trace.time_s[0]) if len(trace) else 0.0
     relocks = 0
     checked_until = -np.inf
     while True:
-        lock = next((e for e in trace.events if e.action == "lock" and e.t_s > checked_until), None)
+        lock = next((e for e in trace.learner_events if e["action"] == "lock" and e["t_s"] > checked_until), None)
         if lock is not None:
             if verify_s <= 0:
                 break
@@ -75,31 +76,31 @@ def learn(rig: Rig, target_rad: float, settings: LearnerSettings, cands: Sequenc
             if _holds(seg, target_rad, settings.epsilon_rad):
                 break
             relocks += 1
-            checked_until = lock.t_s
-            trace.marks.append((lock.t_s, "false_lock", float(target_rad)))
+            checked_until = lock["t_s"]
+            trace.mark("false_lock", float(target_rad), t_s=lock["t_s"])
             rig.learner_start()
             lock = None
             continue
-        if float(trace.t_s[-1]) - t0 >= timeout_s:
+        if float(trace.time_s[-1]) - t0 >= timeout_s:
             break
         trace.extend(rig.run(chunk_s))
-    upto = [e for e in trace.events if lock is None or e.t_s <= lock.t_s]
-    last = lock if lock is not None else (trace.events[-1] if trace.events else None)
+    upto = [e for e in trace.learner_events if lock is None or e["t_s"] <= lock["t_s"]]
+    last = lock if lock is not None else (trace.learner_events[-1] if trace.learner_events else None)
     return trace, {
         "target_rad": float(target_rad),
         "locked": lock is not None,
-        "time_to_lock_s": None if lock is None else lock.t_s - t0,
+        "time_to_lock_s": None if lock is None else lock["t_s"] - t0,
         "decisions": len(upto),
-        "positive_links": 0 if last is None else last.positive,
-        "negative_links": 0 if last is None else last.negative,
+        "positive_links": 0 if last is None else last["positive"],
+        "negative_links": 0 if last is None else last["negative"],
         "false_locks": relocks,
     }
 
 
-def _holds(seg: Trace, target_rad: float, epsilon_rad: float) -> bool:
+def _holds(seg: Recording, target_rad: float, epsilon_rad: float) -> bool:
     """Whether the low-passed (0.9 Hz) mean phase error stays within epsilon over a window."""
     d = pr.subgraphs(seg, active_only=False).delta_signed
-    err = an.wrap_pi(an.lowpass_angle(d, 0.9, an.sample_rate(seg.t_s)) - target_rad)
+    err = an.wrap_pi(an.lowpass_angle(d, 0.9, an.sample_rate(seg.time_s)) - target_rad)
     return bool(np.max(np.abs(err)) < epsilon_rad)
 
 
@@ -128,7 +129,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
             tr, row = learn(rig, target, settings, candidates(modules, target, rng), timeout_s, verify_s=verify_s)
             false_locks.append(row.pop("false_locks"))
             if row["locked"]:
-                full.marks.append((float(tr.t_s[0]) + row["time_to_lock_s"], "lock", float(target)))
+                full.mark("lock", float(target), t_s=float(tr.time_s[0]) + row["time_to_lock_s"])
             full.extend(tr)
             full.extend(rig.run(hold_s))
             rows.append(row)
@@ -154,7 +155,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
               [(i, r["target_rad"], r["locked"], r["time_to_lock_s"], r["decisions"], r["positive_links"],
                 r["negative_links"]) for i, r in enumerate(rows)])
     if plots:
-        from .plots import plot_cbe
 
         plot_cbe(out, results)
     print_table("cbe (Fig. 5)", ["episode", "target", "locked", "time to lock s", "decisions", "+links", "-links"],
@@ -163,19 +163,19 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
     return results
 
 
-def _traces(tr: Trace) -> dict[str, Any]:
+def _traces(tr: Recording) -> dict[str, Any]:
     """Fig. 5A-C: low-passed mean phase difference, per-robot differences, link counts over time."""
-    t0 = float(tr.t_s[0])
-    fs = an.sample_rate(tr.t_s)
+    t0 = float(tr.time_s[0])
+    fs = an.sample_rate(tr.time_s)
     d = pr.subgraphs(tr, active_only=False).delta_signed
     smooth = an.wrap_pi(an.lowpass_angle(d, 0.9, fs))
     robots = an.wrap_pi(tr.left - tr.right)
     step = max(1, len(tr) // 1500)
     return {
-        "t_s": (tr.t_s[::step] - t0).tolist(),
+        "t_s": (tr.time_s[::step] - t0).tolist(),
         "phase_diff_rad": smooth[::step].tolist(),
         "robot_phase_diff_rad": robots[::step].T.tolist(),
         "targets": [(t - t0, v) for t, lab, v in tr.marks if lab == "target"],
         "locks": [(t - t0, v) for t, lab, v in tr.marks if lab == "lock"],
-        "links": [(e.t_s - t0, e.positive, e.negative, e.action) for e in tr.events],
+        "links": [(e["t_s"] - t0, e["positive"], e["negative"], e["action"]) for e in tr.learner_events],
     }

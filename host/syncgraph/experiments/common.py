@@ -16,6 +16,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from .rig import Rig
+from .session_rig import SessionRig
 
 DEFAULT_URL = "emu://?plant=realistic&radio=realistic"
 """Where experiments run when no --port is given: the emulator with its realistic models."""
@@ -50,7 +51,6 @@ def open_rig(url: str, modules: int, seed: int) -> Rig:
     scheme = urlsplit(url).scheme
     if scheme in _FACTORIES:
         return _FACTORIES[scheme](url, modules, seed)
-    from .session_rig import SessionRig
 
     if scheme == "emu":
         return SessionRig.open(emulator_url(url, modules, seed), modules)

@@ -15,13 +15,13 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from syncgraph import analysis as an
+from syncgraph.plots import plot_faults
+from syncgraph.recording.model import Recording
 from syncgraph.topology import families
-
-from . import analysis as an
-from . import metrics as mt
-from . import procedures as pr
+from . import metrics as mt, procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
-from .trace import Trace
+
 
 NAME = "faults"
 PAPER = "Fig. 4 and inset"
@@ -86,7 +86,6 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
     write_csv(out / "faults.csv", ["d", "trial", "graph_seed", "deactivations_to_failure", "t_fail_s", "order"],
               results["rows"])
     if plots:
-        from .plots import plot_faults
 
         plot_faults(out, results)
     print_table("faults (Fig. 4 inset)", ["d", "graphs", "mean", "ci95 low", "ci95 high", "survived all"],
@@ -94,22 +93,22 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
                   censored.get(str(e["d"]), 0)) for e in entries], quiet)
 
 
-def filtered_order(trace: Trace) -> tuple[np.ndarray, np.ndarray]:
+def filtered_order(trace: Recording) -> tuple[np.ndarray, np.ndarray]:
     """Fig. 4's processing: band-passed angles -> active-node r per side -> 10-sample rolling mean."""
-    fs = an.sample_rate(trace.t_s)
-    theta = an.bandpass_angle(trace.theta, BAND_HZ[0], BAND_HZ[1], fs)
+    fs = an.sample_rate(trace.time_s)
+    theta = an.bandpass_angle(trace.angles, BAND_HZ[0], BAND_HZ[1], fs)
     sg = pr.subgraphs(trace, active_only=True, theta=theta)
     return an.rolling_mean(sg.r_left, 10), an.rolling_mean(sg.r_right, 10)
 
 
-def failure_time(trace: Trace) -> float | None:
+def failure_time(trace: Recording) -> float | None:
     """Device time of the first desynchronisation in the trace, or None."""
     rl, rr = filtered_order(trace)
     i = mt.desync_index(np.stack([rl, rr], 1), ARM, FAIL)
-    return None if i is None else float(trace.t_s[i])
+    return None if i is None else float(trace.time_s[i])
 
 
-def _armed(trace: Trace) -> bool:
+def _armed(trace: Recording) -> bool:
     """Both subgraphs above the arming level at the end of a window (filtered as in Fig. 4)."""
     rl, rr = filtered_order(trace)
     tail = max(1, len(trace) // 4)
@@ -138,19 +137,19 @@ def _one_graph(url: str, modules: int, d: int, k: float, seed: int, settle_s: fl
         times: list[float] = []
         for m in order:
             rig.deactivate(m)
-            times.append(float(trace.t_s[-1]))
+            times.append(float(trace.time_s[-1]))
             trace.extend(rig.run(interval_s))
             if failure_time(trace) is not None:
                 trace.extend(rig.run(1.5))  # a tail so the zero-phase filter sees past the failure
                 break
     t_fail = failure_time(trace)
     count = mt.deactivations_before(t_fail, times, len(order))
-    t0 = float(trace.t_s[0])
+    t0 = float(trace.time_s[0])
     rl, rr = filtered_order(trace)
     step = max(1, len(trace) // 400)
     return {
         "count": count, "t_fail": None if t_fail is None else t_fail - t0, "order": order, "synchronised": True,
-        "trace": {"d": d, "t_s": (trace.t_s[::step] - t0).tolist(), "r_left": rl[::step].tolist(),
+        "trace": {"d": d, "t_s": (trace.time_s[::step] - t0).tolist(), "r_left": rl[::step].tolist(),
                   "r_right": rr[::step].tolist(), "deactivation_s": [t - t0 for t in times],
                   "modules": order[:len(times)], "failure_s": None if t_fail is None else t_fail - t0,
                   "edges_left": sorted({(e.src // 2, e.dst // 2) for e in families.regular(modules, d, k, seed=seed)

@@ -13,12 +13,12 @@ from typing import Any
 
 import numpy as np
 
+from syncgraph import analysis as an
+from syncgraph.plots import plot_gait
 from syncgraph.topology import families
-
-from . import analysis as an
-from . import metrics as mt
-from . import procedures as pr
+from . import metrics as mt, procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
+
 
 NAME = "gait"
 PAPER = "Fig. 3"
@@ -61,9 +61,9 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
                     mag, _, _ = pr.steady_phase(tr)
                     # Ticks (75 ms) are coarse next to a 1/3-cycle stance at 2 Hz: read contact on a
                     # 100 Hz grid of the interpolated (unwrapped) angles.
-                    fine = np.arange(tr.t_s[0], tr.t_s[-1], 0.01)
-                    cl = mt.in_stance(an.resample_angles(tr.t_s, tr.left, fine), a0, a1)
-                    cr = mt.in_stance(an.resample_angles(tr.t_s, tr.right, fine), a0, a1)
+                    fine = np.arange(tr.time_s[0], tr.time_s[-1], 0.01)
+                    cl = mt.in_stance(an.resample_angles(tr.time_s, tr.left, fine), a0, a1)
+                    cr = mt.in_stance(an.resample_angles(tr.time_s, tr.right, fine), a0, a1)
                     per_mode[mode].append((mag, mt.stance_overlap(cl, cr)))
                     if trial == 0:
                         traces[mode] = _trace(tr, fine, cl, cr)
@@ -85,7 +85,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
     write_csv(out / "gait.csv", ["mode", "phase_diff_rad", "stance_overlap"],
               [(m, v["phase_diff_rad"], v["stance_overlap"]) for m, v in modes.items()])
     if plots:
-        from .plots import plot_gait
 
         plot_gait(out, results)
     print_table("gait (Fig. 3)", ["mode", "phase diff rad", "stance overlap"],
@@ -95,10 +94,10 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
 
 def _trace(tr: Any, fine: np.ndarray, cl: np.ndarray, cr: np.ndarray) -> dict[str, Any]:
     """Fig. 3 panels: stance per leg, legs on the ground (100 Hz grid), low-passed mean sin(angle) per side."""
-    fs = an.sample_rate(tr.t_s)
+    fs = an.sample_rate(tr.time_s)
     cutoff = min(6.0, 0.45 * fs)  # 6 Hz needs fs > 12 Hz; a slower tick keeps what it can
-    sl = np.interp(fine, tr.t_s, an.butter_lowpass(np.sin(tr.left), cutoff, fs).mean(axis=1))
-    sr = np.interp(fine, tr.t_s, an.butter_lowpass(np.sin(tr.right), cutoff, fs).mean(axis=1))
+    sl = np.interp(fine, tr.time_s, an.butter_lowpass(np.sin(tr.left), cutoff, fs).mean(axis=1))
+    sr = np.interp(fine, tr.time_s, an.butter_lowpass(np.sin(tr.right), cutoff, fs).mean(axis=1))
     return {"t_s": (fine - fine[0]).tolist(), "stance_left": cl.astype(int).T.tolist(),
             "stance_right": cr.astype(int).T.tolist(), "on_ground": (cl.sum(1) + cr.sum(1)).tolist(),
             "sin_left": sl.tolist(), "sin_right": sr.tolist(), "lowpass_hz": cutoff}

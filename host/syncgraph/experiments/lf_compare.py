@@ -15,15 +15,15 @@ from typing import Any
 
 import numpy as np
 
+from syncgraph import analysis as an
+from syncgraph.plots import plot_lf
+from syncgraph.recording.model import Recording
 from syncgraph.topology import families
-
-from . import analysis as an
-from . import metrics as mt
-from . import procedures as pr
+from . import metrics as mt, procedures as pr
 from .cbe import WEIGHT_DEFAULT, candidates, learn
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
 from .rig import LearnerSettings, Rig
-from .trace import Trace
+
 
 NAME = "lf-compare"
 PAPER = "Fig. 6"
@@ -34,7 +34,7 @@ LF_G_DEFAULT = 200.0
 paper: followers track the leader within a few tenths of a radian while it is active."""
 
 
-def window_metrics(trace: Trace, t0: float, duration_s: float, lowpass_hz: float = 1.5) -> tuple[float, float]:
+def window_metrics(trace: Recording, t0: float, duration_s: float, lowpass_hz: float = 1.5) -> tuple[float, float]:
     """(m of eq. 4, phase-error RMSE) over [t0, t0 + duration) using active nodes only.
 
     A deactivated robot's angles are stale on the coordinator (it sends nothing), so they are
@@ -43,10 +43,10 @@ def window_metrics(trace: Trace, t0: float, duration_s: float, lowpass_hz: float
     w = trace.window(t0, t0 + duration_s + 1e-9)
     # eq. 4 on the active legs: drop the columns of a robot that is out for most of the window
     keep = w.active.mean(axis=0) > 0.5
-    m = mt.segment_difference_metric(w.t_s, w.theta[:, 0::2][:, keep[0::2]], w.theta[:, 1::2][:, keep[1::2]],
-                                     float(w.t_s[0]), duration_s=float(w.t_s[-1] - w.t_s[0]))
+    m = mt.segment_difference_metric(w.time_s, w.angles[:, 0::2][:, keep[0::2]], w.angles[:, 1::2][:, keep[1::2]],
+                                     float(w.time_s[0]), duration_s=float(w.time_s[-1] - w.time_s[0]))
     delta = pr.subgraphs(w, active_only=True).delta_signed
-    smooth = an.lowpass_angle(delta, lowpass_hz, an.sample_rate(w.t_s))
+    smooth = an.lowpass_angle(delta, lowpass_hz, an.sample_rate(w.time_s))
     return m, mt.rmse(mt.phase_error(smooth, TARGET))
 
 
@@ -58,7 +58,7 @@ def _deactivation_cycle(rig: Rig, modules: int, down_s: float, up_s: float, base
     it can add or drop links while the robot is out; it stops again by itself once it locks.
     """
     trace = rig.run(baseline_s)
-    base_m, base_rmse = window_metrics(trace, float(trace.t_s[0]), baseline_s - 0.1)
+    base_m, base_rmse = window_metrics(trace, float(trace.time_s[0]), baseline_s - 0.1)
     ms, rmses = [], []
     for robot in range(modules):
         rig.deactivate(robot)
@@ -66,7 +66,7 @@ def _deactivation_cycle(rig: Rig, modules: int, down_s: float, up_s: float, base
             rig.learner_start()
         seg = rig.run(down_s)
         trace.extend(seg)
-        m, e = window_metrics(seg, float(seg.t_s[0]), down_s - 0.1)
+        m, e = window_metrics(seg, float(seg.time_s[0]), down_s - 0.1)
         ms.append(m)
         rmses.append(e)
         rig.reactivate(robot)
@@ -145,7 +145,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", t
     write_csv(out / "lf_compare.csv", ["controller", "robot", "m", "rmse"],
               [(c, i + 1, v["m"][i], v["rmse"][i]) for c, v in controllers.items() for i in range(modules)])
     if plots:
-        from .plots import plot_lf
 
         plot_lf(out, results)
     print_table("lf-compare (Fig. 6)", ["controller", "worst RMSE rad", "worst robot", "mean RMSE rad", "m per robot"],
@@ -154,9 +153,9 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", t
     return results
 
 
-def _trace(tr: Trace) -> dict[str, Any]:
-    t0 = float(tr.t_s[0])
+def _trace(tr: Recording) -> dict[str, Any]:
+    t0 = float(tr.time_s[0])
     d = pr.subgraphs(tr, active_only=True).delta_signed
     step = max(1, len(tr) // 1500)
-    return {"t_s": (tr.t_s[::step] - t0).tolist(), "phase_diff_rad": d[::step].tolist(),
+    return {"t_s": (tr.time_s[::step] - t0).tolist(), "phase_diff_rad": d[::step].tolist(),
             "active_modules": tr.active_modules[::step].astype(int).T.tolist()}

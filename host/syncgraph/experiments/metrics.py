@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy import stats
 
-from .analysis import FloatArray, order_parameter, resample_angles, wrap_2pi, wrap_pi
+from syncgraph.analysis import FloatArray, order_parameter, resample_angles, wrap_2pi, wrap_pi
 
 
 def critical_coupling(k: ArrayLike, r: ArrayLike, threshold: float = 0.90) -> Optional[float]:

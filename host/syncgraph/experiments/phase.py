@@ -12,10 +12,11 @@ from typing import Any
 
 import numpy as np
 
+from syncgraph.plots import plot_phase
 from syncgraph.topology import families
-
 from . import procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
+
 
 NAME = "phase"
 PAPER = "Fig. 2B"
@@ -77,7 +78,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/phase", trials
     write_csv(out / "phase.csv", ["n_positive", "phase_diff_rad", "phase_diff_std_rad"],
               [(p["n_positive"], p["phase_diff_rad"], p["phase_diff_std_rad"]) for p in points])
     if plots:
-        from .plots import plot_phase
 
         plot_phase(out, results)
     print_table("phase (Fig. 2B)", ["n positive", "phase diff rad", "std rad"],

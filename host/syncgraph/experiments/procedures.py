@@ -12,12 +12,12 @@ from typing import Iterable, Sequence
 
 import numpy as np
 
+from syncgraph import analysis as an
+from syncgraph.recording.model import Recording
 from syncgraph.topology import families
 from syncgraph.topology.calibration import DEFAULT_CURVE, natural_frequencies
 from syncgraph.topology.model import Edge, Topology
 
-from . import analysis as an
-from .trace import Trace
 
 MEAN_HZ = 2.0
 """Mean natural frequency: the paper leaves it out ("mean Hz"); 2 Hz fits its 1.7-3.5 Hz band."""
@@ -74,26 +74,26 @@ class Subgraphs:
         return an.phase_difference(np.angle(self.z_left), np.angle(self.z_right), signed=True)
 
 
-def subgraphs(trace: Trace, active_only: bool = True, theta: np.ndarray | None = None) -> Subgraphs:
+def subgraphs(trace: Recording, active_only: bool = True, theta: np.ndarray | None = None) -> Subgraphs:
     """Order parameters of each side (eq. 1), over active nodes unless ``active_only`` is False.
 
     ``theta`` replaces the trace's angles (e.g. band-passed ones) while keeping its flags.
     """
-    th = trace.theta if theta is None else theta
+    th = trace.angles if theta is None else theta
     mask = trace.active if active_only else None
     ml = None if mask is None else mask[:, 0::2]
     mr = None if mask is None else mask[:, 1::2]
-    return Subgraphs(trace.t_s, an.order_parameter(th[:, 0::2], ml), an.order_parameter(th[:, 1::2], mr))
+    return Subgraphs(trace.time_s, an.order_parameter(th[:, 0::2], ml), an.order_parameter(th[:, 1::2], mr))
 
 
-def steady_r(trace: Trace, window: int = 10) -> tuple[float, float]:
+def steady_r(trace: Recording, window: int = 10) -> tuple[float, float]:
     """Mean of the rolling-averaged r of each side over the trace (give it the steady window)."""
     sg = subgraphs(trace)
     return (float(np.nanmean(an.rolling_mean(sg.r_left, window))),
             float(np.nanmean(an.rolling_mean(sg.r_right, window))))
 
 
-def steady_phase(trace: Trace, window: int = 10) -> tuple[float, float, float]:
+def steady_phase(trace: Recording, window: int = 10) -> tuple[float, float, float]:
     """Left-right phase difference over a steady window (Fig. 2B's processing).
 
     Returns (|mean| in [0, pi], signed circular mean in (-pi, pi], std of the deviations), after
@@ -106,11 +106,11 @@ def steady_phase(trace: Trace, window: int = 10) -> tuple[float, float, float]:
     return abs(mean), mean, float(np.std(dev))
 
 
-def tail(trace: Trace, seconds: float) -> Trace:
+def tail(trace: Recording, seconds: float) -> Recording:
     """The last ``seconds`` of a trace (the steady-state window)."""
     if len(trace) == 0:
         return trace
-    return trace.window(float(trace.t_s[-1]) - seconds + 1e-9, float(trace.t_s[-1]) + 1.0)
+    return trace.window(float(trace.time_s[-1]) - seconds + 1e-9, float(trace.time_s[-1]) + 1.0)
 
 
 def complete_both(modules: int, k: float) -> list[Edge]:

@@ -15,8 +15,10 @@ from typing import Any, Sequence
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from syncgraph import plots
 from . import MODULES, experiment
 from .common import DEFAULT_URL
+from .report import write_report
 
 SHARDS: dict[str, tuple[str, list[tuple[int, ...]], str]] = {
     # experiment: (keyword to split, values per shard, key of the list to join)
@@ -101,7 +103,6 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
         results[name] = merged
     wall = time.perf_counter() - t0
     device = sum(r.get("device_seconds", 0.0) for r in results.values())
-    from .report import write_report
 
     md, html = write_report(out, results, {"quick": quick, "wall_s": wall, "device_s": device, "jobs": jobs,
                                            "seed": seed, "cpu_s": walls})
@@ -111,7 +112,6 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
 
 def _write_plain(name: str, folder: Path, results: dict[str, Any]) -> None:
     """Experiments without shards wrote their files in the worker; only the figures are left to draw."""
-    from . import plots
 
     draw = {"phase": plots.plot_phase, "gait": plots.plot_gait, "cbe": plots.plot_cbe, "lf-compare": plots.plot_lf}
     draw[name](folder, results)

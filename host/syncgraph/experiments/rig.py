@@ -12,9 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Protocol, Sequence
 
+from syncgraph.recording.model import Recording
 from syncgraph.topology.model import Topology
-
-from .trace import Trace
 
 
 @dataclass(frozen=True)
@@ -49,7 +48,7 @@ class Rig(Protocol):
     def push(self, topology: Topology) -> None:
         """Replace the graph table (takes effect at the next tick boundary)."""
 
-    def run(self, seconds: float) -> Trace:
+    def run(self, seconds: float) -> Recording:
         """Advance ``seconds`` of device time and return the telemetry received."""
 
     def deactivate(self, module: int) -> None:

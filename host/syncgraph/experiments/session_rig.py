@@ -8,15 +8,12 @@ from __future__ import annotations
 
 from typing import Any, Sequence
 
-import numpy as np
-
 from syncgraph.errors import DeviceError, SyncgraphError
 from syncgraph.proto import generated as g
+from syncgraph.recording.model import Recording
 from syncgraph.session import connect
 from syncgraph.topology.model import Topology
-
 from .rig import Candidate, LearnerSettings
-from .trace import LearnerEvent, Trace
 
 
 class SessionRig:
@@ -66,26 +63,13 @@ class SessionRig:
         else:
             self.dev.run_for(self.dev.tick_period_us / 1e6)
 
-    def run(self, seconds: float) -> Trace:
+    def run(self, seconds: float) -> Recording:
         rec = self.dev.run_for(seconds)
         self.device_seconds += seconds
         n = 2 * self.modules
         if rec.angles.shape[1] != n:
             raise SyncgraphError(f"telemetry has {rec.angles.shape[1]} nodes, expected {n}: was the table pushed?")
-        events = [self._event(e, rec) for e in rec.learner_events]
-        return Trace(rec.time_s, rec.angles, rec.active, events)
-
-    def _event(self, e: dict[str, Any], rec: Any) -> LearnerEvent:
-        # Events carry the decision's tick; map it onto device time through the telemetry.
-        tick = float(e["tick"])
-        if len(rec) >= 2:
-            t = float(np.interp(tick, rec.tick.astype(float), rec.time_s))
-        else:
-            t = tick * self.dev.tick_period_us / 1e6
-        action = e["action"]
-        return LearnerEvent(t, int(e["decision"]), int(e["candidate"]), str(action), float(e["reward"]),
-                            float(e["error_before_rad"]), float(e["error_after_rad"]), int(e["positive"]),
-                            int(e["negative"]))
+        return rec
 
     def deactivate(self, module: int) -> None:
         self.dev.deactivate(module)

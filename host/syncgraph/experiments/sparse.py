@@ -12,11 +12,12 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from syncgraph import analysis as an
+from syncgraph.plots import plot_sparse
 from syncgraph.topology import families
-
-from . import analysis as an
 from . import procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
+
 
 NAME = "sparse"
 PAPER = "Fig. S3"
@@ -75,7 +76,6 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
     write_results(out, results)
     write_csv(out / "sparse.csv", ["d", "trial", "graph_seed", "r_left", "r_right"], results["rows"])
     if plots:
-        from .plots import plot_sparse
 
         plot_sparse(out, results)
     print_table("sparse (Fig. S3)", ["d", "graphs", "mean r", "min r"],

@@ -13,9 +13,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from . import analysis as an
-from . import metrics as mt
-from . import procedures as pr
+from syncgraph import analysis as an
+from syncgraph.plots import plot_sweep
+from . import metrics as mt, procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
 
 NAME = "sweep"
@@ -67,7 +67,6 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
     write_results(out, results)
     _tables(out, rows)
     if plots:
-        from .plots import plot_sweep
 
         plot_sweep(out, results)
     _summary(rows, quiet)
@@ -86,7 +85,7 @@ def _one_trial(rig: Any, n: int, trial: int, seed: int, ks: np.ndarray, hold_s: 
         r_left.append(rl)
         r_right.append(rr)
         if k == 0:
-            freq_std = float(np.std(an.natural_frequencies(tr.t_s, tr.theta), ddof=1))
+            freq_std = float(np.std(an.natural_frequencies(tr.time_s, tr.angles), ddof=1))
         rig.push(pr.topology(n, bases, []))
         rig.run(reset_s)
         steps.advance()

@@ -7,18 +7,10 @@ works from any code once ``syncgraph`` is imported.
 
 from __future__ import annotations
 
-import serial
-
-
-def register_url_handler() -> None:
-    """Make pyserial find ``syncgraph.link.protocol_emu`` for ``emu://`` URLs (idempotent)."""
-    if __name__ not in serial.protocol_handler_packages:
-        serial.protocol_handler_packages.append(__name__)
-
+from syncgraph.link.ports import PortInfo, auto_select, candidates, list_serial_ports
+from syncgraph.link.transports import open_link
+from syncgraph.link.url_handler import register_url_handler
 
 register_url_handler()
-
-from syncgraph.link.ports import PortInfo, auto_select, candidates, list_serial_ports  # noqa: E402
-from syncgraph.link.transports import open_link  # noqa: E402
 
 __all__ = ["PortInfo", "auto_select", "candidates", "list_serial_ports", "open_link", "register_url_handler"]

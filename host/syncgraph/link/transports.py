@@ -6,8 +6,9 @@ from __future__ import annotations
 import serial
 
 from syncgraph.errors import LinkError
-from syncgraph.link import register_url_handler
 from syncgraph.link.ports import auto_select
+from syncgraph.link.socket_port import open_socket
+from syncgraph.link.url_handler import register_url_handler
 
 DEFAULT_BAUD = 921600
 """Coordinator UART rate (USB CDC and USB-Serial/JTAG ignore it)."""
@@ -49,7 +50,6 @@ def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.Serial
         url = auto_select()
     try:
         if url.lower().startswith("socket://"):
-            from syncgraph.link.socket_port import open_socket
 
             return open_socket(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
         return serial.serial_for_url(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)

@@ -2,19 +2,14 @@
 would answer, so host code can branch on ``err.status`` and show ``str(err)``."""
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:  # generated.py imports this module, so import it lazily
-    from .generated import Status
+from .status import Status
 
 
 class ProtocolError(Exception):
     """Something on or for the wire is wrong: bad bytes, a bad field value,
     or a NACK from the device. ``status`` names the reason, ``str()`` explains it."""
 
-    def __init__(self, status: "Status | int", message: str, detail: int | None = None) -> None:
-        from .generated import Status
-
+    def __init__(self, status: Status | int, message: str, detail: int | None = None) -> None:
         self.detail = detail  # index of the offending item (edge, node, byte) when there is one
         try:
             self.status: Status = Status(status)
@@ -29,8 +24,6 @@ class FingerprintMismatchError(ProtocolError):
     """The peer speaks another schema (or protocol version); nothing else may be exchanged."""
 
     def __init__(self, host_version: int, host_fingerprint: int, device_version: int, device_fingerprint: int) -> None:
-        from .generated import Status
-
         self.host_version = host_version
         self.host_fingerprint = host_fingerprint
         self.device_version = device_version

@@ -14,6 +14,7 @@ from enum import IntEnum, IntFlag
 from typing import ClassVar
 
 from .errors import ProtocolError
+from .status import Status
 
 PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
@@ -46,45 +47,6 @@ RADIO_CMP_PER_FRAME = 64  # comparators in one radio command frame
 TABLE_FORMAT = 1  # graph-table blob format byte
 KEY_BYTES = 16  # network key length (SipHash-2-4 key)
 STAT_COUNT = 13  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
-
-
-class Status(IntEnum):
-    """result of every core call, and the code carried by a NACK"""
-
-    ok = 0  # success
-    bad_frame = 1  # COBS decoding failed (a lone 0x00 between frames is idle, not an error)
-    bad_crc = 2  # CRC-32C of the body does not match
-    bad_length = 3  # frame or payload too short, too long, or with trailing bytes
-    bad_version = 4  # version byte is not the one this peer speaks
-    unknown_message = 5  # no message with this id on this link
-    bad_field = 6  # a field holds a value outside its range or enum
-    buffer_too_small = 7  # output buffer cannot hold the encoding
-    busy = 8  # peer cannot take this request now
-    unsupported = 9  # request not supported by this role (e.g. simulation-only on hardware)
-    bad_state = 10  # request not valid in the current state (e.g. chunk without begin)
-    table_bad_format = 11  # graph-table blob malformed: format byte, sizes or length
-    table_bad_node = 12  # an edge names a node outside the table
-    table_duplicate_edge = 13  # the same (src, dst) edge appears twice
-    table_bad_weight = 14  # a weight is not finite or exceeds MAX_ABS_WEIGHT
-    table_capacity = 15  # more modules or edges than this device holds
-    table_bad_comparator = 16  # a base comparator is outside 0..TOP
-    table_hash_mismatch = 17  # received table's hash differs from the announced one
-    table_bad_offset = 18  # chunk offset is not the next expected byte, or past the end
-    table_self_loop = 19  # an edge goes from a node to itself
-    bad_tick_period = 20  # tick period outside TICK_MIN_US..TICK_MAX_US
-    bad_module = 21  # module id outside the table or unknown
-    fingerprint_mismatch = 22  # peer speaks another schema; every request refused until a matching hello
-    bad_tag = 23  # radio authentication tag does not verify
-    replayed = 24  # radio frame counter not newer than the last accepted one
-    wrong_network = 25  # radio frame belongs to another network id
-    estop_latched = 26  # emergency stop is latched; arm first
-    not_armed = 27  # outputs are disarmed
-    learner_bad_candidate = 28  # a learner candidate names a bad node pair or sign
-    store_error = 29  # persistent store read or write failed
-    not_found = 30  # requested item does not exist
-    io_error = 31  # a hardware interface call failed
-    timeout = 32  # no answer in time
-    not_provisioned = 33  # device has no network key
 
 
 class Role(IntEnum):

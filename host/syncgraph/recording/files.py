@@ -18,9 +18,9 @@ from typing import Any
 
 import numpy as np
 
-import syncgraph
 from syncgraph.proto import generated as g
 from syncgraph.recording.model import Recording
+from syncgraph.version import __version__
 
 FORMAT = "syncgraph-run-1"
 
@@ -73,7 +73,7 @@ def run_metadata(*, topology: Any = None, parameters: dict[str, Any] | None = No
     t0 = time.time() if started is None else started
     meta: dict[str, Any] = {
         "format": FORMAT,
-        "host_version": syncgraph.__version__,
+        "host_version": __version__,
         "protocol_version": g.PROTOCOL_VERSION,
         "fingerprint": f"0x{g.FINGERPRINT:08X}",
         "start_time": time.strftime("%Y-%m-%dT%H:%M:%S%z", time.localtime(t0)),

@@ -1,5 +1,9 @@
 """A recording: the telemetry of a run as numpy arrays, plus learner events and logs.
 
+The one container of telemetry on the host: a device session returns it, files
+store it, plots draw it and the experiments analyse it (joining the runs of a
+trial with :meth:`Recording.extend` and naming instants with :meth:`Recording.mark`).
+
 Arrays are indexed ``[sample]`` or ``[sample, node]`` with nodes in wire order
 (``node = 2 * module + side``); :meth:`Recording.angles_of` picks a subgraph.
 Angles are radians in [0, 2*pi); order parameters are r in [0, 1] and psi in
@@ -15,7 +19,9 @@ from typing import Any, Sequence
 
 import numpy as np
 
+from syncgraph import analysis as an
 from syncgraph.proto import generated as g
+from syncgraph.proto.telemetry import decode_telemetry_batch
 
 TWO_PI = 2.0 * math.pi
 
@@ -35,11 +41,13 @@ class Recording:
         flags: (T, nodes) NodeFlag bits.
         r_left, psi_left, r_right, psi_right: order parameter of each subgraph.
         host_rx_s: host receive time (Unix seconds) of each sample.
-        learner_events: one dict per learner decision.
+        learner_events: one dict per learner decision, its fields plus ``t_s``: the device time of
+            its tick, placed on the telemetry's tick/time line (NaN with fewer than two samples).
         logs: device log lines (dicts with level and text).
         gaps: link losses during the run (see :mod:`syncgraph.session.reconnect`), each with
             ``after_sample`` (index of the first sample after the gap), ``last_tick`` /
             ``first_tick`` around it (None at an end) and ``device_reset`` (the tick went back).
+        marks: named instants added by the host, (device time, label, payload) tuples.
     """
 
     modules: int
@@ -58,6 +66,7 @@ class Recording:
     learner_events: list[dict[str, Any]] = field(default_factory=list)
     logs: list[dict[str, Any]] = field(default_factory=list)
     gaps: list[dict[str, Any]] = field(default_factory=list)
+    marks: list[tuple[float, str, Any]] = field(default_factory=list)
 
     def __len__(self) -> int:
         return int(self.time_s.shape[0])
@@ -72,26 +81,61 @@ class Recording:
         """(T, nodes) bool: the node's module is active."""
         return (self.flags & int(g.NodeFlag.active)) != 0
 
+    @property
+    def active_modules(self) -> np.ndarray:
+        """(T, modules) bool: the module is active (its two legs share one flag)."""
+        a = self.active
+        return a[:, 0::2] & a[:, 1::2]
+
     def angles_of(self, side: int) -> np.ndarray:
         """(T, modules) angles of one subgraph (0 left, 1 right)."""
         return self.angles[:, side::2]
 
+    @property
+    def left(self) -> np.ndarray:
+        """(T, modules) left-leg angles."""
+        return self.angles_of(0)
+
+    @property
+    def right(self) -> np.ndarray:
+        """(T, modules) right-leg angles."""
+        return self.angles_of(1)
+
     def phase_difference(self) -> np.ndarray:
         """psi_left - psi_right wrapped to (-pi, pi]."""
-        d = self.psi_left - self.psi_right
-        return np.angle(np.exp(1j * d))
+        return an.phase_difference(self.psi_left, self.psi_right, signed=True)
 
     def duration_s(self) -> float:
         """Device time covered (0 for fewer than two samples)."""
         return float(self.time_s[-1] - self.time_s[0]) if len(self) > 1 else 0.0
 
     def slice(self, start: int, stop: int | None = None) -> "Recording":
-        """Samples start..stop (learner events and logs are kept whole)."""
-        s = np.s_[start:stop]
+        """Samples start..stop (learner events, logs and marks are kept whole)."""
+        return self._select(np.s_[start:stop], list(self.learner_events), list(self.marks))
+
+    def window(self, t0: float, t1: float) -> "Recording":
+        """Samples with t0 <= time_s < t1, with the learner events and marks of that span."""
+        sel = (self.time_s >= t0) & (self.time_s < t1)
+        return self._select(sel, [e for e in self.learner_events if t0 <= e["t_s"] < t1],
+                            [m for m in self.marks if t0 <= m[0] < t1])
+
+    def _select(self, s: Any, events: list[dict[str, Any]], marks: list[tuple[float, str, Any]]) -> "Recording":
         return Recording(self.modules, self.time_s[s], self.tick[s], self.table_hash[s], self.state[s],
                          self.angles[s], self.comparators[s], self.flags[s], self.r_left[s], self.psi_left[s],
-                         self.r_right[s], self.psi_right[s], self.host_rx_s[s], list(self.learner_events),
-                         list(self.logs), list(self.gaps))
+                         self.r_right[s], self.psi_right[s], self.host_rx_s[s], events,
+                         list(self.logs), list(self.gaps), marks)
+
+    def mark(self, label: str, payload: Any = None, t_s: float | None = None) -> None:
+        """Name an instant (default: the last sample recorded so far)."""
+        if t_s is None:
+            t_s = float(self.time_s[-1]) if len(self) else 0.0
+        self.marks.append((float(t_s), label, payload))
+
+    def extend(self, later: "Recording") -> None:
+        """Append a later run of the same collective in place (a trial made of several runs)."""
+        joined = Recording.concat([self, later])
+        for f in dataclasses.fields(self):
+            setattr(self, f.name, getattr(joined, f.name))
 
     @staticmethod
     def concat(parts: Sequence["Recording"]) -> "Recording":
@@ -99,6 +143,9 @@ class Recording:
         if not parts:
             raise ValueError("nothing to concatenate")
         first = parts[0]
+        for p in parts[1:]:
+            if p.modules != first.modules:
+                raise ValueError(f"cannot join a {p.modules}-module recording to a {first.modules}-module one")
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
         gaps, offset = [], 0
         for p in parts:
@@ -107,7 +154,8 @@ class Recording:
         return Recording(first.modules, cat("time_s"), cat("tick"), cat("table_hash"), cat("state"),
                          cat("angles"), cat("comparators"), cat("flags"), cat("r_left"), cat("psi_left"),
                          cat("r_right"), cat("psi_right"), cat("host_rx_s"),
-                         [e for p in parts for e in p.learner_events], [x for p in parts for x in p.logs], gaps)
+                         [e for p in parts for e in p.learner_events], [x for p in parts for x in p.logs], gaps,
+                         [m for p in parts for m in p.marks])
 
     @staticmethod
     def empty(modules: int) -> "Recording":
@@ -146,8 +194,6 @@ def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = Non
     ``modules`` forces the count to keep. ``gaps`` (``after_sample`` counting
     payloads) are re-indexed to the kept samples and given the ticks around them.
     """
-    from syncgraph.proto.telemetry import decode_telemetry_batch
-
     b = decode_telemetry_batch(list(payloads))
     if modules is None:
         modules = int(b.nodes[-1]) // 2 if len(b) else 0
@@ -171,7 +217,7 @@ def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = Non
             r_right=np.asarray(r_r, np.float64)[keep], psi_right=np.asarray(psi_r, np.float64)[keep],
             host_rx_s=rx[keep],
         )
-    rec.learner_events = [message_dict(m) for m in learner]
+    rec.learner_events = [_timed_event(message_dict(m), rec) for m in learner]
     rec.logs = [message_dict(m) for m in logs]
     rec.gaps = [_place_gap(gp, keep, rec.tick) for gp in gaps]
     return rec
@@ -184,3 +230,33 @@ def _place_gap(gap: dict[str, Any], keep: np.ndarray, tick: np.ndarray) -> dict[
     first = int(tick[i]) if i < len(tick) else None
     return dict(gap, after_sample=i, last_tick=last, first_tick=first,
                 device_reset=bool(last is not None and first is not None and first <= last))
+
+
+def _timed_event(event: dict[str, Any], rec: Recording) -> dict[str, Any]:
+    """The event with ``t_s``: the device time of its tick, read off the telemetry's tick/time line."""
+    if len(rec) >= 2:
+        t = float(np.interp(float(event["tick"]), rec.tick.astype(float), rec.time_s))
+    else:
+        t = math.nan  # one sample or none: no line to place the tick on
+    return dict(event, t_s=t)
+
+
+def from_angles(time_s: Any, angles: Any, active: Any | None = None,
+                learner_events: Sequence[dict[str, Any]] = ()) -> Recording:
+    """A recording from angles alone (a model or a test, not a device): ticks count samples,
+    comparators are 0, order parameters are those of the active legs of each subgraph."""
+    time_s = np.asarray(time_s, dtype=float)
+    angles = np.asarray(angles, dtype=float)
+    if angles.ndim != 2 or angles.shape[0] != time_s.shape[0] or angles.shape[1] % 2:
+        raise ValueError(f"angles must be (samples, 2*modules); got {angles.shape} for {time_s.shape[0]} samples")
+    act = np.ones(angles.shape, bool) if active is None else np.asarray(active, dtype=bool)
+    if act.shape != angles.shape:
+        raise ValueError(f"active flags {act.shape} do not match angles {angles.shape}")
+    t = len(time_s)
+    flags = np.where(act, int(g.NodeFlag.active), 0).astype(np.uint8)
+    r_l, psi_l = an.order_r_psi(angles[:, 0::2], act[:, 0::2])
+    r_r, psi_r = an.order_r_psi(angles[:, 1::2], act[:, 1::2])
+    return Recording(angles.shape[1] // 2, time_s, np.arange(t, dtype=np.int64), np.zeros(t, np.uint32),
+                     np.zeros(t, np.uint8), angles, np.zeros(angles.shape, np.uint16), flags,
+                     np.asarray(r_l, float), np.asarray(psi_l, float), np.asarray(r_r, float),
+                     np.asarray(psi_r, float), np.zeros(t), list(learner_events))

@@ -8,8 +8,7 @@ from typing import Any
 from syncgraph.proto import generated as g
 from syncgraph.proto.framing import FrameDecoder
 from syncgraph.recording.model import Recording, from_telemetry
-from syncgraph.recording.sglog import NOTE, read_sglog
-from syncgraph.session.connection import RX
+from syncgraph.recording.sglog import FROM_DEVICE, NOTE, read_sglog
 
 
 def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]:
@@ -35,7 +34,7 @@ def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]
             elif note is not None and note.get("type") == "gap_end" and gaps:
                 gaps[-1].update({k: v for k, v in note.items() if k != "type"})
             continue
-        if f.direction != RX:
+        if f.direction != FROM_DEVICE:
             counts["tx_frames"] += 1
             continue
         counts["rx_frames"] += 1

@@ -30,8 +30,8 @@ from syncgraph.errors import SyncgraphError
 
 MAGIC = b"SGLOG\x00\x01\n"
 _REC = struct.Struct("<BQI")
-NOTE = 2
-"""Direction of a host note record (JSON)."""
+FROM_DEVICE, TO_DEVICE, NOTE = 0, 1, 2
+"""Record directions: a frame received, a frame sent, a host note (JSON)."""
 
 
 class SglogError(SyncgraphError):

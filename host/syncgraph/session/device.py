@@ -18,9 +18,10 @@ from syncgraph.errors import DeviceError, DeviceLost, HandshakeError, LinkError,
 from syncgraph.link import open_link
 from syncgraph.link.transports import reconnectable
 from syncgraph.proto import generated as g
-from syncgraph.recording.model import Recording, from_telemetry
+from syncgraph.recording.model import Recording, from_telemetry, message_dict
 from syncgraph.session.connection import Connection, FrameSink
 from syncgraph.session.handshake import handshake
+from syncgraph.session.waiting import run_lockstep, run_wall
 from syncgraph.topology.calibration import Curve
 from syncgraph.topology.loader import load_topology
 from syncgraph.topology.model import Topology
@@ -325,7 +326,6 @@ class Device:
         if not keep_earlier:
             self.conn.take_events()
         ticks_total = max(0, int(round(seconds * 1e6 / self.tick_period_us)))
-        from syncgraph.session.waiting import run_lockstep, run_wall
 
         try:
             if self.lockstep:
@@ -367,7 +367,6 @@ class Device:
 
     def describe(self) -> dict[str, Any]:
         """The handshake answer as plain data (for --json and RUN.json)."""
-        from syncgraph.recording.model import message_dict
 
         d = message_dict(self.info)
         d["fingerprint"] = f"0x{int(self.info.fingerprint):08X}"

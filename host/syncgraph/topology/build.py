@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from typing import Any, Callable
 
+from syncgraph.errors import TopologyError
 from syncgraph.topology.loader import from_dict
 from syncgraph.topology.model import Topology
 
@@ -47,7 +48,6 @@ def family_document(name: str, **options: Any) -> dict[str, Any]:
     Options: modules, k, g, d, seed, total, positive, leader, leader_sign, base,
     tick_ms, and mean_hz/std_hz/freq_seed/calibration for natural frequencies.
     """
-    from syncgraph.errors import TopologyError
 
     if name not in FAMILIES:
         raise TopologyError(f"unknown family {name!r} (known: {', '.join(FAMILIES)})")

@@ -23,6 +23,7 @@ from syncgraph.proto.generated import (
     TICK_MIN_US,
     TOP,
 )
+from syncgraph.proto import table_blob
 
 _NAME = re.compile(r"^([LR])(0|[1-9][0-9]{0,8})$")  # bounded: int() of a 5000-digit name would raise
 
@@ -108,16 +109,14 @@ class Topology:
 
     def to_blob(self) -> bytes:
         """Encode as the graph-table blob the device receives."""
-        from syncgraph.proto.table_blob import encode_table
 
-        return encode_table(self.modules, self.tick_period_us, list(self.bases),
+        return table_blob.encode_table(self.modules, self.tick_period_us, list(self.bases),
                             [(e.src, e.dst, float(e.weight)) for e in self.edges])
 
     def table_hash(self) -> int:
         """CRC-32C of :meth:`to_blob`, as reported by the device in telemetry."""
-        from syncgraph.proto.table_blob import table_hash
 
-        return int(table_hash(self.to_blob()))
+        return int(table_blob.table_hash(self.to_blob()))
 
     def to_dict(self) -> dict:
         """The canonical form as plain data (what the TOML file holds)."""
