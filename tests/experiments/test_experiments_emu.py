@@ -1,6 +1,6 @@
 """Every experiment at a small size against the real emulator (realistic plant and radio).
 
-Checks the issue's results keys and the qualitative results: r rises with k; the phase difference
+Checks each results file's keys and the paper's qualitative results: r rises with k; the phase difference
 falls from near pi (n = 0) to near 0 (n = 6); failure thresholds grow with d; the learner locks to
 both targets; the leader's loss is the leader-follower network's worst case.
 """

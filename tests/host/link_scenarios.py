@@ -1,4 +1,4 @@
-"""Host link scenarios for reliability check 15, each returning the figures it measured.
+"""Host link scenarios (link loss, reconnection, slow and lossy links), each returning the figures it measured.
 
 Shared by tests/reliability/test_host_linkloss.py (small sizes, asserting the pass
 criteria) and tests/reliability/host_campaign.py (full sizes, printing JSON). Every

@@ -13,7 +13,6 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
-import time
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
@@ -41,10 +40,9 @@ def sent_messages(raw: bytes) -> list[str]:
 def test_api_raises_a_distinct_error_naming_both_sides(kind: str) -> None:
     fake = {"fingerprint": OTHER_FP} if kind == "fingerprint" else {"version": OTHER_VERSION}
     with fake_device_server(**fake) as srv:
-        t0 = time.monotonic()
         with pytest.raises(SchemaMismatchError) as ei:
-            connect(srv.url, timeout_s=1.0)
-        took = time.monotonic() - t0
+            # With retries, a host that let the reply time out would send hello again.
+            connect(srv.url, timeout_s=1.0, retries=2)
         sent = sent_messages(srv.received)
     e = ei.value
     assert isinstance(e, HandshakeError) and not isinstance(e, DeviceTimeout)
@@ -55,8 +53,9 @@ def test_api_raises_a_distinct_error_naming_both_sides(kind: str) -> None:
     msg = str(e)
     assert f"0x{g.FINGERPRINT:08X}" in msg and f"0x{want_fp:08X}" in msg
     assert f"host speaks protocol {g.PROTOCOL_VERSION}" in msg and f"device speaks protocol {want_v}" in msg
-    assert sent == ["hello"], sent  # nothing but the handshake reached the peer
-    assert took < 0.9, f"refused after {took:.2f} s: it waited for a timeout instead of reading the reply"
+    # One hello and nothing else: refused from the reply (a timeout would have resent hello)
+    # and before any other request reached the peer.
+    assert sent == ["hello"], sent
 
 
 def _commands(tmp: Path) -> dict[str, list[str]]:

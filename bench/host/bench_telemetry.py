@@ -1,6 +1,6 @@
 """Benchmark (not a test): Python telemetry decode rates. Prints JSON.
 
-    .venv/bin/python tests/protocol/bench_telemetry.py
+    .venv/bin/python bench/host/bench_telemetry.py   (tools/bench.sh runs it with the others)
 """
 from __future__ import annotations
 
