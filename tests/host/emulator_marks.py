@@ -1,5 +1,5 @@
-"""The skip mark for host tests that need the built emulator (a module of its
-own: importing it from conftest breaks when another folder's conftest loaded first)."""
+"""The skip mark and URLs for host tests that run on the built emulator (a module of
+its own: importing it from conftest breaks when another folder's conftest loaded first)."""
 
 from __future__ import annotations
 
@@ -23,3 +23,11 @@ def _emulator_present() -> bool:
 
 needs_emulator = pytest.mark.skipif(not _emulator_present(),
                                     reason=f"emulator not built ({EMU} is absent; run `make build`)")
+
+IDEAL = "plant=ideal&ideal-hz=4&radio=ideal&encoder=ideal"
+"""Emulator options whose leg speed is exactly 4 * cmp / TOP rev/s and whose radio is lossless."""
+
+
+def emulator_url(modules: int = 4, extra: str = "") -> str:
+    """An ``emu://`` URL for the ideal emulator with ``modules`` modules (plus query options)."""
+    return f"emu://?modules={modules}&{IDEAL}" + (f"&{extra}" if extra else "")

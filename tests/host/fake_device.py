@@ -1,9 +1,15 @@
-"""A fake coordinator speaking the real protocol through the generated codec.
+"""A fake coordinator for what the real core cannot be made to do.
+
+Host tests that need a device run the real core through the emulator. This fake
+stays for the cases no real device produces on demand: a peer of another schema
+or protocol version, a port that vanishes at a chosen tick or resets between
+two runs, a refusal of a table the host accepts (a rule of its own: no base
+above 1900), and inspection of each request exactly as the host sent it.
 
 It is a pyserial-like port: bytes written to it are parsed as request frames and
-answered immediately into its read buffer. Its plant is the ideal one (leg speed
-2*pi*F*cmp/TOP) under the DESIGN.md law, so recordings and calibration have real
-structure to measure. Tests use it where the emulator is not needed.
+answered at once into its read buffer. It does not compute the coupling law:
+while running, each leg turns at a fixed rate set by its base comparator, which
+is enough for telemetry that counts ticks and carries table hashes and flags.
 """
 
 from __future__ import annotations
@@ -12,20 +18,23 @@ import math
 from typing import Any
 
 import numpy as np
+from cobs import cobs
 
 from syncgraph.proto import generated as g
-from syncgraph.proto.framing import FrameDecoder, encode_frame
+from syncgraph.proto.framing import FrameDecoder, crc32c, encode_frame
 from syncgraph.proto.table_blob import decode_table, table_hash
+
+LEG_HZ_AT_TOP = 4.0
+"""Leg revolutions per second at comparator TOP, while running."""
 
 
 class FakeDevice:
-    """Minimal coordinator + ideal plant. ``fingerprint``/``version`` can be faked for mismatch tests."""
+    """The handful of requests the host tests send. ``fingerprint``/``version`` fake a foreign peer."""
 
     def __init__(self, *, fingerprint: int = g.FINGERPRINT, version: int = g.PROTOCOL_VERSION,
-                 ideal_hz: float = 4.0, role: g.Role = g.Role.emulator, lockstep: bool = True) -> None:
+                 role: g.Role = g.Role.emulator, lockstep: bool = True) -> None:
         self.fingerprint = fingerprint
         self.version = version
-        self.ideal_hz = ideal_hz
         self.role = role
         self.lockstep = lockstep
         self.port = "fake://"
@@ -39,7 +48,6 @@ class FakeDevice:
         self.hash = 0
         self.modules = 0
         self.bases: list[int] = []
-        self.edges: list[tuple[int, int, float]] = []
         self.staging: bytearray | None = None
         self.staging_hash = 0
         self.staging_len = 0
@@ -52,7 +60,6 @@ class FakeDevice:
         self.tick = 0
         self.time_us = 0
         self.event_seq = 0
-        self.calib: dict[int, tuple] = {}
         self.vanish_after_ticks: int | None = None
 
     # ------------------------------------------------------------ pyserial surface
@@ -91,9 +98,6 @@ class FakeDevice:
         raw = encode_frame(msg, seq)
         if self.version != g.PROTOCOL_VERSION:
             # Re-frame with another version byte, as a foreign firmware would.
-            from cobs import cobs
-            from syncgraph.proto.framing import crc32c
-
             body = bytearray(cobs.decode(raw[:-1]))
             body[0] = self.version
             body[-4:] = crc32c(bytes(body[:-4])).to_bytes(4, "little")
@@ -162,13 +166,6 @@ class FakeDevice:
             self._ack(seq)
         elif isinstance(m, g.GetStats):
             self._send(g.Stats(counters=(len(self.requests), 0, 0, self.tick, 0, 0, 0, 0, 0, self.tick)), seq)
-        elif isinstance(m, g.CalibSet):
-            self.calib[m.node] = (m.c0, m.c1, m.c2, m.cmp_min, m.cmp_max)
-            self._ack(seq)
-        elif isinstance(m, g.CalibGet):
-            c = self.calib.get(m.node)
-            self._send(g.CalibData(node=m.node, valid=1 if c else 0, c0=c[0] if c else 0.0, c1=c[1] if c else 0.0,
-                                   c2=c[2] if c else 0.0, cmp_min=c[3] if c else 0, cmp_max=c[4] if c else 0), seq)
         elif isinstance(m, g.SimStep):
             if not self.lockstep:
                 return self._nack(seq, g.Status.unsupported, "realtime clock")
@@ -187,18 +184,13 @@ class FakeDevice:
             self.blob, self.hash, self.pending = self.pending, table_hash(self.pending), None
             if t.modules != self.modules:
                 self.theta = np.random.default_rng(3).uniform(0, 2 * math.pi, t.nodes)
-            self.modules, self.bases, self.edges = t.modules, list(t.bases), list(t.edges)
+            self.modules, self.bases = t.modules, list(t.bases)
             if t.tick_period_us:
                 self.tick_us = t.tick_period_us
         n = 2 * self.modules
         if n == 0:
             return
-        cmp_ = np.array(self.bases, dtype=np.float64)
-        if self.running:
-            for s, d, w in self.edges:
-                if d // 2 not in self.deactivated:
-                    cmp_[d] += w * math.sin(self.theta[s] - self.theta[d])
-        cmp_ = np.clip(np.round(cmp_), 0, g.TOP) if self.running else np.zeros(n)
+        cmp_ = np.array(self.bases, dtype=np.float64) if self.running else np.zeros(n)
         flags = [0 if i // 2 in self.deactivated else int(g.NodeFlag.active) for i in range(n)]
         z_l = np.mean(np.exp(1j * self.theta[0::2]))
         z_r = np.mean(np.exp(1j * self.theta[1::2]))
@@ -211,6 +203,6 @@ class FakeDevice:
                                psi_right=to_counts(np.angle(z_r))), self.event_seq)
         self.event_seq = (self.event_seq + 1) & 0xFFFF
         dt = self.tick_us / 1e6
-        self.theta = (self.theta + 2 * math.pi * self.ideal_hz * cmp_ / g.TOP * dt) % (2 * math.pi)
+        self.theta = (self.theta + 2 * math.pi * LEG_HZ_AT_TOP * cmp_ / g.TOP * dt) % (2 * math.pi)
         self.tick += 1
         self.time_us += self.tick_us

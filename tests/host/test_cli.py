@@ -1,4 +1,5 @@
-"""CLI exit codes and outputs with click's CliRunner (device commands on the fake device)."""
+"""CLI exit codes and outputs with click's CliRunner: device commands on the emulator, or on the
+fake where a device must vanish mid-run or a request must be inspected as it was sent."""
 
 from __future__ import annotations
 
@@ -8,8 +9,14 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 
+import syncgraph.session.device as device
+from emulator_marks import emulator_url, needs_emulator
+from fake_device import FakeDevice
+from syncgraph.cli import main
 from syncgraph.cli.app import cli
+from syncgraph.link import ports
 from syncgraph.proto import generated as g
+from syncgraph.recording.replay import replay
 
 
 def run(*args: str):  # noqa: ANN201
@@ -58,15 +65,17 @@ def test_bad_family_option_is_a_one_line_error(tmp_path: Path) -> None:
     assert r.exit_code == 1 and "modules*d must be even" in r.output and len(r.output.strip().splitlines()) == 1
 
 
-def test_info_push_record_replay_plot(tmp_path: Path, fake_port_factory) -> None:
-    info = run("info", "--port", "emu://x", "--json")
+@needs_emulator
+def test_info_push_record_replay_plot(tmp_path: Path) -> None:
+    url = emulator_url(3)
+    info = run("info", "--port", url, "--json")
     assert info.exit_code == 0 and json.loads(info.output)["role"] == "emulator"
     topo = tmp_path / "t.toml"
     run("topology", "complete", "--modules", "3", "--k", "300", "--tick-ms", "50", "-o", str(topo))
-    p = run("push", str(topo), "--port", "emu://x", "--json")
+    p = run("push", str(topo), "--port", url, "--json")
     assert p.exit_code == 0 and json.loads(p.output)["table_hash"].startswith("0x")
     out = tmp_path / "runs" / "r1"
-    rec = run("record", "--port", "emu://x", "--topology", str(topo), "--seconds", "2", "--out", str(out), "--json")
+    rec = run("record", "--port", url, "--topology", str(topo), "--seconds", "2", "--out", str(out), "--json")
     assert rec.exit_code == 0, rec.output
     res = json.loads(rec.output)
     assert res["samples"] >= 40  # 2 s at 50 ms, plus the tick the push waited for
@@ -79,9 +88,7 @@ def test_info_push_record_replay_plot(tmp_path: Path, fake_port_factory) -> None
 
 
 def test_record_saves_what_arrived_when_the_device_vanishes(tmp_path: Path, monkeypatch) -> None:
-    import syncgraph.session.device as device
-    from fake_device import FakeDevice
-
+    # The port vanishing at a chosen tick is what the fake is for.
     def _open(url, **kw):  # noqa: ANN001, ANN202
         f = FakeDevice()
         f.vanish_after_ticks = 25
@@ -95,22 +102,20 @@ def test_record_saves_what_arrived_when_the_device_vanishes(tmp_path: Path, monk
     assert r.exit_code == 1 and "device lost" in r.output and f"saved {meta['samples']} samples" in r.output
     assert meta["status"] == "device lost" and 0 < meta["samples"] < 10 / 0.075
     assert len((tmp_path / "lost.csv").read_text().splitlines()) == meta["samples"] + 1
-    _, back, _ = __import__("syncgraph.recording.replay", fromlist=["replay"]).replay(tmp_path / "lost.sglog")
+    _, back, _ = replay(tmp_path / "lost.sglog")
     assert len(back) == meta["samples"]
 
 
-def test_estop_arm_deactivate(fake_port_factory) -> None:
-    assert run("estop", "--port", "emu://x").exit_code == 0
-    assert isinstance(fake_port_factory[-1].requests[-1], g.RunControl)
-    assert fake_port_factory[-1].requests[-1].op == g.RunOp.estop
-    assert run("arm", "--port", "emu://x", "--json").exit_code == 0
-    r = run("deactivate", "3", "--port", "emu://x")  # the fresh fake has no table: the device refuses
+@needs_emulator
+def test_estop_arm_deactivate() -> None:
+    url = emulator_url(2)
+    assert run("estop", "--port", url).exit_code == 0
+    assert run("arm", "--port", url, "--json").exit_code == 0
+    r = run("deactivate", "3", "--port", url)  # a fresh emulator has no table: the device refuses
     assert r.exit_code == 1 and "bad_module" in r.output
 
 
 def test_missing_port_is_a_clear_error(monkeypatch) -> None:
-    from syncgraph.link import ports
-
     monkeypatch.setattr(ports.list_ports, "comports", lambda: [])
     monkeypatch.delenv("SYNCGRAPH_PORT", raising=False)
     r = run("info")
@@ -146,8 +151,6 @@ def test_flash_provisions_over_serial_without_printing_the_key(fake_port_factory
 
 
 def test_main_returns_exit_codes(tmp_path: Path, capsys) -> None:
-    from syncgraph.cli import main
-
     assert main(["topology", "complete", "--modules", "2", "-o", str(tmp_path / "c.toml")]) == 0
     assert main(["push", str(tmp_path / "missing.toml")]) == 1
     assert "cannot read file" in capsys.readouterr().err

@@ -9,34 +9,37 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from emulator_marks import needs_emulator
+from syncgraph.plots import plot_run
 from syncgraph.recording.files import csv_columns, read_csv, run_metadata, run_paths, save_run
+from syncgraph.recording.model import Recording
 from syncgraph.recording.replay import replay
 from syncgraph.recording.sglog import MAGIC, SglogError, SglogWriter, read_sglog
 from syncgraph.topology import build_family
+from syncgraph.version import __version__
 
 
 @pytest.fixture
-def recorded(fake_dev, tmp_path: Path):  # noqa: ANN201
+def recorded(emu_dev, tmp_path: Path):  # noqa: ANN201
     """A 4-module run of 2 s with module 2 deactivated halfway, logged to RUN.sglog."""
     run = tmp_path / "run"
     topo = build_family("phase", modules=4, k=200.0, g=80.0, total=2, positive=0)
     paths = run_paths(run)
     with SglogWriter(paths["sglog"], {"modules": 4}) as log:
-        fake_dev.set_sink(log)
-        fake_dev.push(topo)
-        fake_dev.start()
-        a = fake_dev.run_for(1.0, keep_earlier=True)
-        fake_dev.deactivate(2)
-        b = fake_dev.run_for(1.0, keep_earlier=True)
-        fake_dev.set_sink(None)
-    from syncgraph.recording.model import Recording
-
+        emu_dev.set_sink(log)
+        emu_dev.push(topo)
+        emu_dev.start()
+        a = emu_dev.run_for(1.0, keep_earlier=True)
+        emu_dev.deactivate(2)
+        b = emu_dev.run_for(1.0, keep_earlier=True)
+        emu_dev.set_sink(None)
     rec = Recording.concat([a, b])
-    save_run(rec, run, run_metadata(topology=topo, parameters={"seconds": 2.0}, device=fake_dev.describe(),
+    save_run(rec, run, run_metadata(topology=topo, parameters={"seconds": 2.0}, device=emu_dev.describe(),
                                     recording=rec))
     return run, rec, topo
 
 
+@needs_emulator
 def test_csv_has_the_documented_columns_and_values(recorded) -> None:
     run, rec, _ = recorded
     cols = csv_columns(4)
@@ -56,17 +59,17 @@ def test_csv_has_the_documented_columns_and_values(recorded) -> None:
     assert data["active_R1"].all()
 
 
+@needs_emulator
 def test_json_holds_topology_parameters_device_and_host_version(recorded) -> None:
-    import syncgraph
-
     run, rec, topo = recorded
     meta = json.loads(run_paths(run)["json"].read_text())
     assert meta["topology"] == json.loads(json.dumps(topo.to_dict()))
     assert meta["parameters"] == {"seconds": 2.0}
-    assert meta["device"]["role"] == "emulator" and meta["host_version"] == syncgraph.__version__
+    assert meta["device"]["role"] == "emulator" and meta["host_version"] == __version__
     assert meta["start_time"] and meta["samples"] == len(rec) and meta["modules"] == 4
 
 
+@needs_emulator
 def test_replay_reproduces_the_live_recording(recorded) -> None:
     run, rec, _ = recorded
     meta, back, counts = replay(run_paths(run)["sglog"])
@@ -78,6 +81,7 @@ def test_replay_reproduces_the_live_recording(recorded) -> None:
     assert counts["ack"] >= 1
 
 
+@needs_emulator
 def test_sglog_is_lossless_raw_frames(recorded) -> None:
     run, _, _ = recorded
     _, frames = read_sglog(run_paths(run)["sglog"])
@@ -86,6 +90,7 @@ def test_sglog_is_lossless_raw_frames(recorded) -> None:
     assert {f.direction for f in frames} == {0, 1}
 
 
+@needs_emulator
 def test_truncated_sglog_keeps_complete_records(recorded, tmp_path: Path) -> None:
     run, rec, _ = recorded
     data = run_paths(run)["sglog"].read_bytes()
@@ -109,17 +114,14 @@ def test_not_an_sglog(tmp_path: Path) -> None:
     assert MAGIC.startswith(b"SGLOG")
 
 
+@needs_emulator
 def test_plot_writes_a_png(recorded, tmp_path: Path) -> None:
-    from syncgraph.plots import plot_run
-
     _, rec, _ = recorded
     out = plot_run(rec, tmp_path / "p.png")
     assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and out.stat().st_size > 10_000
 
 
 def test_phase_difference_is_wrapped() -> None:
-    from syncgraph.recording.model import Recording
-
     r = Recording.empty(1)
     r.psi_left = np.array([0.1, 6.2])
     r.psi_right = np.array([6.2, 0.1])
