@@ -131,7 +131,6 @@ def _active_table(dev: Device) -> Topology | None:
     if not dev.info.modules and not dev.modules:
         return None
     try:
-
         _, blob = dev.read_table()
         t = decode_table(blob)
     except (DeviceError, Exception):  # a device without a table, or a blob we cannot parse

@@ -9,7 +9,9 @@ from typing import Any, Callable
 import click
 
 from syncgraph import flash as fl
-from syncgraph.calibrate import calibrate as run_cal, save_calibration, store_curves
+from syncgraph.calibrate import calibrate as run_cal
+from syncgraph.calibrate import save_calibration
+from syncgraph.calibrate import store_curves
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
 from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import DeviceError, DeviceLost, SyncgraphError
@@ -248,7 +250,6 @@ def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, e
     with progress_bar("demo", seconds) as bar:
         res = run_demo(out_dir, url=port or DEFAULT_URL, seconds=seconds, k=k, g=g_, progress=bar)
     if experiments:
-
         exp = reproduce(out_dir / "experiments", quick=True, only=["sweep", "phase", "cbe"],
                         progress=not as_json)
         res["experiments"] = {"report": str(exp["report_md"]),

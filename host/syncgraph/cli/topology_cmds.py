@@ -37,7 +37,6 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
     }
 
     def cmd(**o: Any) -> None:
-
         target: Path = o.pop("out_file")
         as_json = o.pop("as_json")
         if "g_" in o:
@@ -67,7 +66,6 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
 
 
 def _register() -> None:
-
     extra = {"complete": ["k"], "regular": ["d", "k"], "phase": ["k", "g", "total", "positive"],
              "leader-follower": ["g", "leader", "leader_sign"]}
     for name, (doc, _) in FAMILIES.items():

@@ -155,7 +155,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
               [(i, r["target_rad"], r["locked"], r["time_to_lock_s"], r["decisions"], r["positive_links"],
                 r["negative_links"]) for i, r in enumerate(rows)])
     if plots:
-
         plot_cbe(out, results)
     print_table("cbe (Fig. 5)", ["episode", "target", "locked", "time to lock s", "decisions", "+links", "-links"],
                 [(i, "pi" if r["target_rad"] else "0", r["locked"], r["time_to_lock_s"], r["decisions"],

@@ -19,7 +19,8 @@ from syncgraph import analysis as an
 from syncgraph.plots import plot_faults
 from syncgraph.recording.model import Recording
 from syncgraph.topology import families
-from . import metrics as mt, procedures as pr
+from . import metrics as mt
+from . import procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
 
 
@@ -86,7 +87,6 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
     write_csv(out / "faults.csv", ["d", "trial", "graph_seed", "deactivations_to_failure", "t_fail_s", "order"],
               results["rows"])
     if plots:
-
         plot_faults(out, results)
     print_table("faults (Fig. 4 inset)", ["d", "graphs", "mean", "ci95 low", "ci95 high", "survived all"],
                 [(e["d"], len(e["deactivations_to_failure"]), e["mean"], e["ci95"][0], e["ci95"][1],

@@ -16,7 +16,8 @@ import numpy as np
 from syncgraph import analysis as an
 from syncgraph.plots import plot_gait
 from syncgraph.topology import families
-from . import metrics as mt, procedures as pr
+from . import metrics as mt
+from . import procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
 
 
@@ -85,7 +86,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
     write_csv(out / "gait.csv", ["mode", "phase_diff_rad", "stance_overlap"],
               [(m, v["phase_diff_rad"], v["stance_overlap"]) for m, v in modes.items()])
     if plots:
-
         plot_gait(out, results)
     print_table("gait (Fig. 3)", ["mode", "phase diff rad", "stance overlap"],
                 [(m, v["phase_diff_rad"], v["stance_overlap"]) for m, v in modes.items()], quiet)

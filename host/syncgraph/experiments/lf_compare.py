@@ -19,7 +19,8 @@ from syncgraph import analysis as an
 from syncgraph.plots import plot_lf
 from syncgraph.recording.model import Recording
 from syncgraph.topology import families
-from . import metrics as mt, procedures as pr
+from . import metrics as mt
+from . import procedures as pr
 from .cbe import WEIGHT_DEFAULT, candidates, learn
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
 from .rig import LearnerSettings, Rig
@@ -145,7 +146,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", t
     write_csv(out / "lf_compare.csv", ["controller", "robot", "m", "rmse"],
               [(c, i + 1, v["m"][i], v["rmse"][i]) for c, v in controllers.items() for i in range(modules)])
     if plots:
-
         plot_lf(out, results)
     print_table("lf-compare (Fig. 6)", ["controller", "worst RMSE rad", "worst robot", "mean RMSE rad", "m per robot"],
                 [(c, v["worst_rmse"], details[c]["worst_robot"], v["mean_rmse"], " ".join(f"{x:.2f}" for x in v["m"]))

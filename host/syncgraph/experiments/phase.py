@@ -78,7 +78,6 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/phase", trials
     write_csv(out / "phase.csv", ["n_positive", "phase_diff_rad", "phase_diff_std_rad"],
               [(p["n_positive"], p["phase_diff_rad"], p["phase_diff_std_rad"]) for p in points])
     if plots:
-
         plot_phase(out, results)
     print_table("phase (Fig. 2B)", ["n positive", "phase diff rad", "std rad"],
                 [(p["n_positive"], p["phase_diff_rad"], p["phase_diff_std_rad"]) for p in points], quiet)

@@ -76,7 +76,6 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
     write_results(out, results)
     write_csv(out / "sparse.csv", ["d", "trial", "graph_seed", "r_left", "r_right"], results["rows"])
     if plots:
-
         plot_sparse(out, results)
     print_table("sparse (Fig. S3)", ["d", "graphs", "mean r", "min r"],
                 [(e["d"], len(e["r_steady"]), float(np.mean(e["r_steady"])), float(np.min(e["r_steady"])))

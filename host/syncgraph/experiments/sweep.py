@@ -15,7 +15,8 @@ import numpy as np
 
 from syncgraph import analysis as an
 from syncgraph.plots import plot_sweep
-from . import metrics as mt, procedures as pr
+from . import metrics as mt
+from . import procedures as pr
 from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
 
 NAME = "sweep"
@@ -67,7 +68,6 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
     write_results(out, results)
     _tables(out, rows)
     if plots:
-
         plot_sweep(out, results)
     _summary(rows, quiet)
 

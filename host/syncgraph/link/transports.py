@@ -50,7 +50,6 @@ def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.Serial
         url = auto_select()
     try:
         if url.lower().startswith("socket://"):
-
             return open_socket(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
         return serial.serial_for_url(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
     except serial.SerialException as e:
