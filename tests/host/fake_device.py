@@ -55,7 +55,6 @@ class FakeDevice:
         self.tick_us = g.TICK_DEFAULT_US
         self.running = False
         self.estop = False
-        self.deactivated: set[int] = set()
         self.theta = np.zeros(0)
         self.tick = 0
         self.time_us = 0
@@ -142,11 +141,6 @@ class FakeDevice:
         elif isinstance(m, g.TableRead):
             data = self.blob[m.offset:m.offset + m.max_len]
             self._send(g.TableData(total_len=len(self.blob), hash=self.hash, offset=m.offset, data=data), seq)
-        elif isinstance(m, g.SetTick):
-            if not g.TICK_MIN_US <= m.period_us <= g.TICK_MAX_US:
-                return self._nack(seq, g.Status.bad_tick_period, "tick")
-            self.tick_us = m.period_us
-            self._ack(seq)
         elif isinstance(m, g.RunControl):
             if m.op == g.RunOp.start:
                 if self.estop:
@@ -158,11 +152,6 @@ class FakeDevice:
                 self.estop, self.running = True, False
             elif m.op == g.RunOp.arm:
                 self.estop = False
-            self._ack(seq)
-        elif isinstance(m, g.ModuleControl):
-            if m.module >= self.modules:
-                return self._nack(seq, g.Status.bad_module, "no such module", m.module)
-            (self.deactivated.add if m.op == g.ModuleOp.deactivate else self.deactivated.discard)(m.module)
             self._ack(seq)
         elif isinstance(m, g.GetStats):
             self._send(g.Stats(counters=(len(self.requests), 0, 0, self.tick, 0, 0, 0, 0, 0, self.tick)), seq)
@@ -191,7 +180,7 @@ class FakeDevice:
         if n == 0:
             return
         cmp_ = np.array(self.bases, dtype=np.float64) if self.running else np.zeros(n)
-        flags = [0 if i // 2 in self.deactivated else int(g.NodeFlag.active) for i in range(n)]
+        flags = [int(g.NodeFlag.active)] * n
         z_l = np.mean(np.exp(1j * self.theta[0::2]))
         z_r = np.mean(np.exp(1j * self.theta[1::2]))
         to_counts = lambda a: int(round((a % (2 * math.pi)) / (2 * math.pi) * g.ANGLE_COUNTS)) % g.ANGLE_COUNTS  # noqa: E731
