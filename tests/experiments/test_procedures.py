@@ -1,33 +1,43 @@
-"""Experiment procedures against a stand-in rig: protocol shape, results files, bookkeeping.
+"""Experiment procedures on the real core: protocol shape, results files, bookkeeping.
 
-The stand-in (fake_rig.py) is the paper's discrete map in a few lines; physics claims are checked
-against the real emulator in test_experiments_emu.py. Here we check what the procedures do: which
-topologies they push, how long they run, what they write, and that bad input is refused.
+The device is the emulator with its ideal plant, radio and encoders (fast and exact); the
+paper's physics is checked with the realistic plant in test_experiments_emu.py. Here we check
+what the procedures do: which topologies they push, how long they run, what they write, and
+that bad input is refused.
 """
 
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
 import pytest
 from click.testing import CliRunner
 
-sys.path.insert(0, str(Path(__file__).parent))
-import fake_rig  # noqa: E402
+from syncgraph.cli.app import cli
+from syncgraph.errors import EmulatorNotFound
+from syncgraph.experiments import cbe, common, faults, gait, lf_compare, phase, report, reproduce, sparse, sweep
+from syncgraph.experiments.session_rig import SessionRig
+from syncgraph.link.emu_binary import find_emulator
 
-from syncgraph.cli.app import cli  # noqa: E402
-from syncgraph.experiments import cbe, common, faults, gait, lf_compare, phase, report, reproduce, sparse, sweep  # noqa: E402
+try:
+    find_emulator()
+except EmulatorNotFound as e:  # pragma: no cover - depends on the build
+    pytest.skip(f"syncgraph-emu is not built ({e})", allow_module_level=True)
 
-fake_rig.install()
+EMU = "emu://?plant=ideal&radio=ideal&encoder=ideal"
+"""The emulator whose legs turn at exactly 4 * cmp / TOP rev/s, over a lossless radio."""
 
 
-class Recorder(fake_rig.FakeRig):
-    """Remembers every call, to check the protocol a procedure follows."""
+class Recorder(SessionRig):
+    """The emulator rig, remembering every call, to check the protocol a procedure follows."""
 
     log: list[tuple] = []
+
+    def __init__(self, url: str, modules: int, seed: int) -> None:
+        opened = SessionRig.open(common.emulator_url(EMU, modules, seed), modules)
+        super().__init__(opened.dev, modules)
 
     def push(self, topology):
         Recorder.log.append(("push", len(topology.edges), topology.tick_ms))
@@ -70,12 +80,12 @@ def test_sweep_follows_the_paper_protocol(tmp_path):
 
 def test_sweep_rejects_a_steady_window_longer_than_the_hold(tmp_path):
     with pytest.raises(ValueError, match="steady window"):
-        sweep.run("fake://", tmp_path, trials=1, hold_s=2.0, steady_s=3.0, quiet=True)
+        sweep.run(EMU, tmp_path, trials=1, hold_s=2.0, steady_s=3.0, quiet=True)
     assert not (tmp_path / "results.json").exists()
 
 
 def test_phase_points_cover_every_n_in_range(tmp_path):
-    phase.run("fake://", tmp_path, trials=1, settle_s=1.0, measure_s=1.5, quiet=True, plots=False)
+    phase.run(EMU, tmp_path, trials=1, settle_s=1.0, measure_s=1.5, quiet=True, plots=False)
     pts = _load(tmp_path)["points"]
     assert [p["n_positive"] for p in pts] == list(range(7))
     for p in pts:
@@ -105,10 +115,10 @@ def test_faults_deactivates_in_a_seeded_random_order_until_failure(tmp_path):
 
 
 def test_sparse_and_gait_results_shapes(tmp_path):
-    sparse.run("fake://", tmp_path / "s", trials=2, degrees=(3, 7), settle_s=1.0, measure_s=2.0, quiet=True, plots=False)
+    sparse.run(EMU, tmp_path / "s", trials=2, degrees=(3, 7), settle_s=1.0, measure_s=2.0, quiet=True, plots=False)
     deg = _load(tmp_path / "s")["degrees"]
     assert [e["d"] for e in deg] == [3, 7] and all(len(e["r_steady"]) == 2 for e in deg)
-    gait.run("fake://", tmp_path / "g", settle_s=1.0, measure_s=2.0, quiet=True)
+    gait.run(EMU, tmp_path / "g", settle_s=1.0, measure_s=2.0, quiet=True)
     modes = _load(tmp_path / "g")["modes"]
     assert set(modes) == {"in-phase", "out-of-phase"}
     for v in modes.values():
@@ -128,7 +138,7 @@ def test_cbe_candidate_sets_are_the_papers():
 
 
 def test_cbe_episodes_alternate_targets(tmp_path):
-    cbe.run("fake://", tmp_path, trials=3, timeout_s=20.0, hold_s=1.0, quiet=True)
+    cbe.run(EMU, tmp_path, trials=3, timeout_s=20.0, hold_s=1.0, quiet=True)
     eps = _load(tmp_path)["episodes"]
     assert [e["target_rad"] for e in eps] == pytest.approx([np.pi, 0.0, np.pi])
     for e in eps:
@@ -172,7 +182,7 @@ def test_report_rows_follow_the_numbers():
 
 
 def test_the_syncgraph_cli_runs_an_experiment_and_refuses_an_unknown_one(tmp_path):
-    r = CliRunner().invoke(cli, ["experiment", "sweep", "--out", str(tmp_path), "--port", "fake://", "--trials", "1",
+    r = CliRunner().invoke(cli, ["experiment", "sweep", "--out", str(tmp_path), "--port", EMU, "--trials", "1",
                                  "--quick", "--json"])
     assert r.exit_code == 0, r.output
     assert json.loads(r.output)["experiment"] == "sweep"

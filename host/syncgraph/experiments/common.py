@@ -26,7 +26,7 @@ _FACTORIES: dict[str, RigFactory] = {}
 
 
 def register_rig_factory(scheme: str, factory: RigFactory) -> None:
-    """Let ``open_rig`` build rigs for URLs of ``scheme`` (tests use this for stand-ins)."""
+    """Let ``open_rig`` build rigs for URLs of ``scheme`` (tests use it to wrap a rig that records its calls)."""
     _FACTORIES[scheme] = factory
 
 
