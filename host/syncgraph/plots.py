@@ -16,7 +16,7 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from syncgraph import analysis as an
+from syncgraph import phases
 from syncgraph.recording.model import Recording
 
 COLORS = {7: "#1f77b4", 8: "#ff7f0e", 9: "#2ca02c"}
@@ -231,7 +231,7 @@ def plot_run(rec: Recording, out: str | Path, title: str = "") -> Path:
     ax.set_ylabel("order parameter r")
     ax.legend(loc="lower right")
     ax = axes[2]
-    ax.plot(t, an.phase_difference(rec.psi_left, rec.psi_right), color="k")
+    ax.plot(t, phases.phase_difference(rec.psi_left, rec.psi_right), color="k")
     ax.set_ylim(0, np.pi * 1.05)
     ax.set_yticks([0, np.pi / 2, np.pi], ["0", "π/2", "π"])
     ax.set_ylabel("|ψ_L − ψ_R| (rad)")

@@ -19,7 +19,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from syncgraph import analysis as an
+from syncgraph import phases
 from syncgraph.proto import generated as g
 from syncgraph.proto.telemetry import decode_telemetry_batch
 
@@ -103,7 +103,7 @@ class Recording:
 
     def phase_difference(self) -> np.ndarray:
         """psi_left - psi_right wrapped to (-pi, pi]."""
-        return an.phase_difference(self.psi_left, self.psi_right, signed=True)
+        return phases.phase_difference(self.psi_left, self.psi_right, signed=True)
 
     def duration_s(self) -> float:
         """Device time covered (0 for fewer than two samples)."""
@@ -254,8 +254,8 @@ def from_angles(time_s: Any, angles: Any, active: Any | None = None,
         raise ValueError(f"active flags {act.shape} do not match angles {angles.shape}")
     t = len(time_s)
     flags = np.where(act, int(g.NodeFlag.active), 0).astype(np.uint8)
-    r_l, psi_l = an.order_r_psi(angles[:, 0::2], act[:, 0::2])
-    r_r, psi_r = an.order_r_psi(angles[:, 1::2], act[:, 1::2])
+    r_l, psi_l = phases.order_r_psi(angles[:, 0::2], act[:, 0::2])
+    r_r, psi_r = phases.order_r_psi(angles[:, 1::2], act[:, 1::2])
     return Recording(angles.shape[1] // 2, time_s, np.arange(t, dtype=np.int64), np.zeros(t, np.uint32),
                      np.zeros(t, np.uint8), angles, np.zeros(angles.shape, np.uint16), flags,
                      np.asarray(r_l, float), np.asarray(psi_l, float), np.asarray(r_r, float),
