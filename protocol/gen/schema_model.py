@@ -433,10 +433,12 @@ def build(raw: dict) -> Schema:
     schema.canonical = canonical_json(raw)
     schema.fingerprint = _crc32c(schema.canonical)
 
-    counters = next((f for f in schema.message("stats").fields if f.name == "counters"), None) \
-        if "stats" in names else None
-    if counters is not None and counters.type.count < schema.stat_count:
-        raise SchemaError(f"message stats: counters holds {counters.type.count}, enums.stat names {schema.stat_count}")
+    # The stats reply carries one counter per stat value, so its array must hold them all.
+    if "stats" in names:
+        counters = {f.name: f for f in schema.message("stats").fields}.get("counters")
+        if counters is None or counters.type.count < schema.stat_count:
+            held = 0 if counters is None else counters.type.count
+            raise SchemaError(f"message stats: counters holds {held}, enums.stat names {schema.stat_count}")
     for m in schema.serial():
         if m.max_size > schema.max_serial_payload:
             raise SchemaError(f"message {m.name}: up to {m.max_size} payload bytes, max_body allows "

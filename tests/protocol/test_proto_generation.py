@@ -15,6 +15,10 @@ sys.path.insert(0, str(GEN.parent))
 import schema_model  # noqa: E402
 
 
+def _msg(raw: dict, name: str) -> dict:
+    return next(m for m in raw["message"] if m["name"] == name)
+
+
 def _check(*extra: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, str(GEN), "--check", *extra], capture_output=True, text=True, cwd=ROOT)
 
@@ -58,9 +62,27 @@ def test_fingerprint_ignores_meanings_but_not_wire_facts():
     (lambda r: r["message"][0]["fields"].append({"name": "x", "type": "u24"}), "unknown type"),
     (lambda r: r["message"][0]["fields"].append({"name": "class", "type": "u8"}), "keyword"),
     (lambda r: r["protocol"].__setitem__("max_body", 200), "max_body allows"),
+    (lambda r: _msg(r, "telemetry").__setitem__("idempotent", True), "only a serial request can be idempotent"),
+    (lambda r: _msg(r, "hello").__setitem__("idempotent", "yes"), "idempotent must be true or false"),
+    (lambda r: r["enums"]["stat"]["values"][-1].__setitem__("value", 40), "without gaps"),
+    (lambda r: r["enums"]["stat"]["values"].extend(
+        {"name": f"extra_{i}", "value": 13 + i} for i in range(20)), "counters holds 32"),
 ])
 def test_schema_rules_are_enforced(edit, error):
     raw = schema_model.tomllib.loads(SCHEMA.read_text(encoding="utf-8"))
     edit(raw)
     with pytest.raises(schema_model.SchemaError, match=error):
         schema_model.build(raw)
+
+
+def test_generated_facts_follow_the_schema():
+    schema = schema_model.load(SCHEMA)
+    assert g.IDEMPOTENT_REQUESTS == {m.name for m in schema.serial() if m.idempotent}
+    assert {"hello", "get_stats", "table_read"} <= g.IDEMPOTENT_REQUESTS
+    assert not {"table_chunk", "table_commit", "run_control"} & g.IDEMPOTENT_REQUESTS  # these change state
+    assert all(g.MESSAGES_BY_NAME[n].KIND == "request" for n in g.IDEMPOTENT_REQUESTS)
+    assert g.STAT_COUNT == len(g.Stat) == max(g.Stat) + 1
+    # A table_chunk with empty data, framed: header (version, msg_id, seq) + offset + count + crc.
+    assert g.TableChunk.MIN_BODY == 4 + 4 + 2 + 4
+    assert g.SERIAL_HEADER_SIZE + len(g.TableChunk(offset=0, data=b"").encode()) + g.CRC_SIZE == g.TableChunk.MIN_BODY
+    assert g.Log.FIELD_TYPES["level"] == "log_level" and g.Log(level=g.LogLevel.error, text="x").encode()[0] == 3
