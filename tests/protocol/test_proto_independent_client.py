@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 SPEC = (ROOT / "protocol" / "SPEC.md").read_text(encoding="utf-8")
 VECTORS = ROOT / "protocol" / "vectors"
 
-# Message ids and kinds as a stranger would copy them from SPEC.md section 5.
+# Message ids and kinds as a stranger would copy them from the tables in SPEC.md.
 TELEMETRY, INFO, NACK, ACK = 0x40, 0x02, 0x04, 0x03
 
 

@@ -1,7 +1,7 @@
 """The hello/info handshake, and the error that names both sides when they differ.
 
 The device always answers hello with info, whose layout is frozen across
-protocol versions (SPEC.md 2.4). So a peer of another schema is recognised from
+protocol versions (SPEC.md, "Handshake and fingerprint"). So a peer of another schema is recognised from
 its info reply: decoded normally when only the fingerprint differs, read from the
 rejected frame's bytes when the protocol version differs (the decoder refuses its
 version byte). Either way :class:`~syncgraph.errors.SchemaMismatchError` names
