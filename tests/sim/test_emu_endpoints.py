@@ -76,8 +76,7 @@ def test_tcp_on_loopback_and_reconnect() -> None:
         p.wait(10)
 
 
-def test_realtime_clock_runs_without_sim_step_and_refuses_it() -> None:
-    # How closely it follows the wall clock is the scheduler's unit test (a fake clock), not a timing here.
+def test_realtime_clock_ticks_on_its_own_and_refuses_sim_step() -> None:
     p = subprocess.Popen([str(emulator_path()), "--modules", "2", "--clock", "realtime", "--stdio"],
                          stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
     try:
@@ -91,15 +90,25 @@ def test_realtime_clock_runs_without_sim_step_and_refuses_it() -> None:
             p.stdin.write(framing.encode_frame(m, i + 1))
         frames = []
         dec = framing.FrameDecoder()
-        deadline = time.monotonic() + 20
-        while time.monotonic() < deadline and sum(isinstance(f.message, g.Telemetry) for f in frames) < 3:
+        # Read until the sim_step answer and a few ticks have come; the deadline only keeps a
+        # broken emulator from hanging the suite, nothing is asserted about how long it took.
+        deadline = time.monotonic() + 30.0
+        while time.monotonic() < deadline:
             data = os.read(p.stdout.fileno(), 65536)
             frames += [f for f in dec.feed(data) if isinstance(f, framing.Frame)]
+            if any(f.seq == 6 and f.message.KIND == "reply" for f in frames) and \
+                    sum(isinstance(f.message, g.Telemetry) for f in frames) >= 5:
+                break
         replies = {f.seq: f.message for f in frames if f.message.KIND == "reply"}
-        ticks = [f.message.tick for f in frames if isinstance(f.message, g.Telemetry)]
+        telemetry = [f.message for f in frames if isinstance(f.message, g.Telemetry)]
         assert isinstance(replies[6], g.Nack) and replies[6].status == g.Status.bad_state
-        assert len(ticks) >= 3  # time passed on its own: nobody asked for these ticks
-        assert ticks == sorted(ticks)
+        # The ticks came although sim_step was refused: the clock runs by itself, one tick period
+        # of device time per tick, with no tick skipped or repeated.
+        assert len(telemetry) >= 5
+        ticks = [t.tick for t in telemetry]
+        assert ticks == list(range(ticks[0], ticks[0] + len(ticks)))
+        steps = {b.time_us - a.time_us for a, b in zip(telemetry, telemetry[1:])}
+        assert steps == {75000}
     finally:
         p.terminate()
         p.wait(10)

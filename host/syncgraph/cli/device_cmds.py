@@ -8,13 +8,22 @@ from typing import Any, Callable
 
 import click
 
+from syncgraph import flash as fl
+from syncgraph.calibrate import calibrate as run_cal
+from syncgraph.calibrate import save_calibration
+from syncgraph.calibrate import store_curves
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
-from syncgraph.errors import DeviceLost, SyncgraphError
+from syncgraph.demo import DEFAULT_URL, run_demo
+from syncgraph.errors import DeviceError, DeviceLost, SyncgraphError
+from syncgraph.experiments.reproduce import reproduce
+from syncgraph.proto import generated as g
+from syncgraph.recording.files import run_metadata, run_paths, save_run
+from syncgraph.recording.sglog import SglogWriter
+from syncgraph.session.device import connect
 from syncgraph.topology.loader import load_topology
 
 
 def _connect(port: str | None, **kw):  # noqa: ANN202
-    from syncgraph.session.device import connect
 
     return connect(port, **kw)
 
@@ -70,8 +79,6 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
     and noted in RUN.sglog. If it does not come back within --reconnect-s, or on Ctrl-C,
     everything received so far is saved and the command fails.
     """
-    from syncgraph.recording.files import run_metadata, run_paths, save_run
-    from syncgraph.recording.sglog import SglogWriter
 
     topo = load_topology(topo_file) if topo_file else None
     paths = run_paths(run)
@@ -162,11 +169,11 @@ def _module_cmd(name: str, doc: str) -> click.Command:
 
 @click.command()
 @port_option
-@click.option("--modules", type=click.IntRange(1, 64), help="modules to calibrate (default: the active table's)")
+@click.option("--modules", type=click.IntRange(1, g.MAX_MODULES), help="modules to calibrate (default: the active table's)")
 @click.option("--steps", type=click.IntRange(3, 200), default=14, show_default=True, help="comparator steps")
-@click.option("--cmp-min", type=click.IntRange(0, 2000), default=300, show_default=True,
+@click.option("--cmp-min", type=click.IntRange(0, g.TOP), default=300, show_default=True,
               help="lowest comparator of the sweep")
-@click.option("--cmp-max", type=click.IntRange(0, 2000), default=2000, show_default=True,
+@click.option("--cmp-max", type=click.IntRange(0, g.TOP), default=g.TOP, show_default=True,
               help="highest comparator of the sweep")
 @click.option("--settle", type=float, default=2.0, show_default=True, help="device seconds before measuring")
 @click.option("--measure", type=float, default=4.0, show_default=True, help="device seconds measured per step")
@@ -177,8 +184,6 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
               measure: float,
               out_file: Path, as_json: bool) -> None:
     """Measure each leg's comparator -> frequency curve; store it on the device and in --out."""
-    from syncgraph.calibrate import calibrate as run_cal, save_calibration, store_curves
-    from syncgraph.errors import DeviceError
 
     with _connect(port) as dev:
         n = modules or dev.modules
@@ -208,7 +213,7 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
 @click.command()
 @click.argument("firmware", metavar="ENV")
 @click.option("--port", required=True, metavar="PORT", help="serial port of the board")
-@click.option("--module-id", type=click.IntRange(0, 63), help="module id to provision (module firmware)")
+@click.option("--module-id", type=click.IntRange(0, g.MAX_MODULES - 1), help="module id to provision (module firmware)")
 @click.option("--network-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="network id/key file (default ~/.config/syncgraph/network.json; a new one is written only "
                    "after the device accepted its key)")
@@ -226,7 +231,6 @@ def flash(firmware: str, port: str, module_id: int | None, network_file: Path | 
     coordinator-s3, module-c6, coordinator-c6, or one you added (its name starts with module or
     coordinator). A failed build, upload or provisioning writes no new network file.
     """
-    from syncgraph import flash as fl
 
     if no_build:
         role = next((r for r in fl.ROLES if firmware == r or firmware.startswith(r + "-")), None)
@@ -270,13 +274,10 @@ def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, e
          as_json: bool) -> None:
     """Emulator + 9-module two-subgraph topology, inter links negative then positive, then quick
     sweep / phase / learner experiments with a report; writes everything to --out."""
-    from syncgraph.demo import DEFAULT_URL, run_demo
 
     with progress_bar("demo", seconds) as bar:
         res = run_demo(out_dir, url=port or DEFAULT_URL, seconds=seconds, k=k, g=g_, progress=bar)
     if experiments:
-        from syncgraph.experiments.reproduce import reproduce
-
         exp = reproduce(out_dir / "experiments", quick=True, only=["sweep", "phase", "cbe"],
                         progress=not as_json)
         res["experiments"] = {"report": str(exp["report_md"]),

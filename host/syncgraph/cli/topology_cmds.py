@@ -8,6 +8,12 @@ from typing import Any
 import click
 
 from syncgraph.cli.common import emit_json, json_option, out
+from syncgraph.proto import generated as g
+from syncgraph.topology import nx_io
+from syncgraph.topology.build import FAMILIES, build_family
+from syncgraph.topology.loader import load_topology
+from syncgraph.topology.model import node_name
+from syncgraph.topology.report import describe
 
 
 @click.group()
@@ -31,8 +37,6 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
     }
 
     def cmd(**o: Any) -> None:
-        from syncgraph.topology.build import build_family
-
         target: Path = o.pop("out_file")
         as_json = o.pop("as_json")
         if "g_" in o:
@@ -48,9 +52,9 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
     f: Any = cmd
     for key in reversed(extra):
         f = opts[key](f)
-    f = click.option("--modules", type=click.IntRange(1, 64), help="modules N (default 9)")(f)
+    f = click.option("--modules", type=click.IntRange(1, g.MAX_MODULES), help="modules N (default 9)")(f)
     f = click.option("--seed", type=int, help="seed of random choices (default 1)")(f)
-    f = click.option("--base", type=click.IntRange(0, 2000), help="base comparator of every node (default 1000)")(f)
+    f = click.option("--base", type=click.IntRange(0, g.TOP), help="base comparator of every node (default 1000)")(f)
     f = click.option("--mean-hz", type=float, help="natural frequencies: mean (instead of --base)")(f)
     f = click.option("--std-hz", type=float, help="natural frequencies: standard deviation (default 0.2)")(f)
     f = click.option("--freq-seed", type=int, help="natural frequencies: seed (default --seed)")(f)
@@ -62,8 +66,6 @@ def _family_command(name: str, doc: str, extra: list[str]) -> click.Command:
 
 
 def _register() -> None:
-    from syncgraph.topology.build import FAMILIES
-
     extra = {"complete": ["k"], "regular": ["d", "k"], "phase": ["k", "g", "total", "positive"],
              "leader-follower": ["g", "leader", "leader_sign"]}
     for name, (doc, _) in FAMILIES.items():
@@ -78,7 +80,6 @@ _register()
 @click.option("-o", "--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), help="write instead of print")
 def expand(file: Path, out_file: Path | None) -> None:
     """Validate FILE and print its canonical form (every shorthand expanded)."""
-    from syncgraph.topology.loader import load_topology
 
     text = load_topology(file).to_toml()
     if out_file:
@@ -93,9 +94,6 @@ def expand(file: Path, out_file: Path | None) -> None:
 @json_option
 def show(file: Path, edges: bool, as_json: bool) -> None:
     """Nodes, edges, degrees, connectivity and node connectivity of each subgraph of FILE."""
-    from syncgraph.topology.loader import load_topology
-    from syncgraph.topology.model import node_name
-    from syncgraph.topology.report import describe
 
     t = load_topology(file)
     d = describe(t)
@@ -126,8 +124,6 @@ def show(file: Path, edges: bool, as_json: bool) -> None:
 @click.option("--edgelist", type=click.Path(dir_okay=False, path_type=Path), help="write a networkx edge list")
 def export_cmd(file: Path, graphml: Path | None, edgelist: Path | None) -> None:
     """Write FILE as GraphML and/or a networkx edge list."""
-    from syncgraph.topology import nx_io
-    from syncgraph.topology.loader import load_topology
 
     if not graphml and not edgelist:
         raise click.UsageError("give --graphml and/or --edgelist")
@@ -143,11 +139,10 @@ def export_cmd(file: Path, graphml: Path | None, edgelist: Path | None) -> None:
 @topology.command("import")
 @click.argument("source", type=click.Path(dir_okay=False, exists=True, path_type=Path))
 @click.option("-o", "--out", "out_file", type=click.Path(dir_okay=False, path_type=Path), required=True)
-@click.option("--modules", type=click.IntRange(1, 64), help="modules (edge lists: required)")
-@click.option("--base", type=click.IntRange(0, 2000), default=None, help="base comparator for nodes without one")
+@click.option("--modules", type=click.IntRange(1, g.MAX_MODULES), help="modules (edge lists: required)")
+@click.option("--base", type=click.IntRange(0, g.TOP), default=None, help="base comparator for nodes without one")
 def import_cmd(source: Path, out_file: Path, modules: int | None, base: int | None) -> None:
     """Convert a GraphML file or a networkx edge list (nodes L<m>/R<m>, edge weights) to a topology file."""
-    from syncgraph.topology import nx_io
 
     if source.suffix.lower() in (".graphml", ".xml"):
         t = nx_io.read_graphml(source, base=base)

@@ -18,17 +18,16 @@ from syncgraph.errors import DeviceError, DeviceLost, HandshakeError, LinkError,
 from syncgraph.link import open_link
 from syncgraph.link.transports import reconnectable
 from syncgraph.proto import generated as g
-from syncgraph.recording.model import Recording, from_telemetry
+from syncgraph.recording.model import Recording, from_telemetry, message_dict
 from syncgraph.session.connection import Connection, FrameSink
 from syncgraph.session.handshake import handshake
+from syncgraph.session.waiting import run_lockstep, run_wall
 from syncgraph.topology.calibration import Curve
 from syncgraph.topology.loader import load_topology
 from syncgraph.topology.model import Topology
 
 Progress = Callable[[float, float], None]
 """Called with (done, total) in device seconds (or bytes, for a push)."""
-
-_CHUNK_OVERHEAD = g.SERIAL_HEADER_SIZE + g.CRC_SIZE + 4 + 2  # header, crc, offset u32, count u16
 
 
 class Device:
@@ -128,7 +127,8 @@ class Device:
                                 f"{self.info.max_edges}", source=t.source, path="edges")
         blob = t.to_blob()
         h = t.table_hash()
-        chunk = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - _CHUNK_OVERHEAD))
+        # A chunk fills what the device's body limit leaves after table_chunk's own fields.
+        chunk = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - g.TableChunk.MIN_BODY))
         self.conn.request(g.TableBegin(total_len=len(blob), hash=h))
         try:
             for off in range(0, len(blob), chunk):
@@ -153,7 +153,8 @@ class Device:
 
     def read_table(self) -> tuple[int, bytes]:
         """Read back the active table: (hash, blob)."""
-        step = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - _CHUNK_OVERHEAD - 8))
+        # Ask for no more than fits in one table_data reply within the device's body limit.
+        step = max(16, min(g.MAX_CHUNK, int(self.info.max_body or g.MAX_BODY) - g.TableData.MIN_BODY))
         first = self.conn.request(g.TableRead(offset=0, max_len=step), g.TableData)
         data = bytearray(first.data)
         while len(data) < first.total_len:
@@ -325,7 +326,6 @@ class Device:
         if not keep_earlier:
             self.conn.take_events()
         ticks_total = max(0, int(round(seconds * 1e6 / self.tick_period_us)))
-        from syncgraph.session.waiting import run_lockstep, run_wall
 
         try:
             if self.lockstep:
@@ -367,7 +367,6 @@ class Device:
 
     def describe(self) -> dict[str, Any]:
         """The handshake answer as plain data (for --json and RUN.json)."""
-        from syncgraph.recording.model import message_dict
 
         d = message_dict(self.info)
         d["fingerprint"] = f"0x{int(self.info.fingerprint):08X}"
