@@ -83,7 +83,7 @@ bool Endpoint::open_tcp(const std::string& addr, int port, std::string* bound, s
 
 void Endpoint::refuse(int fd) {
   proto::Log lg;
-  lg.level = 3;  // error
+  lg.level = proto::LogLevel::error;
   const size_t n = std::strlen(kBusyText) < sizeof lg.text.data ? std::strlen(kBusyText) : sizeof lg.text.data;
   std::memcpy(lg.text.data, kBusyText, n);
   lg.text.size = static_cast<uint8_t>(n);

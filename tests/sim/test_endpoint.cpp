@@ -71,7 +71,7 @@ TEST_CASE("a second TCP client gets a log frame saying why, and the first keeps 
     got_log = f.msg_id == sg::proto::Log::kId;
     sg::proto::Log lg;
     REQUIRE(sg::proto::decode(f.payload, f.len, &lg) == sg::Status::ok);
-    CHECK(lg.level == 3);
+    CHECK(lg.level == sg::proto::LogLevel::error);
     CHECK(std::string(lg.text.data, lg.text.size).find("another client") != std::string::npos);
   }
   CHECK(got_log);
