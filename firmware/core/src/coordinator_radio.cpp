@@ -9,90 +9,23 @@ constexpr size_t kMaxFramesPerPoll = 4 * kMaxModules;  // bounds one poll()
 }
 
 void Coordinator::bump_epoch() {
-  ++epoch_;
-  counter_ = 0;
   // An epoch that is not persisted could be used again after a reboot, which
-  // would let recordings of it be replayed: stay silent instead (modules go
-  // to their fail-safe) until the next begin().
-  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
-    epoch_ok_ = false;
-    send_log(3, "epoch not saved: radio off until reboot");
-  }
-}
-
-// Record: version u8 (1), then u32 per module slot (kMaxModules). A module
-// never heard has 0; after a reboot its floor is the stored epoch + 1, so
-// every report recorded before the reboot is refused (the module moves to a
-// new epoch when it sees our new one, see Module::on_frame).
-namespace {
-constexpr uint8_t kModuleEpochsVersion = 1;
-constexpr size_t kModuleEpochsBytes = 1 + 4 * kMaxModules;
-}  // namespace
-
-Status Coordinator::load_module_epochs() {
-  uint8_t rec[kModuleEpochsBytes + 1];
-  size_t len = 0;
-  const Status s = store_.load(StoreKey::module_epochs, rec, sizeof rec, &len);
-  for (size_t m = 0; m < kMaxModules; ++m) {
-    module_epoch_[m] = 0;
-    guard_[m] = ReplayGuard{};
-  }
-  if (s == Status::not_found) return Status::ok;
-  if (s != Status::ok || len != kModuleEpochsBytes || rec[0] != kModuleEpochsVersion) return Status::store_error;
-  for (size_t m = 0; m < kMaxModules; ++m) {
-    module_epoch_[m] = load_u32(rec + 1 + 4 * m);
-    if (module_epoch_[m] != 0) guard_[m].reset_floor(module_epoch_[m] + 1);
-  }
-  return Status::ok;
-}
-
-Status Coordinator::clear_module_epochs() {
-  uint8_t rec[kModuleEpochsBytes] = {};
-  rec[0] = kModuleEpochsVersion;
-  if (store_.save(StoreKey::module_epochs, rec, sizeof rec) != Status::ok) return Status::store_error;
-  for (size_t m = 0; m < kMaxModules; ++m) {
-    module_epoch_[m] = 0;
-    guard_[m] = ReplayGuard{};
-    track_[m] = ModuleTrack{};
-  }
-  floors_ok_ = true;
-  return Status::ok;
-}
-
-Status Coordinator::raise_module_epoch(uint8_t module, uint32_t epoch) {
-  if (epoch <= module_epoch_[module]) return Status::ok;
-  uint8_t rec[kModuleEpochsBytes];
-  rec[0] = kModuleEpochsVersion;
-  for (size_t m = 0; m < kMaxModules; ++m) store_u32(rec + 1 + 4 * m, m == module ? epoch : module_epoch_[m]);
-  if (store_.save(StoreKey::module_epochs, rec, sizeof rec) != Status::ok) return Status::store_error;
-  module_epoch_[module] = epoch;
-  return Status::ok;
-}
-
-void Coordinator::next_counter() {
-  if (counter_ == 0xFFFFFFFFu) {
-    bump_epoch();  // persisted before the first frame of the new epoch
-  } else {
-    ++counter_;
-  }
+  // would let recordings of it be replayed: the session goes silent instead
+  // (modules go to their fail-safe) until the next begin().
+  if (session_.new_epoch() != Status::ok) send_log(3, "epoch not saved: radio off until reboot");
 }
 
 template <class M>
 Status Coordinator::send_radio(const M& m) {
-  if (!provisioned_) return Status::not_provisioned;
-  if (!epoch_ok_ || !floors_ok_) return Status::store_error;
-  proto::RadioHeader h;
-  h.version = proto::kRadioVersion;
-  h.network_id = identity_.network_id;
-  h.sender = kCoordinatorId;
-  h.epoch = epoch_;
-  h.counter = counter_;
   size_t len = 0;
-  const Status s = radio_seal_msg(h, m, identity_.key, radio_buf_, sizeof radio_buf_, &len);
+  const bool was_persisted = session_.epoch_persisted();
+  const Status s = session_.seal(m, radio_buf_, sizeof radio_buf_, &len);
   if (s != Status::ok) return s;
-  next_counter();
+  // The counter wrapped and the new epoch could not be stored: this frame,
+  // sealed with the old epoch, is still the last one to go out.
+  if (was_persisted && !session_.epoch_persisted()) send_log(3, "epoch not saved: radio off until reboot");
   const Status w = radio_.send(radio_buf_, len);
-  if (w == Status::ok) count(proto::Stat::radio_tx);
+  if (w == Status::ok) stats_.count(proto::Stat::radio_tx);
   return w;
 }
 
@@ -148,13 +81,13 @@ void Coordinator::run_bursts(uint64_t now_us) {
 }
 
 void Coordinator::send_commands() {
-  if (!provisioned_ || !epoch_ok_ || !floors_ok_) return;
+  if (!session_.sending()) return;
   const size_t nodes = table_.nodes();
   const uint8_t state = state_flags();
-  if (estop_) send_control(proto::RadioOp::estop, kBroadcastId, 0, 0);
+  if (coordinator_run_outputs(run_).estop_frames) send_control(proto::RadioOp::estop, kBroadcastId, 0, 0);
   if (nodes == 0) {
     proto::RadioHeartbeat hb;
-    hb.tick = tick_index_;
+    hb.tick = ticks_.index;
     hb.state = state;
     (void)send_radio(hb);
     return;
@@ -166,14 +99,14 @@ void Coordinator::send_commands() {
   for (uint8_t copy = 0; copy < copies; ++copy) {
     for (size_t first = 0; first < nodes; first += proto::kRadioCmpPerFrame) {
       proto::RadioCommand c;
-      c.tick = tick_index_;
-      c.period_us = tick_period_us_;
+      c.tick = ticks_.index;
+      c.period_us = ticks_.period_us;
       c.state = state;
       c.first = static_cast<uint8_t>(first);
       size_t n = nodes - first;
       if (n > proto::kRadioCmpPerFrame) n = proto::kRadioCmpPerFrame;
       c.cmp.size = static_cast<uint16_t>(n);
-      for (size_t k = 0; k < n; ++k) c.cmp.data[k] = cmp_[first + k];
+      for (size_t k = 0; k < n; ++k) c.cmp.data[k] = nodes_.cmp[first + k];
       (void)send_radio(c);
     }
   }
@@ -185,43 +118,23 @@ void Coordinator::drain_radio() {
     const Status s = radio_.receive(radio_buf_, sizeof radio_buf_, &len);
     if (s == Status::not_found) break;
     if (s == Status::buffer_too_small) {
-      count(proto::Stat::radio_malformed);
+      stats_.count(proto::Stat::radio_malformed);
       continue;
     }
     if (s != Status::ok) break;
-    if (!provisioned_ || !floors_ok_) continue;  // no floors: every report could be a recording
+    if (!session_.listening()) continue;  // no floors: every report could be a recording
     proto::RadioHeader h{};
     const uint8_t* body = nullptr;
     size_t body_len = 0;
-    const Status open = radio_open(radio_buf_, len, identity_.key, identity_.network_id, &h, &body, &body_len);
-    if (open == Status::bad_tag) {
-      count(proto::Stat::radio_bad_tag);
-      continue;
-    }
-    if (open != Status::ok) {
-      count(proto::Stat::radio_malformed);
-      continue;
-    }
+    if (session_.open(radio_buf_, len, &h, &body, &body_len) != Status::ok) continue;
     if (h.sender == kCoordinatorId) continue;  // our own broadcast echoed back
     proto::RadioReport r;
     if (h.sender >= table_.modules() || h.kind != proto::RadioKind::report ||
         proto::decode(body, body_len, &r) != Status::ok) {
-      count(proto::Stat::radio_malformed);
+      stats_.count(proto::Stat::radio_malformed);
       continue;
     }
-    ReplayGuard& g = guard_[h.sender];
-    if (g.check(h.epoch, h.counter) != Status::ok) {
-      count(proto::Stat::radio_replayed);
-      continue;
-    }
-    // The floor must be on flash before the frame counts: a reboot right
-    // after accepting an unpersisted epoch would reopen it to replays.
-    if (raise_module_epoch(h.sender, h.epoch) != Status::ok) {
-      count(proto::Stat::radio_malformed);
-      continue;
-    }
-    g.accept(h.epoch, h.counter);
-    count(proto::Stat::radio_rx);
+    if (session_.accept(h.sender, h, nullptr) != Status::ok) continue;
     on_report(h, r);
   }
 }
@@ -229,7 +142,7 @@ void Coordinator::drain_radio() {
 void Coordinator::on_report(const proto::RadioHeader& h, const proto::RadioReport& r) {
   ModuleTrack& t = track_[h.sender];
   const uint32_t late = cfg_.missing_ticks;
-  const bool hearing = r.tick <= tick_index_ && tick_index_ - r.tick <= late + 1u;
+  const bool hearing = r.tick <= ticks_.index && ticks_.index - r.tick <= late + 1u;
   if (t.heard && h.epoch > t.epoch_seen && !hearing && t.bumped_for_epoch != h.epoch) {
     // The module rebooted: it now trusts only coordinator epochs above the
     // one it persisted, i.e. above ours. Start a new session for it. A module
@@ -243,8 +156,8 @@ void Coordinator::on_report(const proto::RadioHeader& h, const proto::RadioRepor
   t.fresh = true;
   t.status = r.status;
   t.last_heard_tick = r.tick;
-  angle_[2u * h.sender] = r.angle_left;
-  angle_[2u * h.sender + 1] = r.angle_right;
+  nodes_.angle[2u * h.sender] = r.angle_left;
+  nodes_.angle[2u * h.sender + 1] = r.angle_right;
 }
 
 }  // namespace sg

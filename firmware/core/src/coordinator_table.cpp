@@ -1,59 +1,115 @@
-// Table staging: blob_[active_] holds the running table's blob (for
-// table_read), the other buffer receives the next one. A committed table is
-// compiled into the single GraphTable only at a tick boundary, so a tick
-// never sees half of a table and a rejected table leaves the old one running.
+// TableStage: the graph-table transfer requests and the swap at a tick.
 #include "sg/bytes.hpp"
-#include "sg/coordinator.hpp"
+#include "sg/table_stage.hpp"
 
 namespace sg {
 
-const TableBlob* Coordinator::active_blob() const { return has_table_ ? &blob_[active_] : nullptr; }
+RequestResult TableStage::begin(uint32_t total_len, uint32_t hash) {
+  if (phase_ == Phase::pending) {
+    return RequestResult::refused(Status::busy, kNoDetail, "a committed table waits for the next tick");
+  }
+  if (total_len > kMaxTableBlob) {
+    return RequestResult::refused(Status::table_capacity, kNoDetail, "table larger than this device holds");
+  }
+  if (total_len < kTableHeaderBytes) {
+    return RequestResult::refused(Status::table_bad_format, kNoDetail, "table shorter than its header");
+  }
+  phase_ = Phase::receiving;
+  expect_len_ = total_len;
+  expect_hash_ = hash;
+  staging().len = 0;
+  return RequestResult::done();
+}
 
-TableBlob& Coordinator::staging_blob() { return blob_[active_ ^ 1u]; }
+RequestResult TableStage::chunk(uint32_t offset, const uint8_t* data, size_t n) {
+  if (phase_ != Phase::receiving) return RequestResult::refused(Status::bad_state, kNoDetail, "chunk without table_begin");
+  TableBlob& b = staging();
+  if (offset != b.len) {
+    return RequestResult::refused(Status::table_bad_offset, kNoDetail, "chunk offset is not the next byte");
+  }
+  if (offset + n > expect_len_) {
+    return RequestResult::refused(Status::table_bad_offset, kNoDetail, "chunk past the announced length");
+  }
+  copy_bytes(b.bytes + b.len, data, n);
+  b.len += n;
+  return RequestResult::done();
+}
 
-Status Coordinator::stage_commit(uint32_t hash) {
-  TableBlob& b = staging_blob();
-  if (staging_ != Staging::receiving) {
-    nack_reason_ = "no table transfer in progress";
-    return Status::bad_state;
+RequestResult TableStage::commit(uint32_t hash, StatCounters& stats) {
+  TableBlob& b = staging();
+  if (phase_ != Phase::receiving) {
+    return RequestResult::refused(Status::bad_state, kNoDetail, "no table transfer in progress");
   }
   if (b.len != expect_len_) {
-    nack_reason_ = "table transfer incomplete";
-    nack_detail_ = static_cast<uint16_t>(b.len > 0xFFFEu ? 0xFFFEu : b.len);
-    return Status::bad_state;
+    return RequestResult::refused(Status::bad_state, static_cast<uint16_t>(b.len > 0xFFFEu ? 0xFFFEu : b.len),
+                                  "table transfer incomplete");
   }
-  staging_ = Staging::idle;  // from here on the transfer is finished, accepted or not
+  phase_ = Phase::idle;  // from here on the transfer is finished, accepted or not
   if (hash != expect_hash_) {
-    count(proto::Stat::tables_rejected);
-    nack_reason_ = "commit hash differs from the announced hash";
-    return Status::table_hash_mismatch;
+    stats.count(proto::Stat::tables_rejected);
+    return RequestResult::refused(Status::table_hash_mismatch, kNoDetail, "commit hash differs from the announced hash");
   }
   TableError err;
   const Status s = validate_table(b.bytes, b.len, &seen_, &b.info, &err);
   if (s != Status::ok) {
-    count(proto::Stat::tables_rejected);
-    nack_detail_ = err.detail;
-    nack_reason_ = err.reason;
-    return s;
+    stats.count(proto::Stat::tables_rejected);
+    return RequestResult::refused(s, err.detail, err.reason);
   }
   if (b.info.hash != expect_hash_) {
-    count(proto::Stat::tables_rejected);
-    nack_reason_ = "received bytes do not hash to the announced hash";
-    return Status::table_hash_mismatch;
+    stats.count(proto::Stat::tables_rejected);
+    return RequestResult::refused(Status::table_hash_mismatch, kNoDetail,
+                                  "received bytes do not hash to the announced hash");
   }
-  staging_ = Staging::pending;
-  return Status::ok;
+  phase_ = Phase::pending;
+  return RequestResult::done();
 }
 
-void Coordinator::apply_pending_table() {
-  TableBlob& b = staging_blob();
-  table_.compile(b.bytes, b.len, b.info);
-  if (b.info.tick_period_us != 0) tick_period_us_ = b.info.tick_period_us;
+void TableStage::abort() {
+  if (phase_ == Phase::receiving) phase_ = Phase::idle;
+}
+
+RequestResult TableStage::set_bases(uint16_t first, const uint16_t* bases, size_t n) {
+  if (phase_ == Phase::receiving) return RequestResult::refused(Status::busy, kNoDetail, "a table transfer is in progress");
+  const bool was_pending = phase_ == Phase::pending;
+  TableBlob& dst = staging();
+  const TableBlob* src = was_pending ? &dst : active();
+  if (src == nullptr) return RequestResult::refused(Status::not_found, kNoDetail, "no table to change");
+  const size_t nodes = 2u * src->info.modules;
+  if (first + n > nodes) {
+    return RequestResult::refused(Status::bad_field, static_cast<uint16_t>(nodes > first ? nodes : first),
+                                  "node outside the table");
+  }
+  for (size_t k = 0; k < n; ++k) {
+    if (bases[k] > kTop) {
+      return RequestResult::refused(Status::table_bad_comparator, static_cast<uint16_t>(first + k),
+                                    "base comparator above TOP");
+    }
+  }
+  if (!was_pending) {
+    copy_bytes(dst.bytes, src->bytes, src->len);
+    dst.len = src->len;
+  }
+  for (size_t k = 0; k < n; ++k) store_u16(dst.bytes + kTableHeaderBytes + 2u * (first + k), bases[k]);
+  TableError err;
+  if (validate_table(dst.bytes, dst.len, &seen_, &dst.info, &err) != Status::ok) {
+    phase_ = Phase::idle;  // cannot happen for a table that was valid; never apply it
+    return RequestResult::refused(err.status, err.detail, err.reason);
+  }
+  phase_ = Phase::pending;
+  return RequestResult::done();
+}
+
+bool TableStage::apply_pending(GraphTable* table, uint32_t* tick_period_us, StatCounters& stats) {
+  if (phase_ != Phase::pending) return false;
+  TableBlob& b = staging();
+  table->compile(b.bytes, b.len, b.info);
+  if (b.info.tick_period_us != 0) *tick_period_us = b.info.tick_period_us;
   active_ ^= 1u;
   has_table_ = true;
-  staging_ = Staging::idle;
-  count(proto::Stat::tables_applied);
+  phase_ = Phase::idle;
+  stats.count(proto::Stat::tables_applied);
   // Learned links may name nodes the new table lacks; the law skips those.
+  return true;
 }
 
 }  // namespace sg

@@ -22,15 +22,18 @@ uint32_t clamp_period(uint32_t p) {
 
 Module::Module(const ModuleConfig& cfg, Clock& clock, PwmOutput& pwm, EncoderInput& encoder, Radio& radio,
                Store& store)
-    : cfg_(cfg), clock_(clock), pwm_(pwm), encoder_(encoder), radio_(radio), store_(store) {
+    : cfg_(cfg),
+      clock_(clock),
+      pwm_(pwm),
+      encoder_(encoder),
+      radio_(radio),
+      store_(store),
+      session_(SessionRole::module, store, stats_) {
   period_us_ = clamp_period(cfg_.default_period_us);
 }
 
 Status Module::begin() {
-  armed_ = false;
-  failsafe_ = false;
-  deactivated_ = false;
-  have_command_ = false;
+  state_ = ModuleState::disarmed;
   applied_[0] = applied_[1] = 0xFFFF;  // force the first write
   set_output(0, 0);
 
@@ -40,8 +43,7 @@ Status Module::begin() {
   Status result = Status::ok;
   boot_note_ = "";
   boot_note_sent_ = false;
-  const Status id = load_identity(store_, &identity_);
-  provisioned_ = id == Status::ok;
+  const Status id = session_.load_identity();
   if (id != Status::ok && id != Status::not_found) {
     result = Status::store_error;
     note_boot("identity record corrupt: radio off, provision again");
@@ -49,45 +51,28 @@ Status Module::begin() {
 
   uint32_t latched = 0;
   const Status es = load_u32(store_, StoreKey::estop, &latched);
-  estop_ = es == Status::ok ? latched != 0 : false;
+  if ((es == Status::ok && latched != 0) || es == Status::store_error) state_ = ModuleState::estop;
   if (es == Status::store_error) {
-    estop_ = true;  // cannot tell: stay stopped until armed
+    // cannot tell whether a stop was latched: stay stopped until armed
     result = Status::store_error;
     note_boot("estop record corrupt: emergency stop latched");
   }
 
-  guard_ = ReplayGuard{};
-  floor_ok_ = true;
-  const Status pe = load_u32(store_, StoreKey::peer_epoch, &peer_epoch_);
-  if (pe == Status::ok) {
-    guard_.reset_floor(peer_epoch_ + 1);  // only strictly newer coordinator sessions
-  } else {
-    peer_epoch_ = 0;
-    if (pe != Status::not_found) {
+  if (session_.load_floors() != Status::ok) {
+    result = Status::store_error;
+    note_boot("peer epoch record corrupt: radio off until provisioned with a new key");
+  }
+  switch (session_.start_boot_epoch(cfg_.first_counter)) {
+    case BootEpoch::fresh: break;
+    case BootEpoch::record_corrupt:
       result = Status::store_error;
-      floor_ok_ = false;
-      note_boot("peer epoch record corrupt: radio off until provisioned with a new key");
-    }
+      note_boot("boot epoch record corrupt: radio off until provisioned with a new key");
+      break;
+    case BootEpoch::not_saved:
+      result = Status::store_error;
+      note_boot("boot epoch not saved: radio off this boot");
+      break;
   }
-
-  uint32_t boot = 0;
-  const Status be = load_u32(store_, StoreKey::boot_epoch, &boot);
-  if (be == Status::store_error) {
-    result = Status::store_error;
-    note_boot("boot epoch record corrupt: radio off until provisioned with a new key");
-  }
-  epoch_ = boot + 1;
-  counter_ = cfg_.first_counter;
-  // A corrupt epoch is not replaced by a guess (a low guess reuses old
-  // epochs): radio off until provisioned with a new identity.
-  epoch_ok_ = be != Status::store_error;
-  if (epoch_ok_ && save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
-    epoch_ok_ = false;
-    result = Status::store_error;
-    note_boot("boot epoch not saved: radio off this boot");
-  }
-  // Never transmit with an epoch that may repeat, never listen without a floor.
-  if (!epoch_ok_ || !floor_ok_) provisioned_ = false;
 
   const uint64_t now = clock_.now_us();
   last_valid_us_ = now;
@@ -96,31 +81,13 @@ Status Module::begin() {
 }
 
 uint8_t Module::status_flags() const {
-  uint8_t f = 0;
-  if (armed_) f |= proto::ModuleStatusFlag::armed;
-  if (failsafe_) f |= proto::ModuleStatusFlag::failsafe;
-  if (estop_) f |= proto::ModuleStatusFlag::estop;
+  uint8_t f = module_outputs(state_).status;
   if (encoder_fault_) f |= proto::ModuleStatusFlag::encoder_fault;
   return f;
 }
 
-uint32_t Module::stat(proto::Stat s) const {
-  const size_t i = static_cast<size_t>(s);
-  return i < kStatCount ? stats_[i] : 0;
-}
-
-void Module::count(proto::Stat s) { ++stats_[static_cast<size_t>(s)]; }
-
 void Module::note_boot(const char* text) {
   if (boot_note_[0] == '\0') boot_note_ = text;  // the first problem is the one to fix first
-}
-
-void Module::start_epoch() {
-  ++epoch_;
-  counter_ = 0;
-  // Persisted before the first frame of the new epoch; if that fails the
-  // epoch could repeat after a reboot, so the radio goes silent instead.
-  if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) epoch_ok_ = false;
 }
 
 uint64_t Module::failsafe_deadline_us() const {
@@ -138,28 +105,34 @@ void Module::set_output(uint16_t left, uint16_t right) {
 }
 
 void Module::drive_outputs() {
-  if (estop_ || failsafe_ || !armed_) {
-    set_output(0, 0);
-  } else if (deactivated_) {
-    set_output(base_[0], base_[1]);
-  } else if (have_command_) {
-    set_output(cmd_[0], cmd_[1]);
-  } else {
-    set_output(0, 0);
+  switch (module_outputs(state_).legs) {
+    case LegDrive::stopped: set_output(0, 0); break;
+    case LegDrive::command: set_output(cmd_[0], cmd_[1]); break;
+    case LegDrive::base: set_output(base_[0], base_[1]); break;
   }
 }
 
-void Module::latch_estop() {
-  // A stop also disarms: the module then reports "not armed", which is what
-  // makes the coordinator repeat its arm after the host clears the stop. An
-  // armed-and-stopped module whose arm frames were all lost would otherwise
-  // stay stopped for good (issue 8, check 2: 12 of 9000 modules at 30 % loss).
-  armed_ = false;
-  if (!estop_) {
-    estop_ = true;
-    (void)save_u32(store_, StoreKey::estop, 1);  // the RAM latch holds even if the store fails
+void Module::handle(ModuleEvent e) {
+  const ModuleState from = state_;
+  const ModuleState to = module_next(from, e);
+  state_ = to;
+  // Entry actions: the latch on flash follows the state (the RAM state holds
+  // even if the store fails); a fresh arm starts from no command, so the legs
+  // wait for the next tick's values instead of resuming old ones.
+  if (module_estopped(to) && !module_estopped(from)) (void)save_u32(store_, StoreKey::estop, 1);
+  if (module_estopped(from) && !module_estopped(to) && e == ModuleEvent::arm) (void)save_u32(store_, StoreKey::estop, 0);
+  if (to == ModuleState::armed && from != ModuleState::armed) {
+    if (e == ModuleEvent::reactivate) {
+      // Keep turning at the base comparators, held like a command (so the
+      // fail-safe still stops the legs if no fresh command follows), rather
+      // than drop to 0 until the next tick: the paper's reactivated units
+      // rejoin without stopping.
+      cmd_[0] = base_[0];
+      cmd_[1] = base_[1];
+    } else {
+      cmd_[0] = cmd_[1] = 0;
+    }
   }
-  have_command_ = false;
   drive_outputs();
 }
 
@@ -171,7 +144,7 @@ void Module::poll() {
     const Status s = radio_.receive(radio_buf_, sizeof radio_buf_, &len);
     if (s == Status::not_found) break;
     if (s == Status::buffer_too_small) {
-      count(proto::Stat::radio_malformed);
+      stats_.count(proto::Stat::radio_malformed);
       continue;
     }
     if (s != Status::ok) break;
@@ -180,24 +153,15 @@ void Module::poll() {
 }
 
 void Module::on_frame(const uint8_t* frame, size_t len) {
-  if (!provisioned_) return;
+  // A module that cannot send cannot be watched by the coordinator: it does
+  // not listen either, so its fail-safe keeps the legs stopped.
+  if (!session_.sending()) return;
   proto::RadioHeader h{};
   const uint8_t* body = nullptr;
   size_t body_len = 0;
-  const Status open = radio_open(frame, len, identity_.key, identity_.network_id, &h, &body, &body_len);
-  if (open == Status::bad_tag) {
-    count(proto::Stat::radio_bad_tag);
-    return;
-  }
-  if (open != Status::ok) {
-    count(proto::Stat::radio_malformed);
-    return;
-  }
+  if (session_.open(frame, len, &h, &body, &body_len) != Status::ok) return;
   if (h.sender != kCoordinatorId) return;  // another module's report: normal traffic, not for us
-  if (guard_.check(h.epoch, h.counter) != Status::ok) {
-    count(proto::Stat::radio_replayed);
-    return;
-  }
+  if (session_.check(0, h) != Status::ok) return;
   // Decode completely before accepting: a frame that fails changes nothing.
   proto::RadioCommand cmd;
   proto::RadioControl ctl;
@@ -210,28 +174,19 @@ void Module::on_frame(const uint8_t* frame, size_t len) {
     default: break;
   }
   if (dec != Status::ok) {
-    count(proto::Stat::radio_malformed);
+    stats_.count(proto::Stat::radio_malformed);
     return;
   }
-  if (h.epoch > peer_epoch_) {
-    // The floor goes to flash before the frame counts: after a reboot every
-    // frame of this epoch must be refused, which needs it persisted.
-    if (save_u32(store_, StoreKey::peer_epoch, h.epoch) != Status::ok) {
-      count(proto::Stat::radio_malformed);
-      return;
-    }
-    peer_epoch_ = h.epoch;
-  }
-  const bool new_session = guard_.has_last() && h.epoch > guard_.last_epoch();
-  guard_.accept(h.epoch, h.counter);
-  count(proto::Stat::radio_rx);
-  if (new_session) start_epoch();  // see module.hpp: lets a rebooted coordinator refuse old reports
+  bool new_session = false;
+  if (session_.accept(0, h, &new_session) != Status::ok) return;
+  // See module.hpp: a new epoch of our own lets a rebooted coordinator refuse old reports.
+  if (new_session) (void)session_.new_epoch();
   switch (h.kind) {
     case proto::RadioKind::command: on_command(cmd); break;
     case proto::RadioKind::control: on_control(ctl); break;
     case proto::RadioKind::heartbeat:
       last_tick_ = hb.tick;
-      if (hb.state & proto::StateFlag::estop) latch_estop();
+      if (hb.state & proto::StateFlag::estop) handle(ModuleEvent::estop);
       note_liveness();
       break;
     default: break;
@@ -240,78 +195,51 @@ void Module::on_frame(const uint8_t* frame, size_t len) {
 
 void Module::on_command(const proto::RadioCommand& c) {
   last_tick_ = c.tick;
-  if (c.state & proto::StateFlag::estop) latch_estop();
+  if (c.state & proto::StateFlag::estop) handle(ModuleEvent::estop);
   const size_t first = c.first;
   const size_t end = first + c.cmp.size;
-  const size_t left = 2u * identity_.device_id;
+  const size_t left = 2u * session_.device_id();
   const bool has_left = left >= first && left < end;
   const bool has_right = left + 1 >= first && left + 1 < end;
   if (!has_left && !has_right) return;  // not addressed: says nothing about our liveness
   note_liveness();
   period_us_ = clamp_period(c.period_us);
-  if (deactivated_ || estop_ || failsafe_ || !armed_) return;
-  if (has_left) cmd_[0] = clamp_cmp(c.cmp.data[left - first]);
-  if (has_right) cmd_[1] = clamp_cmp(c.cmp.data[left + 1 - first]);
-  have_command_ = true;
-  drive_outputs();
+  if (module_outputs(state_).takes_command) {
+    if (has_left) cmd_[0] = clamp_cmp(c.cmp.data[left - first]);
+    if (has_right) cmd_[1] = clamp_cmp(c.cmp.data[left + 1 - first]);
+  }
+  handle(ModuleEvent::command);
 }
 
 void Module::on_control(const proto::RadioControl& c) {
-  if (c.target != identity_.device_id && c.target != kBroadcastId) return;
+  if (c.target != session_.device_id() && c.target != kBroadcastId) return;
   note_liveness();
-  if (c.op == proto::RadioOp::estop) {
-    latch_estop();
-    return;
-  }
-  if (deactivated_) {
-    if (c.op == proto::RadioOp::reactivate) {
-      // Keep turning at the base comparators, held like a command (so the
-      // fail-safe still stops the legs if no fresh command follows), rather
-      // than resume an old command or drop to 0 until the next tick: the
-      // paper's reactivated units rejoin without stopping.
-      deactivated_ = false;
-      cmd_[0] = base_[0];
-      cmd_[1] = base_[1];
-      have_command_ = true;
-      note_liveness();
-      drive_outputs();
-    }
-    return;
-  }
   switch (c.op) {
+    case proto::RadioOp::estop: handle(ModuleEvent::estop); break;
+    case proto::RadioOp::arm: handle(ModuleEvent::arm); break;
+    case proto::RadioOp::reactivate: handle(ModuleEvent::reactivate); break;
     case proto::RadioOp::deactivate:
-      deactivated_ = true;
-      base_[0] = clamp_cmp(c.base_left);
-      base_[1] = clamp_cmp(c.base_right);
+      if (!module_deactivated(state_)) {
+        // The bases of the first deactivate count; repeats while deactivated change nothing.
+        base_[0] = clamp_cmp(c.base_left);
+        base_[1] = clamp_cmp(c.base_right);
+      }
+      handle(ModuleEvent::deactivate);
       break;
-    case proto::RadioOp::arm:
-      if (estop_) (void)save_u32(store_, StoreKey::estop, 0);
-      estop_ = false;
-      failsafe_ = false;
-      armed_ = true;
-      break;
-    default: break;
   }
-  drive_outputs();
 }
 
 void Module::update() {
   const uint64_t now = clock_.now_us();
-  if ((armed_ || deactivated_) && !failsafe_ && now >= failsafe_deadline_us()) {
-    failsafe_ = true;
-    armed_ = false;
-    have_command_ = false;
-    cmd_[0] = cmd_[1] = 0;
-  }
+  if (module_outputs(state_).watchdog && now >= failsafe_deadline_us()) handle(ModuleEvent::link_timeout);
   drive_outputs();  // also retries a PWM write that failed
-  if (!provisioned_ || deactivated_ || now < next_report_us_) return;
+  if (!session_.sending() || !module_outputs(state_).reports || now < next_report_us_) return;
   next_report_us_ += cfg_.report_period_us;
   if (next_report_us_ <= now) next_report_us_ = now + cfg_.report_period_us;  // fell behind: do not burst
   send_report();
 }
 
 void Module::send_report() {
-  if (!epoch_ok_) return;
   bool fault = false;
   for (size_t side = 0; side < 2; ++side) {
     float a = 0.0f;
@@ -328,20 +256,9 @@ void Module::send_report() {
   r.angle_left = rad_to_counts(angle_rad_[0]);
   r.angle_right = rad_to_counts(angle_rad_[1]);
   r.status = status_flags();
-  proto::RadioHeader h;
-  h.version = proto::kRadioVersion;
-  h.network_id = identity_.network_id;
-  h.sender = identity_.device_id;
-  h.epoch = epoch_;
-  h.counter = counter_;
   size_t len = 0;
-  if (radio_seal_msg(h, r, identity_.key, radio_buf_, sizeof radio_buf_, &len) != Status::ok) return;
-  if (counter_ == 0xFFFFFFFFu) {
-    start_epoch();  // wrap: a new epoch, persisted before it is used
-  } else {
-    ++counter_;
-  }
-  if (radio_.send(radio_buf_, len) == Status::ok) count(proto::Stat::radio_tx);
+  if (session_.seal(r, radio_buf_, sizeof radio_buf_, &len) != Status::ok) return;
+  if (radio_.send(radio_buf_, len) == Status::ok) stats_.count(proto::Stat::radio_tx);
 }
 
 }  // namespace sg

@@ -57,13 +57,14 @@ Status SerialDecoder::push(uint8_t byte, Frame* frame) {
   uint32_t wire_crc = 0;
   for (size_t i = 0; i < 4; ++i) wire_crc |= static_cast<uint32_t>(buf_[crc_at + i]) << (8 * i);
   if (crc32c(buf_, crc_at) != wire_crc) return Status::bad_crc;
-  if (buf_[0] != proto::kProtocolVersion) return Status::bad_version;
-  if (frame == nullptr) return Status::ok;
+  const Status result = buf_[0] == proto::kProtocolVersion ? Status::ok : Status::bad_version;
+  if (frame == nullptr) return result;
+  frame->version = buf_[0];
   frame->msg_id = buf_[1];
   frame->seq = static_cast<uint16_t>(buf_[2] | (buf_[3] << 8));
   frame->payload = buf_ + kSerialHeaderSize;
   frame->len = crc_at - kSerialHeaderSize;
-  return Status::ok;
+  return result;
 }
 
 }  // namespace sg

@@ -17,7 +17,9 @@
 #include <cstddef>
 #include <cstdint>
 
+#include "sg/calibration.hpp"
 #include "sg/config.hpp"
+#include "sg/coordinator_state.hpp"
 #include "sg/graph_table.hpp"
 #include "sg/hal.hpp"
 #include "sg/identity.hpp"
@@ -26,8 +28,9 @@
 #include "sg/order.hpp"
 #include "sg/proto/messages.hpp"
 #include "sg/proto/status.hpp"
-#include "sg/radio_frame.hpp"
-#include "sg/serial_frame.hpp"
+#include "sg/radio_session.hpp"
+#include "sg/serial_endpoint.hpp"
+#include "sg/table_stage.hpp"
 
 namespace sg {
 
@@ -84,7 +87,7 @@ class Coordinator {
   /// Drains serial and radio input, answers requests, repeats urgent frames.
   void poll();
   /// Device time at which tick() should run next.
-  uint64_t next_tick_us() const { return next_tick_us_; }
+  uint64_t next_tick_us() const { return ticks_.next_us; }
   /// One control tick (see file comment). Safe to call at any time.
   void tick();
   /// Sends an ack with this seq (used by the world after sim_step).
@@ -93,42 +96,41 @@ class Coordinator {
   [[nodiscard]] Status send_nack(uint16_t seq, Status status, uint16_t detail, const char* reason);
 
   // ---- read-only state for the emulator, the ESP32 glue and tests
-  bool provisioned() const { return provisioned_; }
-  bool running() const { return running_; }
-  bool estopped() const { return estop_; }
-  bool fingerprint_locked() const { return fingerprint_locked_; }
-  bool table_pending() const { return staging_ == Staging::pending; }
+  bool provisioned() const { return session_.provisioned(); }
+  RunState run_state() const { return run_; }
+  bool running() const { return run_ == RunState::running; }
+  bool estopped() const { return run_ == RunState::estopped; }
+  bool fingerprint_locked() const { return host_.locked(); }
+  bool table_pending() const { return tables_.pending(); }
   uint8_t state_flags() const;
-  uint32_t tick_index() const { return tick_index_; }
-  uint32_t tick_period_us() const { return tick_period_us_; }
+  uint32_t tick_index() const { return ticks_.index; }
+  uint32_t tick_period_us() const { return ticks_.period_us; }
   uint32_t table_hash() const { return table_.hash(); }
   uint8_t module_count() const { return table_.modules(); }
   uint16_t node_count() const { return table_.nodes(); }
   const GraphTable& table() const { return table_; }
   /// Comparator sent for the node in the last tick (0 outside the table).
-  uint16_t comparator(size_t node) const { return node < kMaxNodes ? cmp_[node] : 0; }
+  uint16_t comparator(size_t node) const { return node < kMaxNodes ? nodes_.cmp[node] : 0; }
   /// Latest angle of the node, ANGLE_COUNTS units.
-  uint16_t angle_counts(size_t node) const { return node < kMaxNodes ? angle_[node] : 0; }
+  uint16_t angle_counts(size_t node) const { return node < kMaxNodes ? nodes_.angle[node] : 0; }
   /// proto::NodeFlag bits of the node as of the last tick.
-  uint8_t node_flags(size_t node) const { return node < kMaxNodes ? node_flags_[node] : 0; }
+  uint8_t node_flags(size_t node) const { return node < kMaxNodes ? nodes_.flags[node] : 0; }
   bool module_deactivated(size_t m) const { return m < kMaxModules && track_[m].deactivated; }
   /// proto::ModuleStatusFlag bits of the module's latest report.
   uint8_t module_status(size_t m) const { return m < kMaxModules ? track_[m].status : 0; }
-  uint32_t stat(proto::Stat s) const;
-  uint32_t epoch() const { return epoch_; }
+  uint32_t stat(proto::Stat s) const { return stats_.get(s); }
+  uint32_t epoch() const { return session_.epoch(); }
   /// False once an epoch could not be persisted: the radio stays silent (an
   /// unpersisted epoch could repeat after a reboot) until the next begin().
-  bool epoch_persisted() const { return epoch_ok_; }
+  bool epoch_persisted() const { return session_.epoch_persisted(); }
   /// False when the module epoch record was corrupt at boot: radio off until provisioned again.
-  bool replay_floors_known() const { return floors_ok_; }
+  bool replay_floors_known() const { return session_.floors_known(); }
   /// Highest radio epoch accepted from module m and persisted (0: never heard).
-  uint32_t module_epoch_floor(size_t m) const { return m < kMaxModules ? module_epoch_[m] : 0; }
+  uint32_t module_epoch_floor(size_t m) const { return session_.peer_floor(m); }
   const OrderParams& order() const { return order_; }
   const Learner& learner() const { return learner_; }
 
  private:
-  enum class Staging : uint8_t { idle, receiving, pending };
-
   struct ModuleTrack {
     bool heard = false;          ///< a report arrived since boot
     bool fresh = false;          ///< a report arrived since the last tick
@@ -141,6 +143,23 @@ class Coordinator {
     uint32_t bumped_for_epoch = 0;
     uint16_t report_tick_lag = 0;
     uint32_t last_heard_tick = 0; ///< our tick echoed in its latest report
+  };
+
+  /// What the law reads and writes per node, and what telemetry reports.
+  struct NodeState {
+    uint16_t angle[kMaxNodes] = {};
+    uint16_t cmp[kMaxNodes] = {};
+    uint8_t flags[kMaxNodes] = {};
+    uint8_t hold_base[kMaxNodes] = {};
+    uint8_t in_order[kMaxNodes] = {};
+    PhaseVectors phase = {};
+  };
+
+  /// The tick schedule.
+  struct TickClock {
+    uint32_t period_us = proto::kTickDefaultUs;
+    uint32_t index = 0;
+    uint64_t next_us = 0;
   };
 
   /// A control frame that is repeated from poll().
@@ -156,28 +175,25 @@ class Coordinator {
   };
   static constexpr size_t kMaxBursts = 8;
 
-  struct Handler;  // serial request dispatch target (coordinator_serial.cpp)
-  friend struct Handler;
+  struct RequestServer;  // serial requests (coordinator_serial.cpp)
 
   // serial side (coordinator_serial.cpp)
-  void handle_frame(uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_t len);
-  template <class M>
-  Status reply(const M& m, uint16_t seq);
+  void serve_host();
   void send_telemetry();
   void send_learner_event(const proto::LearnerEvent& ev);
-
-  // tables (coordinator_table.cpp)
-  Status stage_commit(uint32_t hash);
-  void apply_pending_table();
-  const TableBlob* active_blob() const;
-  TableBlob& staging_blob();
+  void send_log(uint8_t level, const char* text);
+  RequestResult run_control(proto::RunOp op);
+  RequestResult module_control(uint8_t module, proto::ModuleOp op);
+  RequestResult provision(const Identity& id);
+  RadioTrust radio_trust() const;
+  /// The host's set_tick; the next table may bring its own period.
+  void set_tick_period(uint32_t period_us) { ticks_.period_us = period_us; }
 
   // radio side (coordinator_radio.cpp)
   void drain_radio();
   void on_report(const proto::RadioHeader& h, const proto::RadioReport& r);
   template <class M>
   Status send_radio(const M& m);
-  void next_counter();
   void bump_epoch();
   void start_burst(proto::RadioOp op, uint8_t target, uint16_t base_left, uint16_t base_right);
   void run_bursts(uint64_t now_us);
@@ -186,13 +202,6 @@ class Coordinator {
   void send_commands();
 
   void enter_estop();
-  void count(proto::Stat s, uint32_t n = 1);
-  void send_log(uint8_t level, const char* text);
-  Status write_frame(size_t len);
-  Status load_module_epochs();
-  Status raise_module_epoch(uint8_t module, uint32_t epoch);
-  Status clear_module_epochs();
-  bool same_network(const Identity& id) const;
 
   CoordinatorConfig cfg_;
   Clock& clock_;
@@ -201,64 +210,22 @@ class Coordinator {
   Store& store_;
   SimHooks* sim_;
 
-  Identity identity_;
-  bool provisioned_ = false;
-  bool fingerprint_locked_ = false;
-  uint32_t epoch_ = 0;
-  uint32_t counter_ = 0;
-  bool epoch_ok_ = true;
-  bool floors_ok_ = true;
-  uint32_t module_epoch_[kMaxModules] = {};  ///< persisted replay floors (StoreKey::module_epochs)
-
-  // serial
-  SerialDecoder decoder_;
-  uint8_t body_[proto::kMaxBody] = {};
-  uint8_t frame_[kMaxSerialFrame + 1] = {};  // [0] is the flush delimiter written before every frame
-  uint16_t event_seq_ = 0;
-  uint16_t nack_detail_ = kNoDetail;
-  const char* nack_reason_ = "";
-
-  // tables: blob_[active_] is the running table's blob, the other one stages
-  TableBlob blob_[2];
-  uint8_t active_ = 0;
-  bool has_table_ = false;
-  Staging staging_ = Staging::idle;
-  uint32_t expect_len_ = 0;
-  uint32_t expect_hash_ = 0;
-  EdgeSeen seen_;
+  StatCounters stats_;
+  RadioSession session_;
+  SerialEndpoint host_;
+  RunState run_ = RunState::stopped;
+  TickClock ticks_;
+  TableStage tables_;
   GraphTable table_;
-
-  // run state
-  bool running_ = false;
-  bool estop_ = false;
-  uint32_t tick_period_us_ = proto::kTickDefaultUs;
-  uint32_t tick_index_ = 0;
-  uint64_t next_tick_us_ = 0;
-  uint64_t estop_since_us_ = 0;
-
-  // per node / module
-  uint16_t angle_[kMaxNodes] = {};
-  uint16_t cmp_[kMaxNodes] = {};
-  uint8_t node_flags_[kMaxNodes] = {};
-  uint8_t hold_base_[kMaxNodes] = {};
-  uint8_t in_order_[kMaxNodes] = {};
-  PhaseVectors phase_ = {};
+  NodeState nodes_;
   ModuleTrack track_[kMaxModules];
-  ReplayGuard guard_[kMaxModules];
   Burst burst_[kMaxBursts];
-
   Learner learner_;
   ExtraEdge extra_[2 * kMaxCandidates] = {};
   OrderParams order_;
-  uint32_t stats_[kStatCount] = {};
+  Calibration calib_;
   uint8_t radio_buf_[proto::kMaxRadio] = {};
   proto::Telemetry telemetry_;  // member, not stack: it is ~700 bytes
-
-  // calibration curves, one packed entry per node (the Store record's layout)
-  static constexpr size_t kCalibEntryBytes = 17;  // valid u8, c0 c1 c2 f32, cmp_min cmp_max u16
-  uint8_t calib_[1 + kMaxNodes * kCalibEntryBytes] = {};
-  static_assert(sizeof(uint8_t[1 + kMaxNodes * kCalibEntryBytes]) <= kMaxStoreRecordBytes,
-                "calibration record must fit every Store");
 };
 
 }  // namespace sg

@@ -1,7 +1,7 @@
 // A module: two legs, driven by the comparators the coordinator broadcasts,
 // reporting their angles, guarded by a fail-safe.
 //
-// Safety rules (issue 3):
+// Safety rules:
 //  - Outputs change only through PwmOutput::set_comparator with values in
 //    0..TOP taken from frames whose tag and counter verified; a rejected frame
 //    changes no state.
@@ -15,14 +15,15 @@
 //    reactivate and estop. Honouring estop while deactivated deviates from
 //    the paper on purpose: a stop must always stop. Commands and heartbeats
 //    still count as liveness for the fail-safe.
-//  - Replay protection: the coordinator's (epoch, counter) must increase;
-//    after a reboot only coordinator epochs strictly greater than the one
-//    persisted (StoreKey::peer_epoch) are trusted, and that floor is on flash
-//    before a frame of a newer epoch is acted on. When the coordinator moves
-//    to a new epoch (it rebooted, wrapped or restarted a session), the module
-//    starts a new epoch of its own too, so that the coordinator, whose floor
-//    for this module is the highest epoch it persisted, can refuse every
-//    report recorded before its reboot.
+//  - Which of these holds is one ModuleState (module_state.hpp): the legs,
+//    the reports and the status flags are read from it, never weighed from
+//    several flags.
+//  - Replay protection (RadioSession): after a reboot only coordinator epochs
+//    strictly greater than the one persisted are trusted. When the
+//    coordinator moves to a new epoch (it rebooted, wrapped or restarted a
+//    session), the module starts a new epoch of its own too, so that the
+//    coordinator, whose floor for this module is the highest epoch it
+//    persisted, can refuse every report recorded before its reboot.
 #pragma once
 
 #include <cstddef>
@@ -31,10 +32,11 @@
 #include "sg/config.hpp"
 #include "sg/hal.hpp"
 #include "sg/identity.hpp"
+#include "sg/module_state.hpp"
 #include "sg/proto/messages.hpp"
 #include "sg/proto/status.hpp"
-#include "sg/radio_frame.hpp"
-#include "sg/serial_frame.hpp"
+#include "sg/radio_session.hpp"
+#include "sg/serial_endpoint.hpp"
 
 namespace sg {
 
@@ -70,45 +72,45 @@ class Module {
   void on_serial(SerialLink& link);
 
   // ---- read-only state
-  bool provisioned() const { return provisioned_; }
-  uint8_t id() const { return identity_.device_id; }
-  bool armed() const { return armed_; }
-  bool failsafe() const { return failsafe_; }
-  bool estopped() const { return estop_; }
-  bool deactivated() const { return deactivated_; }
+  /// Provisioned, and trusted to use the radio (identity, epoch and replay
+  /// floor all sound): otherwise the module is silent and deaf.
+  bool provisioned() const { return session_.sending(); }
+  uint8_t id() const { return session_.device_id(); }
+  ModuleState state() const { return state_; }
+  bool armed() const { return (module_outputs(state_).status & proto::ModuleStatusFlag::armed) != 0; }
+  bool failsafe() const { return (module_outputs(state_).status & proto::ModuleStatusFlag::failsafe) != 0; }
+  bool estopped() const { return module_estopped(state_); }
+  bool deactivated() const { return module_deactivated(state_); }
   /// Comparator last written to the leg's PwmOutput.
   uint16_t applied_comparator(Side side) const { return applied_[static_cast<size_t>(side)]; }
   /// Tick of the last coordinator command or heartbeat accepted.
   uint32_t last_tick() const { return last_tick_; }
   /// proto::ModuleStatusFlag bits as sent in reports.
   uint8_t status_flags() const;
-  uint32_t stat(proto::Stat s) const;
-  uint32_t epoch() const { return epoch_; }
-  uint32_t peer_epoch() const { return peer_epoch_; }
+  uint32_t stat(proto::Stat s) const { return stats_.get(s); }
+  uint32_t epoch() const { return session_.epoch(); }
+  uint32_t peer_epoch() const { return session_.peer_floor(0); }
   /// Device time at which the fail-safe trips if no valid frame arrives.
   uint64_t failsafe_deadline_us() const;
   /// Why begin() chose safe defaults ("" if every record was sound): a static
   /// text, also sent once as a `log` event by the first on_serial().
   const char* boot_note() const { return boot_note_; }
   /// False once an epoch could not be persisted: the radio stays silent.
-  bool epoch_persisted() const { return epoch_ok_; }
+  bool epoch_persisted() const { return session_.epoch_persisted(); }
 
  private:
-  struct SerialHandler;
-  friend struct SerialHandler;
+  struct SerialServer;  // module_serial.cpp: the requests a module answers
 
   void on_frame(const uint8_t* frame, size_t len);
   void on_command(const proto::RadioCommand& c);
   void on_control(const proto::RadioControl& c);
+  /// Moves the state machine; runs the entry actions of the new state.
+  void handle(ModuleEvent e);
   void note_liveness();
   void set_output(uint16_t left, uint16_t right);
   void drive_outputs();
   void send_report();
-  void latch_estop();
-  void count(proto::Stat s);
-  void start_epoch();
   void note_boot(const char* text);
-  Status serial_reply_raw(SerialLink& link, uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_t len);
 
   ModuleConfig cfg_;
   Clock& clock_;
@@ -117,40 +119,24 @@ class Module {
   Radio& radio_;
   Store& store_;
 
-  Identity identity_;
-  bool provisioned_ = false;
-  bool armed_ = false;
-  bool failsafe_ = false;
-  bool estop_ = false;
-  bool deactivated_ = false;
-  bool encoder_fault_ = false;
-  bool have_command_ = false;
-  bool ever_live_ = false;
+  StatCounters stats_;
+  RadioSession session_;
+  ModuleState state_ = ModuleState::disarmed;
 
-  uint16_t cmd_[2] = {};        ///< last commanded comparators
+  uint16_t cmd_[2] = {};        ///< comparators of the last command (armed)
   uint16_t base_[2] = {};       ///< bases from the deactivate frame
   uint16_t applied_[2] = {};
   float angle_rad_[2] = {};
+  bool encoder_fault_ = false;  ///< the last report found an encoder read failing
   uint32_t period_us_ = proto::kTickDefaultUs;
   uint32_t last_tick_ = 0;
   uint64_t last_valid_us_ = 0;
   uint64_t next_report_us_ = 0;
-
-  uint32_t epoch_ = 0;
-  uint32_t counter_ = 0;
-  uint32_t peer_epoch_ = 0;     ///< highest coordinator epoch accepted (persisted)
-  bool epoch_ok_ = true;
-  bool floor_ok_ = true;        ///< peer_epoch record was readable
-  const char* boot_note_ = "";
-  bool boot_note_sent_ = false;
-  ReplayGuard guard_;
-  uint32_t stats_[kStatCount] = {};
   uint8_t radio_buf_[proto::kMaxRadio] = {};
 
-  SerialDecoder decoder_;
-  bool serial_locked_ = false;  ///< a hello with another fingerprint was seen
-  uint8_t body_[proto::kMaxBody] = {};
-  uint8_t frame_[kMaxSerialFrame + 1] = {};  // [0] is the flush delimiter written before every frame
+  const char* boot_note_ = "";
+  bool boot_note_sent_ = false;
+  SerialEndpoint serial_;
 };
 
 }  // namespace sg

@@ -51,6 +51,7 @@ template <class M>
 class SerialDecoder {
  public:
   struct Frame {
+    uint8_t version;         ///< protocol version byte (another one only with bad_version)
     uint8_t msg_id;
     uint16_t seq;
     const uint8_t* payload;  ///< valid until the next push()
@@ -59,7 +60,8 @@ class SerialDecoder {
   /// not_found while a frame is incomplete (and for an idle 0x00); ok when
   /// *frame holds a valid frame; bad_frame (COBS), bad_length (body shorter
   /// than 8 bytes or longer than kMaxBody), bad_crc or bad_version when the
-  /// frame that just ended was rejected.
+  /// frame that just ended was rejected. With bad_version *frame is filled
+  /// as well: the CRC held, so its seq can be answered.
   [[nodiscard]] Status push(uint8_t byte, Frame* frame);
   /// Forgets a partly received frame.
   void reset() {

@@ -1,0 +1,167 @@
+// One device's end of the radio link's security: who it is (identity), the
+// epoch it sends in, the (epoch, counter) window and persisted floor of every
+// peer it listens to, and the counting of every frame it refuses.
+//
+// The coordinator and the modules own one each. They differ in two facts that
+// go together, so one enum says both: a coordinator sends as kCoordinatorId
+// and tracks one floor per module slot (StoreKey::module_epochs); a module
+// sends as its device id and tracks one floor, its coordinator's
+// (StoreKey::peer_epoch).
+//
+// Epoch rule (protocol SPEC, replay rule): every boot and every counter wrap
+// starts a new epoch that is persisted before its first frame. A receiver
+// that restarts refuses every epoch up to and including the highest one it
+// persisted: it trusts only strictly newer sessions, so no frame recorded
+// before its restart can ever be accepted again. The peer notices that it is
+// not heard and starts a new epoch (see Coordinator and Module).
+//
+// Order of use for a received frame: open() (tag and header), check() (replay
+// window), decode the body, then accept() (floor to flash, window moved).
+// Anything refused on the way changes no state and is counted once.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+
+#include "sg/config.hpp"
+#include "sg/hal.hpp"
+#include "sg/identity.hpp"
+#include "sg/proto/messages.hpp"
+#include "sg/proto/status.hpp"
+#include "sg/radio_frame.hpp"
+
+namespace sg {
+
+/// The counters of the stats reply, one per entry of the schema's `stat` enum.
+class StatCounters {
+ public:
+  void count(proto::Stat s, uint32_t n = 1) { v_[static_cast<size_t>(s)] += n; }
+  uint32_t get(proto::Stat s) const {
+    const size_t i = static_cast<size_t>(s);
+    return i < kStatCount ? v_[i] : 0;
+  }
+  /// Fills a stats reply.
+  void fill(proto::Stats* st) const {
+    st->counters.size = static_cast<uint16_t>(kStatCount);
+    for (size_t i = 0; i < kStatCount; ++i) st->counters.data[i] = v_[i];
+  }
+
+ private:
+  uint32_t v_[kStatCount] = {};
+};
+
+enum class SessionRole : uint8_t { coordinator, module };
+
+/// What start_boot_epoch() found.
+enum class BootEpoch : uint8_t {
+  fresh,           ///< a new epoch, persisted: the radio may send
+  record_corrupt,  ///< the stored epoch is unreadable: silent until provisioned with a new key
+  not_saved,       ///< the new epoch could not be persisted: silent this boot
+};
+
+class RadioSession {
+ public:
+  RadioSession(SessionRole role, Store& store, StatCounters& stats);
+  RadioSession(const RadioSession&) = delete;
+  RadioSession& operator=(const RadioSession&) = delete;
+
+  // ---- boot, in the owner's order (each step is reported by the owner)
+  /// ok, not_found (never provisioned) or store_error (record corrupt).
+  [[nodiscard]] Status load_identity();
+  /// Loads every peer's floor; store_error if the record is corrupt (then
+  /// nothing is heard until provisioned with a new key: any frame could be a
+  /// recording).
+  [[nodiscard]] Status load_floors();
+  /// Starts this boot's epoch (stored + 1, persisted) with the counter at
+  /// first_counter. A corrupt record is never replaced by a guess: a low
+  /// guess would reuse old epochs, whose recordings would then verify.
+  BootEpoch start_boot_epoch(uint32_t first_counter);
+
+  // ---- sending
+  /// Seals m with our (epoch, counter) and advances the counter; at the wrap
+  /// a new epoch is started and persisted before it is used (if that fails,
+  /// epoch_persisted() turns false and nothing is sent any more).
+  /// not_provisioned / store_error when the radio must stay silent.
+  template <class M>
+  [[nodiscard]] Status seal(const M& m, uint8_t* out, size_t cap, size_t* len) {
+    if (!provisioned_) return Status::not_provisioned;
+    if (!sending()) return Status::store_error;
+    proto::RadioHeader h;
+    h.version = proto::kRadioVersion;
+    h.network_id = identity_.network_id;
+    h.sender = role_ == SessionRole::coordinator ? kCoordinatorId : identity_.device_id;
+    h.epoch = epoch_;
+    h.counter = counter_;
+    const Status s = radio_seal_msg(h, m, identity_.key, out, cap, len);
+    if (s != Status::ok) return s;
+    if (counter_ == 0xFFFFFFFFu) {
+      (void)new_epoch();
+    } else {
+      ++counter_;
+    }
+    return Status::ok;
+  }
+  /// Starts a new epoch of our own, persisted first. store_error: it could
+  /// not be persisted and the radio is silent until the next boot (an
+  /// unpersisted epoch could repeat after a reboot and let recordings replay).
+  [[nodiscard]] Status new_epoch();
+
+  // ---- receiving
+  /// Tag, version, network and header kind. Counts radio_bad_tag or
+  /// radio_malformed for a refused frame.
+  [[nodiscard]] Status open(const uint8_t* frame, size_t len, proto::RadioHeader* h, const uint8_t** body,
+                            size_t* body_len);
+  /// Is (epoch, counter) newer than everything accepted from this peer?
+  /// Counts radio_replayed when not. peer: the module id (coordinator) or 0.
+  [[nodiscard]] Status check(size_t peer, const proto::RadioHeader& h);
+  /// Accepts a checked, decoded frame: the peer's floor is on flash before
+  /// the frame counts (a reboot right after accepting an unpersisted epoch
+  /// would reopen it to replays). Counts radio_rx, or radio_malformed when the
+  /// floor cannot be stored (the frame is then refused). *new_peer_epoch says
+  /// whether the frame starts a newer epoch of a peer already heard.
+  [[nodiscard]] Status accept(size_t peer, const proto::RadioHeader& h, bool* new_peer_epoch);
+
+  // ---- provisioning
+  /// Stores a new identity. The same (network, key) again keeps every window
+  /// and floor (clearing them would let recordings of the running session
+  /// replay); a new network clears them (old recordings no longer verify) and
+  /// lets a corrupt epoch count start again from 0 (used from the next boot).
+  /// The identity is saved first: a cut before the floors are cleared leaves
+  /// floors that are too high (deaf for a while), never too low.
+  /// *network_changed: the floors were cleared.
+  [[nodiscard]] Status provision(const Identity& id, bool* network_changed);
+
+  // ---- state
+  bool provisioned() const { return provisioned_; }
+  /// Trusted to listen: an identity and known floors.
+  bool listening() const { return provisioned_ && floors_ok_; }
+  /// Trusted to send: listening, and an epoch that is persisted.
+  bool sending() const { return listening() && epoch_ok_; }
+  bool epoch_persisted() const { return epoch_ok_; }
+  bool floors_known() const { return floors_ok_; }
+  uint32_t epoch() const { return epoch_; }
+  uint8_t device_id() const { return identity_.device_id; }
+  /// Highest epoch accepted from the peer and persisted (0: never heard).
+  uint32_t peer_floor(size_t peer) const { return peer < peers() ? floor_[peer] : 0; }
+  size_t peers() const { return role_ == SessionRole::coordinator ? kMaxModules : 1; }
+  /// Constant time: the key is compared whatever the first difference.
+  bool same_network(const Identity& id) const;
+
+ private:
+  [[nodiscard]] Status save_floor(size_t peer, uint32_t epoch);
+  [[nodiscard]] Status clear_floors();
+
+  SessionRole role_;
+  Store& store_;
+  StatCounters& stats_;
+  Identity identity_;
+  bool provisioned_ = false;
+  bool epoch_ok_ = true;
+  bool floors_ok_ = true;
+  uint32_t epoch_ = 0;
+  uint32_t counter_ = 0;
+  uint32_t floor_[kMaxModules] = {};
+  ReplayGuard guard_[kMaxModules];
+};
+
+}  // namespace sg

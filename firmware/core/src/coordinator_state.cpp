@@ -1,0 +1,42 @@
+// The coordinator's run transition function and output rule.
+#include "sg/coordinator_state.hpp"
+
+#include "sg/proto/messages.hpp"
+
+namespace sg {
+
+RunStep coordinator_run_next(RunState s, RunEvent e, RadioTrust trust) {
+  using S = RunState;
+  switch (e) {
+    case RunEvent::start:
+      // The radio's trust is checked before the latch: the host learns the
+      // problem that has to be fixed first.
+      switch (trust) {
+        case RadioTrust::ready: break;
+        case RadioTrust::not_provisioned:
+          return {s, Status::not_provisioned, "no network key: provision first"};
+        case RadioTrust::epoch_untrusted:
+          return {s, Status::store_error, "radio epoch not trusted: radio off (see log)"};
+        case RadioTrust::floors_unknown:
+          return {s, Status::store_error, "replay floors corrupt: radio off (see log)"};
+      }
+      if (s == S::estopped) return {s, Status::estop_latched, "emergency stop latched: arm first"};
+      return {S::running, Status::ok, ""};
+    case RunEvent::stop: return {s == S::estopped ? S::estopped : S::stopped, Status::ok, ""};
+    case RunEvent::estop: return {S::estopped, Status::ok, ""};
+    case RunEvent::arm: return {s == S::running ? S::running : S::stopped, Status::ok, ""};
+  }
+  return {s, Status::bad_field, "no such run operation"};
+}
+
+RunOutputs coordinator_run_outputs(RunState s) {
+  using F = proto::StateFlag;
+  switch (s) {
+    case RunState::stopped: return {false, false, false, false, 0};
+    case RunState::running: return {true, false, true, true, F::running};
+    case RunState::estopped: return {false, true, false, false, F::estop};
+  }
+  return {false, false, false, false, 0};
+}
+
+}  // namespace sg
