@@ -1,0 +1,227 @@
+// The coordinator's run state machine, pair by pair: every (state, event,
+// radio trust) against a table written out here, first through the pure
+// transition function, then through a real Coordinator driven over its
+// serial link, checking the reply, the state flags, the comparators of the
+// next tick and the estop frames on the radio against the output rule.
+#include <doctest/doctest.h>
+
+#include <memory>
+#include <string>
+
+#include "fakes.hpp"
+#include "sg/coordinator.hpp"
+#include "sg/coordinator_state.hpp"
+#include "sg/crc32c.hpp"
+#include "table_builder.hpp"
+
+using namespace sgtest;
+using sg::RadioTrust;
+using sg::RunEvent;
+using sg::RunState;
+using sg::Status;
+namespace proto = sg::proto;
+
+namespace {
+
+constexpr RunState kStates[] = {RunState::stopped, RunState::running, RunState::estopped};
+constexpr RunEvent kEvents[] = {RunEvent::start, RunEvent::stop, RunEvent::estop, RunEvent::arm};
+constexpr RadioTrust kTrusts[] = {RadioTrust::ready, RadioTrust::not_provisioned, RadioTrust::epoch_untrusted,
+                                  RadioTrust::floors_unknown};
+static_assert(sizeof kStates / sizeof kStates[0] == sg::kRunStateCount, "every state is listed");
+static_assert(sizeof kEvents / sizeof kEvents[0] == sg::kRunEventCount, "every event is listed");
+static_assert(sizeof kTrusts / sizeof kTrusts[0] == sg::kRadioTrustCount, "every trust is listed");
+
+const char* name(RunState s) {
+  switch (s) {
+    case RunState::stopped: return "stopped";
+    case RunState::running: return "running";
+    case RunState::estopped: return "estopped";
+  }
+  return "?";
+}
+const char* name(RunEvent e) {
+  switch (e) {
+    case RunEvent::start: return "start";
+    case RunEvent::stop: return "stop";
+    case RunEvent::estop: return "estop";
+    case RunEvent::arm: return "arm";
+  }
+  return "?";
+}
+
+// With a trusted radio; rows in kStates order, columns in kEvents order.
+//                                start          stop             estop              arm
+const RunState kNext[3][4] = {
+    /* stopped  */ {RunState::running, RunState::stopped, RunState::estopped, RunState::stopped},
+    /* running  */ {RunState::running, RunState::stopped, RunState::estopped, RunState::running},
+    /* estopped */ {RunState::estopped, RunState::estopped, RunState::estopped, RunState::stopped},
+};
+
+/// The refusal of start in each case; every other event is always taken.
+Status start_refusal(RunState s, RadioTrust t) {
+  switch (t) {
+    case RadioTrust::ready: return s == RunState::estopped ? Status::estop_latched : Status::ok;
+    case RadioTrust::not_provisioned: return Status::not_provisioned;
+    case RadioTrust::epoch_untrusted:
+    case RadioTrust::floors_unknown: return Status::store_error;
+  }
+  return Status::ok;
+}
+
+proto::RunOp op_of(RunEvent e) {
+  switch (e) {
+    case RunEvent::start: return proto::RunOp::start;
+    case RunEvent::stop: return proto::RunOp::stop;
+    case RunEvent::estop: return proto::RunOp::estop;
+    case RunEvent::arm: return proto::RunOp::arm;
+  }
+  return proto::RunOp::stop;
+}
+
+struct Rig {
+  FakeClock clock;
+  FakeSerial serial;
+  FakeStore store;
+  FakeRadio radio;
+  std::unique_ptr<sg::Coordinator> coord;
+  uint16_t seq = 1;
+
+  explicit Rig(bool provisioned) {
+    if (provisioned) provision(store, 0);
+    coord = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, clock, radio, serial, store);
+    REQUIRE(coord->begin() == Status::ok);
+    // a one-module table whose bases are not 0, so a running law is visible
+    const Bytes blob = make_table(1, 0, {900, 1100}, {});
+    const uint32_t hash = sg::crc32c(blob.data(), blob.size());
+    proto::TableBegin b;
+    b.total_len = static_cast<uint32_t>(blob.size());
+    b.hash = hash;
+    REQUIRE(send(b) == Status::ok);
+    proto::TableChunk c;
+    c.offset = 0;
+    c.data.size = static_cast<uint16_t>(blob.size());
+    std::copy(blob.begin(), blob.end(), c.data.data);
+    REQUIRE(send(c) == Status::ok);
+    proto::TableCommit commit;
+    commit.hash = hash;
+    REQUIRE(send(commit) == Status::ok);
+    tick();
+  }
+  /// The status of the request's reply: ok for ack, the nack's status otherwise.
+  template <class M>
+  Status send(const M& m) {
+    send_request(serial, m, seq);
+    coord->poll();
+    for (const OutFrame& f : drain_frames(serial)) {
+      if (f.seq != seq) continue;
+      ++seq;
+      if (f.msg_id == proto::Ack::kId) return Status::ok;
+      proto::Nack n;
+      REQUIRE(proto::decode(f.payload.data(), f.payload.size(), &n) == Status::ok);
+      return n.status;
+    }
+    FAIL("no reply");
+    return Status::timeout;
+  }
+  Status event(RunEvent e) {
+    proto::RunControl rc;
+    rc.op = op_of(e);
+    return send(rc);
+  }
+  void tick() {
+    clock.t = coord->next_tick_us();
+    coord->tick();
+    (void)drain_frames(serial);
+  }
+  /// Radio frames of the last tick that are estop control frames.
+  size_t estop_frames_in_tick() {
+    radio.sent.clear();
+    tick();
+    size_t n = 0;
+    for (const Bytes& f : radio.sent) {
+      proto::RadioHeader h{};
+      const uint8_t* body = nullptr;
+      size_t len = 0;
+      const sg::Identity id = test_identity(0);
+      REQUIRE(sg::radio_open(f.data(), f.size(), id.key, id.network_id, &h, &body, &len) == Status::ok);
+      proto::RadioControl c;
+      if (h.kind == proto::RadioKind::control && proto::decode(body, len, &c) == Status::ok &&
+          c.op == proto::RadioOp::estop) {
+        ++n;
+      }
+    }
+    return n;
+  }
+};
+
+std::string pair_name(RunState s, RunEvent e) { return std::string(name(s)) + " + " + name(e); }
+
+}  // namespace
+
+TEST_CASE("coordinator transition function: every (state, event, radio trust) as the table says") {
+  for (size_t i = 0; i < sg::kRunStateCount; ++i) {
+    for (size_t j = 0; j < sg::kRunEventCount; ++j) {
+      for (RadioTrust t : kTrusts) {
+        CAPTURE(pair_name(kStates[i], kEvents[j]));
+        CAPTURE(static_cast<int>(t));
+        const sg::RunStep step = sg::coordinator_run_next(kStates[i], kEvents[j], t);
+        const Status want = kEvents[j] == RunEvent::start ? start_refusal(kStates[i], t) : Status::ok;
+        CHECK(step.refusal == want);
+        CHECK(step.next == (want == Status::ok ? kNext[i][j] : kStates[i]));
+        CHECK((step.reason[0] == '\0') == (want == Status::ok));
+      }
+    }
+  }
+}
+
+TEST_CASE("coordinator output rule: only running runs the law, only estopped sends estop frames") {
+  for (RunState s : kStates) {
+    CAPTURE(name(s));
+    const sg::RunOutputs o = sg::coordinator_run_outputs(s);
+    CHECK(o.law == (s == RunState::running));
+    CHECK(o.rearm == (s == RunState::running));
+    CHECK(o.learner == (s == RunState::running));
+    CHECK(o.estop_frames == (s == RunState::estopped));
+    const uint8_t want = (s == RunState::running ? proto::StateFlag::running : 0) |
+                         (s == RunState::estopped ? proto::StateFlag::estop : 0);
+    CHECK(o.state_flags == want);
+  }
+}
+
+TEST_CASE("a real coordinator walks every (state, event) pair over serial, with the outputs of its state") {
+  for (bool provisioned : {true, false}) {
+    for (size_t i = 0; i < sg::kRunStateCount; ++i) {
+      for (size_t j = 0; j < sg::kRunEventCount; ++j) {
+        const RunState from = kStates[i];
+        const RunEvent e = kEvents[j];
+        // Without a key the coordinator never runs: that row does not exist.
+        if (!provisioned && from == RunState::running) continue;
+        CAPTURE(pair_name(from, e));
+        CAPTURE(provisioned);
+        Rig r(provisioned);
+        if (from == RunState::running) REQUIRE(r.event(RunEvent::start) == Status::ok);
+        if (from == RunState::estopped) REQUIRE(r.event(RunEvent::estop) == Status::ok);
+        REQUIRE(r.coord->run_state() == from);
+
+        const RadioTrust trust = provisioned ? RadioTrust::ready : RadioTrust::not_provisioned;
+        const Status want = e == RunEvent::start ? start_refusal(from, trust) : Status::ok;
+        CHECK(r.event(e) == want);
+        const RunState to = want == Status::ok ? kNext[i][j] : from;
+        CHECK(r.coord->run_state() == to);
+        CHECK(r.coord->running() == (to == RunState::running));
+        CHECK(r.coord->estopped() == (to == RunState::estopped));
+
+        // Outputs of the next tick.
+        const size_t estops = r.estop_frames_in_tick();
+        const sg::RunOutputs o = sg::coordinator_run_outputs(to);
+        CHECK((r.coord->state_flags() & (proto::StateFlag::running | proto::StateFlag::estop)) == o.state_flags);
+        CHECK((estops > 0) == (o.estop_frames && provisioned));
+        const bool law = r.coord->comparator(0) == 900 && r.coord->comparator(1) == 1100;
+        const bool zero = r.coord->comparator(0) == 0 && r.coord->comparator(1) == 0;
+        CHECK((o.law ? law : zero));
+        CHECK(r.store.rec.count(sg::StoreKey::estop) == (from == RunState::estopped || to == RunState::estopped ? 1u : 0u));
+        if (r.store.rec.count(sg::StoreKey::estop)) CHECK(r.store.u32(sg::StoreKey::estop) == (to == RunState::estopped ? 1u : 0u));
+      }
+    }
+  }
+}
