@@ -8,7 +8,7 @@
 #include "sg/config.hpp"
 #include "sg/hal.hpp"
 #include "sg/proto/messages.hpp"
-#include "sg/serial_endpoint.hpp"
+#include "sg/request_result.hpp"
 
 namespace sg {
 

@@ -29,26 +29,9 @@
 #include "sg/proto/messages.hpp"
 #include "sg/proto/status.hpp"
 #include "sg/radio_frame.hpp"
+#include "sg/stat_counters.hpp"
 
 namespace sg {
-
-/// The counters of the stats reply, one per entry of the schema's `stat` enum.
-class StatCounters {
- public:
-  void count(proto::Stat s, uint32_t n = 1) { v_[static_cast<size_t>(s)] += n; }
-  uint32_t get(proto::Stat s) const {
-    const size_t i = static_cast<size_t>(s);
-    return i < kStatCount ? v_[i] : 0;
-  }
-  /// Fills a stats reply.
-  void fill(proto::Stats* st) const {
-    st->counters.size = static_cast<uint16_t>(kStatCount);
-    for (size_t i = 0; i < kStatCount; ++i) st->counters.data[i] = v_[i];
-  }
-
- private:
-  uint32_t v_[kStatCount] = {};
-};
 
 enum class SessionRole : uint8_t { coordinator, module };
 

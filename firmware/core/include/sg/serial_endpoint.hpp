@@ -21,24 +21,11 @@
 #include "sg/hal.hpp"
 #include "sg/proto/messages.hpp"
 #include "sg/proto/status.hpp"
-#include "sg/radio_session.hpp"
+#include "sg/request_result.hpp"
 #include "sg/serial_frame.hpp"
+#include "sg/stat_counters.hpp"
 
 namespace sg {
-
-/// How a request was answered: ok (its reply went out) or the refusal that
-/// the endpoint sends as a nack. reason is a static text ("" for the status name).
-struct RequestResult {
-  Status status = Status::ok;
-  uint16_t detail = kNoDetail;
-  const char* reason = "";
-
-  static RequestResult done() { return {}; }
-  static RequestResult refused(Status s, uint16_t detail = kNoDetail, const char* reason = "") {
-    return {s, detail, reason};
-  }
-  bool ok() const { return status == Status::ok; }
-};
 
 class SerialEndpoint {
  public:

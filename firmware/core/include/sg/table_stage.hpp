@@ -10,8 +10,8 @@
 #include <cstdint>
 
 #include "sg/graph_table.hpp"
-#include "sg/radio_session.hpp"
-#include "sg/serial_endpoint.hpp"
+#include "sg/request_result.hpp"
+#include "sg/stat_counters.hpp"
 
 namespace sg {
 
