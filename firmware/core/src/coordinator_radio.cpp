@@ -113,30 +113,25 @@ void Coordinator::send_commands() {
 }
 
 void Coordinator::drain_radio() {
-  for (size_t i = 0; i < kMaxFramesPerPoll; ++i) {
-    size_t len = 0;
-    const Status s = radio_.receive(radio_buf_, sizeof radio_buf_, &len);
-    if (s == Status::not_found) break;
-    if (s == Status::buffer_too_small) {
-      stats_.count(proto::Stat::radio_malformed);
-      continue;
-    }
-    if (s != Status::ok) break;
-    if (!session_.listening()) continue;  // no floors: every report could be a recording
-    proto::RadioHeader h{};
-    const uint8_t* body = nullptr;
-    size_t body_len = 0;
-    if (session_.open(radio_buf_, len, &h, &body, &body_len) != Status::ok) continue;
-    if (h.sender == kCoordinatorId) continue;  // our own broadcast echoed back
-    proto::RadioReport r;
-    if (h.sender >= table_.modules() || h.kind != proto::RadioKind::report ||
-        proto::decode(body, body_len, &r) != Status::ok) {
-      stats_.count(proto::Stat::radio_malformed);
-      continue;
-    }
-    if (session_.accept(h.sender, h, nullptr) != Status::ok) continue;
-    on_report(h, r);
+  session_.receive_each(radio_, radio_buf_, sizeof radio_buf_, kMaxFramesPerPoll,
+                        [this](size_t len) { on_radio_frame(len); });
+}
+
+void Coordinator::on_radio_frame(size_t len) {
+  if (!session_.listening()) return;  // no floors: every report could be a recording
+  proto::RadioHeader h{};
+  const uint8_t* body = nullptr;
+  size_t body_len = 0;
+  if (session_.open(radio_buf_, len, &h, &body, &body_len) != Status::ok) return;
+  if (h.sender == kCoordinatorId) return;  // our own broadcast echoed back
+  proto::RadioReport r;
+  if (h.sender >= table_.modules() || h.kind != proto::RadioKind::report ||
+      proto::decode(body, body_len, &r) != Status::ok) {
+    stats_.count(proto::Stat::radio_malformed);
+    return;
   }
+  if (session_.accept(h.sender, h, nullptr) != Status::ok) return;
+  on_report(h, r);
 }
 
 void Coordinator::on_report(const proto::RadioHeader& h, const proto::RadioReport& r) {

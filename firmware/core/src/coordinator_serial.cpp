@@ -30,21 +30,9 @@ struct Coordinator::RequestServer {
     return d.result.status == s ? d.result : RequestResult::refused(s);
   }
   RequestResult on_hello(const proto::Hello&, uint16_t seq) {
-    proto::Info info;
-    info.protocol_version = proto::kProtocolVersion;
-    info.fingerprint = proto::kFingerprint;
-    set_text(&info.firmware_version, c.cfg_.firmware_version);
-    info.role = c.cfg_.role;
-    info.modules = c.module_count();
-    info.max_nodes = static_cast<uint16_t>(kMaxNodes);
-    info.max_edges = static_cast<uint16_t>(kMaxEdges);
-    info.top = kTop;
-    info.tick_min_us = proto::kTickMinUs;
-    info.tick_max_us = proto::kTickMaxUs;
-    info.tick_period_us = c.tick_period_us();
-    info.max_body = static_cast<uint16_t>(proto::kMaxBody);
-    info.device_id = c.cfg_.device_id;
-    return reply(info, seq);
+    const DeviceFacts d{c.cfg_.firmware_version, c.cfg_.role, c.module_count(), static_cast<uint16_t>(kMaxNodes),
+                        static_cast<uint16_t>(kMaxEdges), c.tick_period_us(), c.cfg_.device_id};
+    return reply(device_info(d), seq);
   }
 
   // The target of proto::dispatch_serial: one on() per request. Each returns

@@ -139,17 +139,8 @@ void Module::handle(ModuleEvent e) {
 void Module::note_liveness() { last_valid_us_ = clock_.now_us(); }
 
 void Module::poll() {
-  for (size_t i = 0; i < kMaxFramesPerPoll; ++i) {
-    size_t len = 0;
-    const Status s = radio_.receive(radio_buf_, sizeof radio_buf_, &len);
-    if (s == Status::not_found) break;
-    if (s == Status::buffer_too_small) {
-      stats_.count(proto::Stat::radio_malformed);
-      continue;
-    }
-    if (s != Status::ok) break;
-    on_frame(radio_buf_, len);
-  }
+  session_.receive_each(radio_, radio_buf_, sizeof radio_buf_, kMaxFramesPerPoll,
+                        [this](size_t len) { on_frame(radio_buf_, len); });
 }
 
 void Module::on_frame(const uint8_t* frame, size_t len) {

@@ -17,21 +17,9 @@ struct Module::SerialServer {
   }
 
   RequestResult on_hello(const proto::Hello&, uint16_t seq) {
-    proto::Info info;
-    info.protocol_version = proto::kProtocolVersion;
-    info.fingerprint = proto::kFingerprint;
-    set_text(&info.firmware_version, m.cfg_.firmware_version);
-    info.role = m.cfg_.role;
-    info.modules = 0;
-    info.max_nodes = 2;
-    info.max_edges = 0;
-    info.top = kTop;
-    info.tick_min_us = proto::kTickMinUs;
-    info.tick_max_us = proto::kTickMaxUs;
-    info.tick_period_us = m.period_us_;
-    info.max_body = proto::kMaxBody;
-    info.device_id = m.session_.device_id();
-    return reply(info, seq);
+    // A module holds two nodes and no edges: it runs no law of its own.
+    const DeviceFacts d{m.cfg_.firmware_version, m.cfg_.role, 0, 2, 0, m.period_us_, m.session_.device_id()};
+    return reply(device_info(d), seq);
   }
 
   RequestResult on_request(uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_t len) {

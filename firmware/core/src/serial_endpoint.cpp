@@ -3,6 +3,24 @@
 
 namespace sg {
 
+proto::Info device_info(const DeviceFacts& d) {
+  proto::Info info;
+  info.protocol_version = proto::kProtocolVersion;
+  info.fingerprint = proto::kFingerprint;
+  set_text(&info.firmware_version, d.firmware_version);
+  info.role = d.role;
+  info.modules = d.modules;
+  info.max_nodes = d.max_nodes;
+  info.max_edges = d.max_edges;
+  info.top = kTop;
+  info.tick_min_us = proto::kTickMinUs;
+  info.tick_max_us = proto::kTickMaxUs;
+  info.tick_period_us = d.tick_period_us;
+  info.max_body = static_cast<uint16_t>(proto::kMaxBody);
+  info.device_id = d.device_id;
+  return info;
+}
+
 Status SerialEndpoint::send_nack(SerialLink& link, uint16_t seq, const RequestResult& r, StatCounters& stats) {
   proto::Nack n;
   n.status = r.status;

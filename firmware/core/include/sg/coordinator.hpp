@@ -191,6 +191,7 @@ class Coordinator {
 
   // radio side (coordinator_radio.cpp)
   void drain_radio();
+  void on_radio_frame(size_t len);
   void on_report(const proto::RadioHeader& h, const proto::RadioReport& r);
   template <class M>
   Status send_radio(const M& m);

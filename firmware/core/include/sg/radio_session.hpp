@@ -90,6 +90,23 @@ class RadioSession {
   [[nodiscard]] Status new_epoch();
 
   // ---- receiving
+  /// Takes up to max_frames frames from the radio into buf and hands each
+  /// one's length to on_frame; a frame too long for buf is counted as
+  /// radio_malformed. The bound keeps one poll short whatever the traffic.
+  template <class OnFrame>
+  void receive_each(Radio& radio, uint8_t* buf, size_t cap, size_t max_frames, OnFrame on_frame) {
+    for (size_t i = 0; i < max_frames; ++i) {
+      size_t len = 0;
+      const Status s = radio.receive(buf, cap, &len);
+      if (s == Status::not_found) break;
+      if (s == Status::buffer_too_small) {
+        stats_.count(proto::Stat::radio_malformed);
+        continue;
+      }
+      if (s != Status::ok) break;
+      on_frame(len);
+    }
+  }
   /// Tag, version, network and header kind. Counts radio_bad_tag or
   /// radio_malformed for a refused frame.
   [[nodiscard]] Status open(const uint8_t* frame, size_t len, proto::RadioHeader* h, const uint8_t** body,

@@ -27,6 +27,21 @@
 
 namespace sg {
 
+/// What a device is, for its info reply.
+struct DeviceFacts {
+  const char* firmware_version;  ///< static text, at most 24 bytes used
+  proto::Role role;
+  uint8_t modules;       ///< modules in the active table (0 if none)
+  uint16_t max_nodes;
+  uint16_t max_edges;
+  uint32_t tick_period_us;
+  uint32_t device_id;
+};
+
+/// The info reply: this build's protocol version, fingerprint and limits,
+/// and the device's own facts.
+proto::Info device_info(const DeviceFacts& d);
+
 class SerialEndpoint {
  public:
   /// Reads at most max_reads chunks from link and serves every frame that
