@@ -12,6 +12,11 @@
 // through send_ack() after running the ticks. A nack carries a Status, the
 // index of the offending item (0xFFFF if none) and a short reason; nothing is
 // changed by a refused request.
+//
+// State: whether the law runs is one RunState (coordinator_state.hpp), moved
+// only by coordinator_run_next(); the radio's security is the RadioSession,
+// the serial link's framing and handshake the SerialEndpoint, table transfer
+// the TableStage. Requests reach these through methods.
 #pragma once
 
 #include <cstddef>
