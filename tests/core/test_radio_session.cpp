@@ -9,34 +9,38 @@
 #include "sg/radio_session.hpp"
 
 using namespace sgtest;
-using sg::RadioSession;
-using sg::SessionRole;
+using sg::CoordinatorSession;
+using sg::ModuleSession;
 using sg::Status;
 namespace proto = sg::proto;
 
 namespace {
 
+template <class Session>
 struct Device {
   FakeStore store;
   sg::StatCounters stats;
-  std::unique_ptr<RadioSession> s;
-  SessionRole role;
+  std::unique_ptr<Session> s;
 
-  explicit Device(SessionRole r, uint8_t id = 2) : role(r) {
+  explicit Device(uint8_t id = 2) {
     provision(store, id);
     boot();
   }
   /// A power cycle: a new session object over the same store.
   void boot(uint32_t first_counter = 0) {
-    s = std::make_unique<RadioSession>(role, store, stats);
+    s = std::make_unique<Session>(store, stats);
     REQUIRE(s->load_identity() == Status::ok);
     REQUIRE(s->load_floors() == Status::ok);
     REQUIRE(s->start_boot_epoch(first_counter) == sg::BootEpoch::fresh);
   }
 };
 
+using Coord = Device<CoordinatorSession>;
+using Mod = Device<ModuleSession>;
+
 /// Opens, checks and accepts as the devices do; the status of the first refusal.
-Status receive(RadioSession& rx, const Bytes& frame, size_t peer, bool* new_epoch = nullptr) {
+template <class Session>
+Status receive(Session& rx, const Bytes& frame, size_t peer, bool* new_epoch = nullptr) {
   proto::RadioHeader h{};
   const uint8_t* body = nullptr;
   size_t len = 0;
@@ -50,7 +54,7 @@ Status receive(RadioSession& rx, const Bytes& frame, size_t peer, bool* new_epoc
   return st;
 }
 
-Bytes heartbeat(RadioSession& tx) {
+Bytes heartbeat(CoordinatorSession& tx) {
   proto::RadioHeartbeat hb;
   hb.tick = 1;
   uint8_t buf[proto::kMaxRadio];
@@ -59,7 +63,7 @@ Bytes heartbeat(RadioSession& tx) {
   return Bytes(buf, buf + len);
 }
 
-Bytes report(RadioSession& tx) {
+Bytes report(ModuleSession& tx) {
   proto::RadioReport r;
   uint8_t buf[proto::kMaxRadio];
   size_t len = 0;
@@ -70,7 +74,7 @@ Bytes report(RadioSession& tx) {
 }  // namespace
 
 TEST_CASE("every boot starts a new epoch, persisted before the first frame") {
-  Device d(SessionRole::module);
+  Mod d;
   CHECK(d.s->epoch() == 1);
   CHECK(d.store.u32(sg::StoreKey::boot_epoch) == 1);
   d.boot();
@@ -79,8 +83,8 @@ TEST_CASE("every boot starts a new epoch, persisted before the first frame") {
 }
 
 TEST_CASE("a restarted receiver refuses the epoch it had accepted, and trusts the sender's next one") {
-  Device coord(SessionRole::coordinator);
-  Device mod(SessionRole::module);
+  Coord coord;
+  Mod mod;
   const Bytes first = heartbeat(*coord.s);
   const Bytes second = heartbeat(*coord.s);
   CHECK(receive(*mod.s, first, 0) == Status::ok);
@@ -105,8 +109,8 @@ TEST_CASE("a restarted receiver refuses the epoch it had accepted, and trusts th
 }
 
 TEST_CASE("a floor that cannot be stored refuses the frame and changes nothing") {
-  Device coord(SessionRole::coordinator);
-  Device mod(SessionRole::module);
+  Coord coord;
+  Mod mod;
   const Bytes f = heartbeat(*coord.s);
   mod.store.fail_save = true;
   CHECK(receive(*mod.s, f, 0) == Status::store_error);
@@ -119,9 +123,9 @@ TEST_CASE("a floor that cannot be stored refuses the frame and changes nothing")
 }
 
 TEST_CASE("the coordinator keeps one floor per module, persisted in one record") {
-  Device coord(SessionRole::coordinator);
-  Device m2(SessionRole::module, 2);
-  Device m5(SessionRole::module, 5);
+  Coord coord;
+  Mod m2(2);
+  Mod m5(5);
   m5.boot();  // module 5 is at epoch 2, module 2 at epoch 1
   CHECK(receive(*coord.s, report(*m2.s), 2) == Status::ok);
   CHECK(receive(*coord.s, report(*m5.s), 5) == Status::ok);
@@ -139,7 +143,7 @@ TEST_CASE("the coordinator keeps one floor per module, persisted in one record")
 }
 
 TEST_CASE("the counter wrap starts a new persisted epoch; if it cannot be stored the radio goes silent") {
-  Device d(SessionRole::module);
+  Mod d;
   d.boot(0xFFFFFFFEu);
   const uint32_t e = d.s->epoch();
   (void)report(*d.s);  // counter 0xFFFFFFFE
@@ -159,9 +163,9 @@ TEST_CASE("the counter wrap starts a new persisted epoch; if it cannot be stored
 }
 
 TEST_CASE("a corrupt epoch record is not guessed over; a new network lets the count restart") {
-  Device d(SessionRole::coordinator);
+  Coord d;
   d.store.rec[sg::StoreKey::boot_epoch] = {1, 2, 3};  // not a u32
-  d.s = std::make_unique<RadioSession>(SessionRole::coordinator, d.store, d.stats);
+  d.s = std::make_unique<CoordinatorSession>(d.store, d.stats);
   REQUIRE(d.s->load_identity() == Status::ok);
   REQUIRE(d.s->load_floors() == Status::ok);
   CHECK(d.s->start_boot_epoch(0) == sg::BootEpoch::record_corrupt);
@@ -180,7 +184,7 @@ TEST_CASE("a corrupt epoch record is not guessed over; a new network lets the co
   CHECK(changed);
   CHECK(d.store.u32(sg::StoreKey::boot_epoch) == 0);
   CHECK_FALSE(d.s->sending());
-  d.s = std::make_unique<RadioSession>(SessionRole::coordinator, d.store, d.stats);
+  d.s = std::make_unique<CoordinatorSession>(d.store, d.stats);
   REQUIRE(d.s->load_identity() == Status::ok);
   REQUIRE(d.s->load_floors() == Status::ok);
   CHECK(d.s->start_boot_epoch(0) == sg::BootEpoch::fresh);
@@ -188,8 +192,8 @@ TEST_CASE("a corrupt epoch record is not guessed over; a new network lets the co
 }
 
 TEST_CASE("forged and foreign frames are counted by kind and move no window") {
-  Device coord(SessionRole::coordinator);
-  Device mod(SessionRole::module);
+  Coord coord;
+  Mod mod;
   Bytes f = heartbeat(*coord.s);
   Bytes forged = f;
   forged.back() ^= 1;  // the tag

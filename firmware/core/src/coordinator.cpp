@@ -16,7 +16,7 @@ Coordinator::Coordinator(const CoordinatorConfig& cfg, Clock& clock, Radio& radi
       serial_(serial),
       store_(store),
       sim_(sim),
-      session_(SessionRole::coordinator, store, stats_) {
+      session_(store, stats_) {
   ticks_.period_us = cfg_.tick_period_us;
   if (ticks_.period_us < proto::kTickMinUs || ticks_.period_us > proto::kTickMaxUs) {
     ticks_.period_us = proto::kTickDefaultUs;

@@ -28,7 +28,7 @@ Module::Module(const ModuleConfig& cfg, Clock& clock, PwmOutput& pwm, EncoderInp
       encoder_(encoder),
       radio_(radio),
       store_(store),
-      session_(SessionRole::module, store, stats_) {
+      session_(store, stats_) {
   period_us_ = clamp_period(cfg_.default_period_us);
 }
 

@@ -14,22 +14,21 @@ constexpr size_t kModuleEpochsBytes = 1 + 4 * kMaxModules;
 
 }  // namespace
 
-RadioSession::RadioSession(SessionRole role, Store& store, StatCounters& stats)
-    : role_(role), store_(store), stats_(stats) {}
-
-Status RadioSession::load_identity() {
+template <SessionRole R>
+Status RadioSession<R>::load_identity() {
   const Status s = sg::load_identity(store_, &identity_);
   provisioned_ = s == Status::ok;
   return s;
 }
 
-Status RadioSession::load_floors() {
-  for (size_t p = 0; p < kMaxModules; ++p) {
+template <SessionRole R>
+Status RadioSession<R>::load_floors() {
+  for (size_t p = 0; p < kPeers; ++p) {
     floor_[p] = 0;
     guard_[p] = ReplayGuard{};
   }
   floors_ok_ = false;
-  if (role_ == SessionRole::module) {
+  if constexpr (R == SessionRole::module) {
     uint32_t v = 0;
     const Status s = load_u32(store_, StoreKey::peer_epoch, &v);
     if (s != Status::ok && s != Status::not_found) return Status::store_error;
@@ -41,19 +40,20 @@ Status RadioSession::load_floors() {
     if (s != Status::ok && s != Status::not_found) return Status::store_error;
     if (s == Status::ok) {
       if (len != kModuleEpochsBytes || rec[0] != kModuleEpochsVersion) return Status::store_error;
-      for (size_t p = 0; p < kMaxModules; ++p) floor_[p] = load_u32(rec + 1 + 4 * p);
+      for (size_t p = 0; p < kPeers; ++p) floor_[p] = load_u32(rec + 1 + 4 * p);
     }
   }
   // Strictly newer sessions only: the epoch that was current before our
   // restart may have been recorded in full.
-  for (size_t p = 0; p < peers(); ++p) {
+  for (size_t p = 0; p < kPeers; ++p) {
     if (floor_[p] != 0) guard_[p].reset_floor(floor_[p] + 1);
   }
   floors_ok_ = true;
   return Status::ok;
 }
 
-BootEpoch RadioSession::start_boot_epoch(uint32_t first_counter) {
+template <SessionRole R>
+BootEpoch RadioSession<R>::start_boot_epoch(uint32_t first_counter) {
   uint32_t boot = 0;
   const Status be = load_u32(store_, StoreKey::boot_epoch, &boot);
   epoch_ = boot + 1;
@@ -67,7 +67,8 @@ BootEpoch RadioSession::start_boot_epoch(uint32_t first_counter) {
   return BootEpoch::fresh;
 }
 
-Status RadioSession::new_epoch() {
+template <SessionRole R>
+Status RadioSession<R>::new_epoch() {
   ++epoch_;
   counter_ = 0;
   if (save_u32(store_, StoreKey::boot_epoch, epoch_) != Status::ok) {
@@ -77,7 +78,8 @@ Status RadioSession::new_epoch() {
   return Status::ok;
 }
 
-Status RadioSession::open(const uint8_t* frame, size_t len, proto::RadioHeader* h, const uint8_t** body,
+template <SessionRole R>
+Status RadioSession<R>::open(const uint8_t* frame, size_t len, proto::RadioHeader* h, const uint8_t** body,
                           size_t* body_len) {
   const Status s = radio_open(frame, len, identity_.key, identity_.network_id, h, body, body_len);
   if (s == Status::bad_tag) {
@@ -88,15 +90,17 @@ Status RadioSession::open(const uint8_t* frame, size_t len, proto::RadioHeader* 
   return s;
 }
 
-Status RadioSession::check(size_t peer, const proto::RadioHeader& h) {
-  if (peer >= peers() || guard_[peer].check(h.epoch, h.counter) != Status::ok) {
+template <SessionRole R>
+Status RadioSession<R>::check(size_t peer, const proto::RadioHeader& h) {
+  if (peer >= kPeers || guard_[peer].check(h.epoch, h.counter) != Status::ok) {
     stats_.count(proto::Stat::radio_replayed);
     return Status::replayed;
   }
   return Status::ok;
 }
 
-Status RadioSession::accept(size_t peer, const proto::RadioHeader& h, bool* new_peer_epoch) {
+template <SessionRole R>
+Status RadioSession<R>::accept(size_t peer, const proto::RadioHeader& h, bool* new_peer_epoch) {
   if (check(peer, h) != Status::ok) return Status::replayed;
   if (h.epoch > floor_[peer] && save_floor(peer, h.epoch) != Status::ok) {
     stats_.count(proto::Stat::radio_malformed);
@@ -109,22 +113,24 @@ Status RadioSession::accept(size_t peer, const proto::RadioHeader& h, bool* new_
   return Status::ok;
 }
 
-Status RadioSession::save_floor(size_t peer, uint32_t epoch) {
-  if (role_ == SessionRole::module) {
+template <SessionRole R>
+Status RadioSession<R>::save_floor(size_t peer, uint32_t epoch) {
+  if constexpr (R == SessionRole::module) {
     if (save_u32(store_, StoreKey::peer_epoch, epoch) != Status::ok) return Status::store_error;
   } else {
     uint8_t rec[kModuleEpochsBytes];
     rec[0] = kModuleEpochsVersion;
-    for (size_t p = 0; p < kMaxModules; ++p) store_u32(rec + 1 + 4 * p, p == peer ? epoch : floor_[p]);
+    for (size_t p = 0; p < kPeers; ++p) store_u32(rec + 1 + 4 * p, p == peer ? epoch : floor_[p]);
     if (store_.save(StoreKey::module_epochs, rec, sizeof rec) != Status::ok) return Status::store_error;
   }
   floor_[peer] = epoch;
   return Status::ok;
 }
 
-Status RadioSession::clear_floors() {
+template <SessionRole R>
+Status RadioSession<R>::clear_floors() {
   Status s = Status::ok;
-  if (role_ == SessionRole::module) {
+  if constexpr (R == SessionRole::module) {
     s = save_u32(store_, StoreKey::peer_epoch, 0);
   } else {
     uint8_t rec[kModuleEpochsBytes] = {};
@@ -132,7 +138,7 @@ Status RadioSession::clear_floors() {
     if (store_.save(StoreKey::module_epochs, rec, sizeof rec) != Status::ok) s = Status::store_error;
   }
   if (s != Status::ok) return Status::store_error;
-  for (size_t p = 0; p < kMaxModules; ++p) {
+  for (size_t p = 0; p < kPeers; ++p) {
     floor_[p] = 0;
     guard_[p] = ReplayGuard{};
   }
@@ -140,7 +146,8 @@ Status RadioSession::clear_floors() {
   return Status::ok;
 }
 
-Status RadioSession::provision(const Identity& id, bool* network_changed) {
+template <SessionRole R>
+Status RadioSession<R>::provision(const Identity& id, bool* network_changed) {
   *network_changed = false;
   const bool same = provisioned_ && same_network(id);
   Status s = save_identity(store_, id);
@@ -155,10 +162,14 @@ Status RadioSession::provision(const Identity& id, bool* network_changed) {
   return Status::ok;
 }
 
-bool RadioSession::same_network(const Identity& id) const {
+template <SessionRole R>
+bool RadioSession<R>::same_network(const Identity& id) const {
   uint8_t diff = 0;
   for (size_t i = 0; i < kKeyBytes; ++i) diff |= static_cast<uint8_t>(id.key[i] ^ identity_.key[i]);
   return diff == 0 && id.network_id == identity_.network_id;
 }
+
+template class RadioSession<SessionRole::coordinator>;
+template class RadioSession<SessionRole::module>;
 
 }  // namespace sg

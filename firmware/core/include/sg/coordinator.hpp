@@ -217,7 +217,7 @@ class Coordinator {
   SimHooks* sim_;
 
   StatCounters stats_;
-  RadioSession session_;
+  CoordinatorSession session_;
   SerialEndpoint host_;
   RunState run_ = RunState::stopped;
   TickClock ticks_;

@@ -120,7 +120,7 @@ class Module {
   Store& store_;
 
   StatCounters stats_;
-  RadioSession session_;
+  ModuleSession session_;
   ModuleState state_ = ModuleState::disarmed;
 
   uint16_t cmd_[2] = {};        ///< comparators of the last command (armed)

@@ -3,10 +3,10 @@
 // peer it listens to, and the counting of every frame it refuses.
 //
 // The coordinator and the modules own one each. They differ in two facts that
-// go together, so one enum says both: a coordinator sends as kCoordinatorId
-// and tracks one floor per module slot (StoreKey::module_epochs); a module
-// sends as its device id and tracks one floor, its coordinator's
-// (StoreKey::peer_epoch).
+// go together, so the role (a template parameter) says both: a coordinator
+// sends as kCoordinatorId and tracks one floor per module slot
+// (StoreKey::module_epochs); a module sends as its device id and tracks one
+// floor, its coordinator's (StoreKey::peer_epoch), and holds room for no more.
 //
 // Epoch rule (protocol SPEC, replay rule): every boot and every counter wrap
 // starts a new epoch that is persisted before its first frame. A receiver
@@ -42,9 +42,13 @@ enum class BootEpoch : uint8_t {
   not_saved,       ///< the new epoch could not be persisted: silent this boot
 };
 
+template <SessionRole R>
 class RadioSession {
  public:
-  RadioSession(SessionRole role, Store& store, StatCounters& stats);
+  /// Peers whose windows are kept: every module slot, or the coordinator.
+  static constexpr size_t kPeers = R == SessionRole::coordinator ? kMaxModules : 1;
+
+  RadioSession(Store& store, StatCounters& stats) : store_(store), stats_(stats) {}
   RadioSession(const RadioSession&) = delete;
   RadioSession& operator=(const RadioSession&) = delete;
 
@@ -72,7 +76,7 @@ class RadioSession {
     proto::RadioHeader h;
     h.version = proto::kRadioVersion;
     h.network_id = identity_.network_id;
-    h.sender = role_ == SessionRole::coordinator ? kCoordinatorId : identity_.device_id;
+    h.sender = R == SessionRole::coordinator ? kCoordinatorId : identity_.device_id;
     h.epoch = epoch_;
     h.counter = counter_;
     const Status s = radio_seal_msg(h, m, identity_.key, out, cap, len);
@@ -142,8 +146,7 @@ class RadioSession {
   uint32_t epoch() const { return epoch_; }
   uint8_t device_id() const { return identity_.device_id; }
   /// Highest epoch accepted from the peer and persisted (0: never heard).
-  uint32_t peer_floor(size_t peer) const { return peer < peers() ? floor_[peer] : 0; }
-  size_t peers() const { return role_ == SessionRole::coordinator ? kMaxModules : 1; }
+  uint32_t peer_floor(size_t peer) const { return peer < kPeers ? floor_[peer] : 0; }
   /// Constant time: the key is compared whatever the first difference.
   bool same_network(const Identity& id) const;
 
@@ -151,7 +154,6 @@ class RadioSession {
   [[nodiscard]] Status save_floor(size_t peer, uint32_t epoch);
   [[nodiscard]] Status clear_floors();
 
-  SessionRole role_;
   Store& store_;
   StatCounters& stats_;
   Identity identity_;
@@ -160,8 +162,11 @@ class RadioSession {
   bool floors_ok_ = true;
   uint32_t epoch_ = 0;
   uint32_t counter_ = 0;
-  uint32_t floor_[kMaxModules] = {};
-  ReplayGuard guard_[kMaxModules];
+  uint32_t floor_[kPeers] = {};
+  ReplayGuard guard_[kPeers];
 };
+
+using CoordinatorSession = RadioSession<SessionRole::coordinator>;
+using ModuleSession = RadioSession<SessionRole::module>;
 
 }  // namespace sg
