@@ -60,7 +60,8 @@ class Module {
 
   /// Drives both legs to 0, loads identity, estop latch and the peer epoch,
   /// starts a new radio epoch. Unprovisioned: returns ok, stays silent and
-  /// disarmed until provisioned over serial (then it needs a reboot).
+  /// disarmed until provisioned over serial (it listens from then on; an
+  /// epoch record repaired by provisioning is used from the next boot).
   /// store_error if a record is corrupt or the epoch cannot be saved.
   [[nodiscard]] Status begin();
   /// Drains the radio: verifies and acts on coordinator frames.
