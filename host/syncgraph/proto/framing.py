@@ -112,48 +112,129 @@ def decode_chunk(chunk: bytes) -> Frame | FrameError:
     return Frame(msg_id, seq, payload, message)
 
 
+MAX_PENDING = _MAX_ENCODED
+"""Most bytes a receiver keeps of a frame whose 0x00 has not come yet: the encoded
+length of the largest valid frame. A longer run cannot become a frame, so keeping
+it would only let a peer that never sends 0x00 grow our memory."""
+
+
+@dataclass(frozen=True, slots=True)
+class Overlong:
+    """A run of more than :data:`MAX_PENDING` bytes without 0x00, dropped up to its delimiter."""
+
+    dropped: int
+    """Bytes thrown away (the delimiter not counted)."""
+
+    def error(self) -> FrameError:
+        return FrameError(Status.bad_length, f"{self.dropped} bytes without a 0x00 dropped "
+                                             f"(a frame has at most {MAX_PENDING} encoded bytes)")
+
+
+class FrameSplitter:
+    """Cuts a byte stream at every 0x00, in time linear in the bytes fed and memory bounded by ``cap``.
+
+    ``feed`` returns, in order, each complete frame's raw bytes *with* its 0x00
+    (an idle delimiter comes out as ``b"\\x00"``) and an :class:`Overlong` for
+    every run that outgrew ``cap``. Only the bytes just fed are searched for the
+    delimiter, and a frame is copied once when it completes, so a slow trickle
+    or a flood without delimiters costs the same per byte as good frames.
+
+    Attributes:
+        overlong_runs: runs dropped for want of a delimiter.
+        dropped_bytes: bytes in those runs.
+        peak_pending: most bytes ever held for an unfinished frame (never above ``cap``).
+    """
+
+    def __init__(self, cap: int = MAX_PENDING) -> None:
+        self.cap = cap
+        self._pending = bytearray()
+        self._skipping = False  # inside an over-long run: everything up to the next 0x00 goes
+        self._skipped = 0
+        self.overlong_runs = 0
+        self.dropped_bytes = 0
+        self.peak_pending = 0
+
+    @property
+    def pending(self) -> int:
+        """Bytes received since the last delimiter (kept or, in an over-long run, dropped)."""
+        return self._skipped if self._skipping else len(self._pending)
+
+    def feed(self, data: bytes | bytearray | memoryview) -> list[bytes | Overlong]:
+        out: list[bytes | Overlong] = []
+        if not isinstance(data, (bytes, bytearray)):
+            data = bytes(data)
+        view = memoryview(data)
+        start, n = 0, len(view)
+        while start < n:
+            end = data.find(0, start)  # C speed, and only over bytes not searched before
+            stop = n if end < 0 else end
+            if end >= 0 and not self._skipping and not self._pending and stop - start <= self.cap:
+                out.append(bytes(view[start:end + 1]))  # the whole frame is in this chunk: one copy
+            else:
+                self._take(view, start, stop)
+                if end >= 0:
+                    out.append(self._finish())
+            if end < 0:
+                break
+            start = end + 1
+        return out
+
+    def take_partial(self) -> bytes:
+        """Hand over the kept bytes of an unfinished frame (empty in an over-long run) and start afresh."""
+        raw = bytes(self._pending)
+        self.reset()
+        return raw
+
+    def reset(self) -> None:
+        self._pending = bytearray()
+        self._skipping = False
+        self._skipped = 0
+
+    def _take(self, view: memoryview, start: int, stop: int) -> None:
+        k = stop - start
+        if self._skipping:
+            self._skipped += k
+        elif len(self._pending) + k > self.cap:
+            self._skipping = True
+            self._skipped = len(self._pending) + k
+            self._pending = bytearray()  # released, not just emptied: its capacity could be the cap
+        elif k:
+            self._pending += view[start:stop]
+            self.peak_pending = max(self.peak_pending, len(self._pending))
+
+    def _finish(self) -> bytes | Overlong:
+        if self._skipping:
+            item: bytes | Overlong = Overlong(self._skipped)
+            self.overlong_runs += 1
+            self.dropped_bytes += self._skipped
+        else:
+            self._pending.append(0)
+            item = bytes(self._pending)
+        self.reset()
+        return item
+
+
 class FrameDecoder:
-    """Splits a byte stream into frames; resynchronises at every 0x00.
+    """Splits a byte stream into frames (see :class:`FrameSplitter`); resynchronises at every 0x00.
 
     ``feed`` returns, in order, a :class:`Frame` for every good frame and a
     :class:`FrameError` for every rejected one. An idle 0x00 yields nothing.
     """
 
     def __init__(self) -> None:
-        self._buf = bytearray()
-        self._overflow = False
+        self.splitter = FrameSplitter()
 
     def feed(self, data: bytes) -> list[Frame | FrameError]:
         out: list[Frame | FrameError] = []
-        start = 0
-        n = len(data)
-        while start < n:
-            end = data.find(b"\x00", start)
-            if end < 0:
-                self._append(data[start:])
-                break
-            self._append(data[start:end])
-            start = end + 1
-            if self._overflow:
-                out.append(FrameError(Status.bad_length, f"frame longer than {_MAX_ENCODED} encoded bytes dropped"))
-            elif self._buf:
-                out.append(decode_chunk(bytes(self._buf)))
-            self._buf.clear()
-            self._overflow = False
+        for raw in self.splitter.feed(data):
+            if isinstance(raw, Overlong):
+                out.append(raw.error())
+            elif len(raw) > 1:
+                out.append(decode_chunk(raw[:-1]))
         return out
 
-    def _append(self, part: bytes) -> None:
-        if self._overflow:
-            return
-        if len(self._buf) + len(part) > _MAX_ENCODED:
-            self._overflow = True  # keep nothing: the frame is lost anyway
-            self._buf.clear()
-            return
-        self._buf += part
-
     def reset(self) -> None:
-        self._buf.clear()
-        self._overflow = False
+        self.splitter.reset()
 
 
 # ---------------------------------------------------------------- radio

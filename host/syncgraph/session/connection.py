@@ -4,10 +4,19 @@ Single-threaded on purpose: every read happens inside :meth:`Connection.pump`,
 called while waiting for a reply or while waiting in device time, so events
 (telemetry, learner decisions, logs) are collected in arrival order without
 locks, and a sglog sees exactly the bytes in the order they came.
+
+What a peer can make this side hold is bounded whatever it sends: one read of
+at most :data:`READ_CHUNK` bytes, one unfinished frame of at most
+:data:`~syncgraph.proto.framing.MAX_PENDING` bytes (a longer run without 0x00 is
+dropped up to its delimiter, counted, and noted in the sink instead of logged),
+and one reply: only the reply to the request being waited for is kept. Secret
+fields of outgoing frames (the network key in ``provision``) are zeroed in the
+copy a sink receives, so a recording never holds them.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable, Protocol
@@ -16,7 +25,7 @@ import serial
 
 from syncgraph.errors import DeviceError, DeviceLost, DeviceTimeout
 from syncgraph.proto import generated as g
-from syncgraph.proto.framing import FrameDecoder, encode_frame
+from syncgraph.proto.framing import FrameSplitter, Overlong, decode_chunk, encode_frame
 
 
 class FrameSink(Protocol):
@@ -33,6 +42,23 @@ RX, TX, MARK = 0, 1, 2
 
 IDEMPOTENT = {"hello", "get_stats", "table_read", "calib_get", "learner_status"}
 """Requests that are safe to send again when a reply is lost."""
+
+
+READ_CHUNK = 65536
+"""Most bytes one :meth:`Connection.pump` takes from the port, however many are waiting."""
+
+SECRET_FIELDS = ("key",)
+"""Fields of outgoing messages that no sink may see (zeroed in the logged copy)."""
+
+
+def redacted(msg: Any) -> tuple[Any, list[str]]:
+    """``msg`` with every secret field zeroed, and the names of the fields that were."""
+    names = [f.name for f in dataclasses.fields(msg) if f.name in SECRET_FIELDS] \
+        if dataclasses.is_dataclass(msg) else []
+    if not names:
+        return msg, []
+    blank = {n: bytes(len(getattr(msg, n))) for n in names}
+    return dataclasses.replace(msg, **blank), names
 
 
 def status_name(code: int) -> str:
@@ -86,9 +112,9 @@ class Connection:
         self.sink = sink
         self.events = Events()
         self.on_event: Callable[[Any], None] | None = None
-        self._decoder = FrameDecoder()
-        self._partial = bytearray()
+        self._splitter = FrameSplitter()
         self._seq = 0
+        self._awaiting: int | None = None
         self._replies: dict[int, Any] = {}
         self.bytes_rx = 0
         self.frames_rx = 0
@@ -96,6 +122,12 @@ class Connection:
         """Good telemetry frames since this connection was made (across reconnects)."""
         self.frame_errors = 0
         """Frames rejected by the decoder since this connection was made."""
+        self.overlong_runs = 0
+        """Runs longer than any frame (no 0x00) dropped since this connection was made."""
+        self.overlong_bytes = 0
+        """Bytes in those runs."""
+        self.stale_replies = 0
+        """Replies (or rejected reply-shaped frames) for no request being waited for, dropped."""
         self.telemetry_at_reply = 0
         """:attr:`telemetry_rx` when the last reply arrived: compare with a device counter in that reply."""
         self.last_frame_error: Any = None
@@ -106,11 +138,15 @@ class Connection:
         """Bytes of a frame cut by the last loss (logged as one undecodable RX record)."""
         self._rejected: dict[int, Rejected] = {}
 
+    @property
+    def peak_pending(self) -> int:
+        """Most bytes ever held for an unfinished frame on the current port (at most MAX_PENDING)."""
+        return self._splitter.peak_pending
+
     def attach(self, port: serial.SerialBase) -> None:
         """Continue on a new port (after a reconnect): fresh decoder state, events and counters kept."""
         self.port = port
-        self._decoder = FrameDecoder()
-        self._partial = bytearray()
+        self._splitter = FrameSplitter()
         self._replies.clear()
         self._rejected.clear()
         self.lost = None
@@ -129,10 +165,15 @@ class Connection:
         return self._seq
 
     def send(self, msg: Any, seq: int) -> None:
-        """Write one request frame."""
+        """Write one request frame (the sink gets it with secret fields zeroed, and a note saying so)."""
         raw = encode_frame(msg, seq)
         if self.sink is not None:
-            self.sink.frame(TX, time.time_ns(), raw)
+            shown, hidden = redacted(msg)
+            if hidden:
+                self.mark({"type": "redacted", "message": msg.NAME, "seq": seq, "fields": hidden})
+                self.sink.frame(TX, time.time_ns(), encode_frame(shown, seq))
+            else:
+                self.sink.frame(TX, time.time_ns(), raw)
         try:
             self.port.write(raw)
             self.port.flush()
@@ -141,12 +182,11 @@ class Connection:
 
     def _lost(self, why: str) -> DeviceLost:
         self.lost = why
-        self.partial_dropped = len(self._partial)
-        if self._partial:
+        self.partial_dropped = self._splitter.pending
+        partial = self._splitter.take_partial()
+        if partial and self.sink is not None:
             # The bytes of a frame cut by the loss: logged too, so the log holds every byte received.
-            if self.sink is not None:
-                self.sink.frame(RX, time.time_ns(), bytes(self._partial))
-            self._partial = bytearray()
+            self.sink.frame(RX, time.time_ns(), partial)
         return DeviceLost(f"device lost ({getattr(self.port, 'port', None) or 'link'}): {why}")
 
     # ---------------------------------------------------------------- receiving
@@ -156,11 +196,13 @@ class Connection:
             raise DeviceLost(f"device lost: {self.lost}")
         data = b""
         failure: Exception | None = None
+        data = bytearray()
         try:
             n = self.port.in_waiting
-            data = self.port.read(n if n > 0 else 1) if wait_s > 0 or n > 0 else b""
-            while data and len(data) < 65536 and (more := self.port.in_waiting):
-                data += self.port.read(more)
+            if wait_s > 0 or n > 0:
+                data += self.port.read(min(max(n, 1), READ_CHUNK))
+            while data and len(data) < READ_CHUNK and (more := self.port.in_waiting):
+                data += self.port.read(min(more, READ_CHUNK - len(data)))
         except (serial.SerialException, OSError) as e:
             failure = e  # bytes read before the failure are still dispatched (and logged) below
         if data:
@@ -170,36 +212,37 @@ class Connection:
             raise self._lost(f"read failed: {failure}") from None
         return len(data)
 
-    def _ingest(self, data: bytes) -> None:
+    def _ingest(self, data: bytes | bytearray) -> None:
         self.bytes_rx += len(data)
         now_ns = time.time_ns()
-        buf = self._partial + data
-        start = 0
-        while True:
-            end = buf.find(0, start)
-            if end < 0:
-                break
-            raw = bytes(buf[start:end + 1])
-            start = end + 1
+        for raw in self._splitter.feed(data):
+            if isinstance(raw, Overlong):
+                self.overlong_runs += 1
+                self.overlong_bytes += raw.dropped
+                self._count_error(raw.error())
+                # A note, not the bytes: a peer must not be able to fill the log with junk.
+                self.mark({"type": "overlong", "bytes": raw.dropped})
+                continue
             if self.sink is not None:
                 self.sink.frame(RX, now_ns, raw)
-            for item in self._decoder.feed(raw):
-                if not self._dispatch(item, now_ns):
-                    self.last_bad_raw = raw
-        self._partial = bytearray(buf[start:])
+            if len(raw) > 1 and not self._dispatch(decode_chunk(raw[:-1]), now_ns):
+                self.last_bad_raw = raw
+
+    def _count_error(self, item: Any) -> None:
+        self.events.frame_errors += 1
+        self.frame_errors += 1
+        self.last_frame_error = item
 
     def _dispatch(self, item: Any, now_ns: int) -> bool:
         """Route one decoded frame; False if it was a frame error."""
         msg_id = getattr(item, "msg_id", None)
         cls = g.SERIAL_MESSAGES.get(msg_id) if msg_id is not None else None
         if cls is None or not hasattr(item, "payload"):
-            self.events.frame_errors += 1
-            self.frame_errors += 1
-            self.last_frame_error = item
+            self._count_error(item)
             seq = getattr(item, "seq", None)
             if seq is not None and (cls is None or cls.KIND == "reply"):
                 # CRC good, so seq is trustworthy: the request waiting for it can fail now, not time out.
-                self._rejected[seq] = Rejected(item)
+                self._keep_reply(self._rejected, seq, Rejected(item))
             return False
         self.frames_rx += 1
         if cls is g.Telemetry:
@@ -218,9 +261,17 @@ class Connection:
                 self.events.logs.append(msg)
             if self.on_event is not None:
                 self.on_event(msg)
-        else:
-            self._replies[item.seq] = msg
+        elif self._keep_reply(self._replies, item.seq, msg):
             self.telemetry_at_reply = self.telemetry_rx
+        return True
+
+    def _keep_reply(self, into: dict[int, Any], seq: int, reply: Any) -> bool:
+        """Keep a reply only for the request being waited for: a peer sending replies for every
+        seq (or a late answer to an attempt given up on) must not pile them up."""
+        if seq != self._awaiting:
+            self.stale_replies += 1
+            return False
+        into[seq] = reply
         return True
 
     def take_events(self) -> Events:
@@ -247,8 +298,12 @@ class Connection:
         limit = self.timeout_s if timeout_s is None else timeout_s
         for _attempt in range(tries):
             seq = self.next_seq()
-            self.send(msg, seq)
-            reply = self._wait(seq, limit, idle)
+            self._awaiting = seq
+            try:
+                self.send(msg, seq)
+                reply = self._wait(seq, limit, idle)
+            finally:
+                self._awaiting = None
             if reply is None:
                 continue
             if isinstance(reply, Rejected):
