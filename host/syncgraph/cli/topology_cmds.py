@@ -104,8 +104,10 @@ def show(file: Path, edges: bool, as_json: bool) -> None:
     if as_json:
         emit_json(d)
         return
-    out.print(f"{file}: {t.modules} modules, {t.nodes} nodes, {len(t.edges)} directed edges, "
-              f"tick {t.tick_ms if t.tick_ms is not None else 'unchanged'} ms, table hash {d['table_hash']}")
+    tick = ("tick left as the device has it" if t.tick_ms is None
+            else f"tick {repr(float(t.tick_ms)).removesuffix('.0')} ms")
+    out.print(f"{file}: {t.modules} modules, {t.nodes} nodes, {len(t.edges)} directed edges, {tick}, "
+              f"table hash {d['table_hash']}")
     out.print(f"inter-subgraph edges: {d['inter_edges']} ({d['inter_positive']} positive, "
               f"{d['inter_negative']} negative); weakly connected: {d['weakly_connected']}, "
               f"strongly connected: {d['strongly_connected']}")

@@ -66,10 +66,14 @@ from syncgraph.proto.generated import MAX_EDGES, MAX_MODULES
 from syncgraph.topology import families
 from syncgraph.topology.calibration import Calibration, load_calibration, natural_frequencies
 from syncgraph.topology.locate import Locator
+from syncgraph.topology.prescan import prescan
 from syncgraph.topology.model import Edge, Topology, finite_float, node_index, node_name
 
 MAX_FILE_BYTES = 1 << 20
 """Largest topology file accepted (1 MiB): far above 8192 edges, small enough to refuse junk."""
+
+MAX_FREQ_HZ = 1000.0
+"""Largest natural frequency a [frequencies] table may ask for."""
 
 _TOP_KEYS = {"modules", "tick_ms", "base", "nodes", "frequencies", "edges", "complete", "regular",
              "inter", "n_positive", "leader_follower"}
@@ -137,6 +141,9 @@ def loads_topology(data: bytes | str, source: str = "<topology>", base_dir: Path
             raise TopologyError(f"not UTF-8 text (byte {e.start})", source=source, line=line) from None
     else:
         text = data
+    # A UTF-8 byte order mark is not TOML but editors on some systems write one: accepted, not counted.
+    text = text.removeprefix("\ufeff")
+    prescan(text, source)
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
@@ -144,7 +151,9 @@ def loads_topology(data: bytes | str, source: str = "<topology>", base_dir: Path
     except RecursionError:
         raise TopologyError("not valid TOML: arrays or tables nested too deeply", source=source) from None
     except ValueError as e:  # tomllib lets int() refuse integers of thousands of digits
-        raise TopologyError(f"not valid TOML: {_clip(str(e), 120)}", source=source) from None
+        why = ("an integer literal of more than 4300 digits" if "integer string conversion" in str(e)
+               else _clip(str(e), 120))
+        raise TopologyError(f"not valid TOML: {why}", source=source) from None
     return from_dict(doc, source=source, text=text, base_dir=base_dir)
 
 
@@ -196,10 +205,25 @@ def _short(v: Any, limit: int = 60) -> str:
     return _clip(r, limit)
 
 
+_INT_LIMIT = 10**19
+"""Integers this large or larger are refused at once: no field needs one, and every later
+message (capacities, ranges, family parameters) can then print the value in full."""
+
+
+def _digits(v: int) -> str:
+    """How a huge integer is named in a message: by its size, not its 300 digits."""
+    try:
+        return f"an integer of {len(str(abs(v)))} digits"
+    except ValueError:  # beyond Python's 4300-digit conversion limit (tomllib refuses those anyway)
+        return f"an integer of about {round(v.bit_length() * 0.30103)} digits"
+
+
 def _int(ctx: _Ctx, table: dict, key: str, path: str) -> int:
     v = table[key]
     if isinstance(v, bool) or not isinstance(v, int):
         raise ctx.error(path, f"must be an integer, got {_tname(v)} {_short(v)}")
+    if abs(v) >= _INT_LIMIT:
+        raise ctx.error(path, f"out of range: {_digits(v)}")
     return v
 
 
@@ -269,6 +293,8 @@ def _bases(ctx: _Ctx, doc: dict, modules: int, base_dir: Path | None) -> list[in
             i = _node(ctx, name, modules, path)
             if isinstance(v, bool) or not isinstance(v, int):
                 raise ctx.error(path, f"comparator must be an integer, got {_tname(v)} {_short(v)}")
+            if abs(v) >= _INT_LIMIT:
+                raise ctx.error(path, f"comparator out of range: {_digits(v)}")
             bases[i] = v
     missing = [node_name(i) for i, b in enumerate(bases) if b is None]
     if missing:
@@ -283,8 +309,11 @@ def _from_frequencies(ctx: _Ctx, t: dict, nodes: int, base_dir: Path | None) -> 
     _fields(ctx, t, "frequencies", {"mean_hz", "std_hz", "seed"}, {"calibration"})
     mean = _number(ctx, t["mean_hz"], "frequencies.mean_hz")
     std = _number(ctx, t["std_hz"], "frequencies.std_hz")
-    if std < 0:
-        raise ctx.error("frequencies.std_hz", f"must be >= 0, got {std}")
+    # Legs turn a few times a second; the bound keeps 1e308 Hz out of the calibration's messages.
+    if not 0 < mean <= MAX_FREQ_HZ:
+        raise ctx.error("frequencies.mean_hz", f"must be in (0, {MAX_FREQ_HZ:g}] Hz, got {mean!r}")
+    if not 0 <= std <= MAX_FREQ_HZ:
+        raise ctx.error("frequencies.std_hz", f"must be in [0, {MAX_FREQ_HZ:g}] Hz, got {std!r}")
     seed = _int(ctx, t, "seed", "frequencies.seed")
     if seed < 0:
         raise ctx.error("frequencies.seed", f"must be >= 0, got {_short(seed)}")
@@ -370,7 +399,8 @@ def _members(ctx: _Ctx, t: dict, path: str, modules: int) -> list[int] | None:
         raise ctx.error(f"{path}.members", "must be an array of module indices")
     for m in v:
         if not 0 <= m < modules:
-            raise ctx.error(f"{path}.members", f"unknown module {m} (modules are 0..{modules - 1})")
+            shown = m if abs(m) < _INT_LIMIT else f"({_digits(m)})"
+            raise ctx.error(f"{path}.members", f"unknown module {shown} (modules are 0..{modules - 1})")
     if len(set(v)) != len(v):
         raise ctx.error(f"{path}.members", "a module is listed twice")
     return list(v)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import re
+import struct
 from dataclasses import dataclass, field
 from typing import Iterable, Sequence
 
@@ -23,6 +24,9 @@ from syncgraph.proto.generated import (
     TICK_MIN_US,
     TOP,
 )
+
+FLOAT32_MIN_NORMAL = 1.1754943508222875e-38
+"""Smallest normal float32: weights travel as f32, and a smaller one arrives as 0 or a subnormal."""
 
 _NAME = re.compile(r"^([LR])(0|[1-9][0-9]{0,8})$")  # bounded: int() of a 5000-digit name would raise
 
@@ -212,8 +216,13 @@ def _check(t: Topology) -> None:
         if w is None:
             raise TopologyError(f"weight must be a finite number, got {_brief(e.weight)}", source=src,
                                 path=f"{path}.weight")
-        if abs(w) > MAX_ABS_WEIGHT:
-            raise TopologyError(f"|weight| {abs(w):g} exceeds {MAX_ABS_WEIGHT}", source=src, path=f"{path}.weight")
+        if abs(w) > MAX_ABS_WEIGHT:  # repr: the exact value, so 100000.001 is not shown as 100000
+            raise TopologyError(f"|weight| {abs(w)!r} exceeds {MAX_ABS_WEIGHT}", source=src, path=f"{path}.weight")
+        if w != 0 and abs(w) < FLOAT32_MIN_NORMAL:
+            wire = struct.unpack("<f", struct.pack("<f", w))[0]
+            raise TopologyError(f"weight {w!r} is too small for the wire's 32-bit float: it would arrive as "
+                                f"{wire!r}; write 0 for no coupling, or at least {FLOAT32_MIN_NORMAL:.3g}",
+                                source=src, path=f"{path}.weight")
         key = (e.src, e.dst)
         if key in seen:
             raise TopologyError(f"duplicate edge {node_name(e.src)} -> {node_name(e.dst)} "
