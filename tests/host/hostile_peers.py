@@ -119,15 +119,22 @@ def serve(c: socket.socket, scenario: str, nbytes: int, seed: int) -> None:
         reply = info_frame(req.seq)
         if scenario == "garbage":
             _send_garbage(c, nbytes, rng)
+            _junk_done()
             c.sendall(b"\x00" + reply)
         elif scenario == "no_delimiter":
             _send_no_delimiter(c, nbytes)
+            _junk_done()
             c.sendall(b"\x00" + reply)
         elif scenario == "half_close":
             c.sendall(reply[:len(reply) // 2])
             c.shutdown(socket.SHUT_WR)
         else:
             c.sendall(reply)
+
+
+def _junk_done() -> None:
+    """Tell the parent when the last junk byte was handed to the kernel (CLOCK_MONOTONIC is system-wide)."""
+    print(f"junk_done {time.monotonic()!r}", flush=True)
 
 
 def _flood(c: socket.socket, rng: random.Random) -> None:
@@ -197,6 +204,13 @@ class PeerProcess:
             raise RuntimeError(f"hostile peer {scenario} did not start")
         self.url = f"socket://127.0.0.1:{line}"
 
+    def junk_done(self, wait_s: float = 5.0) -> float | None:
+        """time.monotonic() at which the peer finished sending its junk (None if it did not say)."""
+        assert self.proc.stdout is not None
+        r, _, _ = select.select([self.proc.stdout], [], [], wait_s)
+        line = self.proc.stdout.readline().decode().split() if r else []
+        return float(line[1]) if len(line) == 2 and line[0] == "junk_done" else None
+
     def close(self) -> None:
         if self.proc.poll() is None:
             self.proc.kill()
@@ -229,7 +243,8 @@ def hello_through(url: str, *, timeout_s: float = 5.0, trace_memory: bool = Fals
         outcome = "lost"
     except DeviceTimeout:
         outcome = "timeout"
-    took = time.monotonic() - t0
+    answered = time.monotonic()
+    took = answered - t0
     kept_most = len(conn._replies) + len(conn._rejected)  # noqa: SLF001
     end = time.monotonic() + read_on_s
     try:
@@ -242,7 +257,7 @@ def hello_through(url: str, *, timeout_s: float = 5.0, trace_memory: bool = Fals
     if trace_memory:
         tracemalloc.stop()
     port.close()
-    return {"outcome": outcome, "seconds": took, "peak_traced_bytes": peak,
+    return {"outcome": outcome, "seconds": took, "answered_at": answered, "peak_traced_bytes": peak,
             "peak_pending_bytes": conn.peak_pending, "overlong_runs": conn.overlong_runs,
             "overlong_bytes": conn.overlong_bytes, "frame_errors": conn.frame_errors,
             "stale_replies": conn.stale_replies, "replies_kept_most": kept_most, "bytes_rx": conn.bytes_rx}

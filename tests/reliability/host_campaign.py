@@ -1,4 +1,4 @@
-"""Full-size host reliability campaign (checks 10, 11, 12 and 15, host side); prints and writes JSON.
+"""Full-size host reliability campaign (checks 10, 11, 12 and 15 and hostile peers, host side); prints and writes JSON.
 
     python tests/reliability/host_campaign.py --out host-campaign.json [--minutes 10] [--quick]
 
@@ -6,8 +6,10 @@ Every figure is measured here: property-test example counts and outcomes for the
 topology loader and frame decoder (check 10), the mismatch refusal time (11), bytes
 reaching the port for each malformed file (12), and for check 15 the link-loss
 scenarios plus the long run at the maximum telemetry rate (tick 5 ms): ``--minutes``
-of wall clock on a realtime emulator and the same device time in lockstep. Each
-check has ``pass``; the exit status is 0 only if all pass.
+of wall clock on a realtime emulator and the same device time in lockstep; hostile
+peers against the receive path (time until the reply after the junk is processed,
+peak traced memory) and the topology loader's time on hostile files. Each check
+has ``pass``; the exit status is 0 only if all pass.
 """
 
 from __future__ import annotations
@@ -25,15 +27,20 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "host"))
 
 import link_scenarios as sc  # noqa: E402
+from hostile_peers import PeerProcess, hello_through  # noqa: E402
 from net_rig import CountingServer, fake_device_server  # noqa: E402
 
 from syncgraph.errors import SchemaMismatchError, TopologyError  # noqa: E402
 from syncgraph.proto import generated as g  # noqa: E402
-from syncgraph.proto.framing import Frame, FrameDecoder, encode_frame  # noqa: E402
+from syncgraph.proto.framing import MAX_PENDING, Frame, FrameDecoder, encode_frame  # noqa: E402
 from syncgraph.session.device import connect  # noqa: E402
 from syncgraph.topology.loader import loads_topology  # noqa: E402
 
 RECONNECT_LIMIT_S = 3.0
+ANSWER_LIMIT_S = 1.0
+"""A valid reply must be processed this soon after the junk stopped (or amid a flood)."""
+MEMORY_LIMIT_BYTES = 1 << 20
+"""Traced Python memory the host may peak at while fed any amount of junk."""
 
 
 def fuzz_loader(n: int, seed: int) -> dict[str, Any]:
@@ -128,6 +135,67 @@ def malformed(tmp: Path) -> dict[str, Any]:
     return {"cases": rows, "connections": connections, "pass": ok}
 
 
+def hostile(quick: bool) -> dict[str, Any]:
+    """Hostile peers on 127.0.0.1 against the host's receive path (socket:// port and Connection).
+
+    Each scenario runs twice: once timed, once under tracemalloc (which slows
+    allocation, so it is not timed). ``after_junk_s`` counts from the moment the
+    peer handed its last junk byte to the kernel; ``seconds`` from the hello.
+    """
+    big = (4 << 20) if quick else (64 << 20)
+    plan = {"random_bytes": ("garbage", big, 0.0, 5.0), "no_delimiter": ("no_delimiter", big, 0.0, 5.0),
+            "flood": ("flood", 0, 2.0 if quick else 10.0, 5.0), "half_close": ("half_close", 0, 0.0, 30.0),
+            "silent": ("silent", 0, 0.0, 0.5)}
+    want = {"random_bytes": "reply", "no_delimiter": "reply", "flood": "reply", "half_close": "lost",
+            "silent": "timeout"}
+    out: dict[str, Any] = {}
+    for name, (scenario, nbytes, read_on_s, timeout_s) in plan.items():
+        with PeerProcess(scenario, nbytes=nbytes) as peer:
+            timed = hello_through(peer.url, timeout_s=timeout_s, read_on_s=read_on_s)
+            done = peer.junk_done(0.5) if nbytes else None
+        with PeerProcess(scenario, nbytes=nbytes) as peer:
+            mem = hello_through(peer.url, timeout_s=timeout_s * 20, read_on_s=read_on_s, trace_memory=True)
+        after = None if done is None else max(0.0, timed["answered_at"] - done)
+        latency = timed["seconds"] - (timeout_s if scenario == "silent" else 0.0)
+        row = {"junk_bytes": nbytes, "outcome": timed["outcome"], "seconds": timed["seconds"],
+               "after_junk_s": after, "junk_mb_per_s": nbytes / timed["seconds"] / 1e6 if nbytes else None,
+               "peak_traced_bytes": mem["peak_traced_bytes"],
+               "peak_pending_bytes": max(timed["peak_pending_bytes"], mem["peak_pending_bytes"]),
+               "pending_cap_bytes": MAX_PENDING, "replies_kept_most": max(timed["replies_kept_most"],
+                                                                          mem["replies_kept_most"]),
+               "bytes_rx_timed_run": timed["bytes_rx"], "overlong_runs": timed["overlong_runs"],
+               "frame_errors": timed["frame_errors"], "stale_replies": timed["stale_replies"]}
+        row["pass"] = (timed["outcome"] == mem["outcome"] == want[name]
+                       and (after if after is not None else latency) <= ANSWER_LIMIT_S
+                       and row["peak_pending_bytes"] <= MAX_PENDING and row["replies_kept_most"] <= 1
+                       and (mem["peak_traced_bytes"] or 0) < MEMORY_LIMIT_BYTES)
+        out[name] = row
+    out["pass"] = all(v["pass"] for v in out.values())
+    return out
+
+
+def loader_time(quick: bool) -> dict[str, Any]:
+    """Hostile topology files within the size limit: each must parse or fail (TopologyError) in time."""
+    from hostile_topologies import LIMIT_S, hostile_files  # noqa: PLC0415
+
+    rows: dict[str, Any] = {}
+    for name, data in hostile_files(quick).items():
+        t0, c0 = time.monotonic(), time.process_time()
+        try:
+            loads_topology(data, source=f"{name}.toml")
+            outcome = "topology"
+        except TopologyError as e:
+            outcome = "topology_error: " + e.problem[:80]
+        except Exception as e:  # noqa: BLE001  (counted: only TopologyError may come out)
+            outcome = f"other_exception: {type(e).__name__}"
+        wall, cpu = time.monotonic() - t0, time.process_time() - c0
+        rows[name] = {"bytes": len(data), "wall_s": wall, "cpu_s": cpu, "outcome": outcome,
+                      "pass": cpu <= LIMIT_S and not outcome.startswith("other")}
+    worst = max(rows.values(), key=lambda r: r["cpu_s"])
+    return {"files": rows, "worst_cpu_s": worst["cpu_s"], "limit_s": LIMIT_S,
+            "pass": all(r["pass"] for r in rows.values())}
+
+
 def link(tmp: Path, minutes: float, quick: bool) -> dict[str, Any]:
     """Check 15: link-loss scenarios and the long count at tick 5 ms."""
     out: dict[str, Any] = {}
@@ -167,6 +235,8 @@ def main(argv: list[str] | None = None) -> int:
             "check11_mismatch": mismatch,
             "check12_malformed": lambda: malformed(tmp),
             "check15_link": lambda: link(tmp, a.minutes, a.quick),
+            "hostile_peers": lambda: hostile(a.quick),
+            "loader_time": lambda: loader_time(a.quick),
         }
         report: dict[str, Any] = {"tick_ms": sc.FAST_TICK_MS, "minutes": 0.1 if a.quick else a.minutes}
         for name, step in steps.items():
