@@ -14,6 +14,7 @@ import json
 import os
 import secrets
 import shutil
+import stat
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -82,6 +83,7 @@ def load_network(path: str | Path = DEFAULT_NETWORK_FILE, create: bool = True) -
         with os.fdopen(fd, "w") as f:
             json.dump({"network_id": net.network_id, "key": net.key.hex()}, f)
         return net
+    check_private(p)
     try:
         d = json.loads(p.read_text())
         key = bytes.fromhex(d["key"])
@@ -92,6 +94,26 @@ def load_network(path: str | Path = DEFAULT_NETWORK_FILE, create: bool = True) -
     if len(key) != g.KEY_BYTES or not 0 <= nid <= 0xFFFF:
         raise FlashError(f"{p}: key must be {g.KEY_BYTES} bytes and network_id 0..65535")
     return Network(nid, key)
+
+
+def check_private(p: Path) -> None:
+    """Refuse a key file that other users could read or that another user owns (as ssh does).
+
+    Raises:
+        FlashError: naming the file, its mode, and the command that fixes it.
+    """
+    if os.name != "posix":
+        return
+    try:
+        st = p.stat()
+    except OSError as e:
+        raise FlashError(f"{p}: cannot read: {e.strerror or e}") from None
+    if st.st_uid != os.getuid():
+        raise FlashError(f"{p}: owned by user id {st.st_uid}, not by you ({os.getuid()}); a network key file "
+                         "must be yours alone")
+    if st.st_mode & 0o077:
+        raise FlashError(f"{p}: permissions {stat.S_IMODE(st.st_mode):04o} let other users read the network key; "
+                         f"run `chmod 600 {p}` (and consider the key known to them: make a new network)")
 
 
 def build_and_upload(env: str, port: str, project: Path | None = None) -> None:
@@ -114,12 +136,17 @@ def build_and_upload(env: str, port: str, project: Path | None = None) -> None:
                          "needs network access to download the ESP32 toolchain)")
 
 
-def provision(port: str, module_id: int, net: Network) -> dict:
-    """Store module id, network id and key on the freshly flashed device; return its info (no key)."""
+def provision(port: str, module_id: int, net: Network, *, insecure_remote: bool = False) -> dict:
+    """Store module id, network id and key on the freshly flashed device; return its info (no key).
+
+    A ``socket://`` port on another machine is refused before connecting unless ``insecure_remote``.
+    """
+    from syncgraph.link.endpoints import require_local
     from syncgraph.session.device import connect
 
     if not 0 <= module_id < g.MAX_MODULES:
         raise FlashError(f"module id {module_id} outside 0..{g.MAX_MODULES - 1}")
+    require_local(port, insecure_remote=insecure_remote)
     # A board resets when its port opens; the handshake retries cover its boot time.
     with connect(port, timeout_s=2.0, retries=4) as dev:
         dev.provision(module_id, net.network_id, net.key)

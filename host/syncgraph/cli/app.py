@@ -33,9 +33,9 @@ def cli() -> None:
     """
 
 
-from syncgraph.cli import device_cmds, offline_cmds, topology_cmds  # noqa: E402
+from syncgraph.cli import device_cmds, network_cmds, offline_cmds, topology_cmds  # noqa: E402
 
-for _mod in (device_cmds, offline_cmds):
+for _mod in (device_cmds, offline_cmds, network_cmds):
     for _cmd in _mod.COMMANDS:
         cli.add_command(_cmd)
 cli.add_command(topology_cmds.topology)

@@ -212,18 +212,22 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
 @click.option("--network-file", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="network id/key file (default ~/.config/syncgraph/network.json, created if missing)")
 @click.option("--no-build", is_flag=True, help="skip PlatformIO; only provision")
+@click.option("--insecure-remote", is_flag=True,
+              help="allow provisioning over socket:// to another machine (the key travels unencrypted)")
 @json_option
 def flash(firmware: str, port: str, module_id: int | None, network_file: Path | None, no_build: bool,
-          as_json: bool) -> None:
+          insecure_remote: bool, as_json: bool) -> None:
     """Build and upload FIRMWARE with PlatformIO, then provision id and network key over serial."""
     from syncgraph import flash as fl
+    from syncgraph.link.endpoints import require_local
 
     if firmware == "module" and module_id is None:
         raise click.UsageError("module firmware needs --module-id K")
+    require_local(port, insecure_remote=insecure_remote)  # before building: an upload goes to the same port
     net = fl.load_network(network_file or fl.DEFAULT_NETWORK_FILE)
     if not no_build:
         fl.build_and_upload(firmware, port)
-    res = fl.provision(port, module_id or 0, net)
+    res = fl.provision(port, module_id or 0, net, insecure_remote=insecure_remote)
     emit_json(res) if as_json else out.print(
         f"{firmware} on {port} provisioned: id {module_id or 0}, network {net.network_id}, "
         f"key fingerprint {net.key_fingerprint()}")
