@@ -41,6 +41,32 @@ def figures(c: dict[str, Any], variant: str) -> list[dict[str, Any]]:
         fig(15, f"good telemetry frames the host counted ({name.split('_')[1]}, tick 5 ms; "
                 f"device sent {s['device_telemetry_tx']})",
             s["host_good_telemetry"], "frames", "= device's telemetry_tx", s["pass"], s["device_telemetry_tx"])
+    hp = c.get("hostile_peers")
+    if hp:
+        for name, r in hp.items():
+            if not isinstance(r, dict):
+                continue
+            size = f"{r['junk_bytes'] / 2**20:g} MB of " if r["junk_bytes"] else ""
+            if name in ("random_bytes", "no_delimiter"):
+                fig(9, f"host receive path, peer sends {size}{name.replace('_', ' ')}: reply processed after the junk "
+                       f"ended (all of it took {r['seconds']:.2f} s, {r['junk_mb_per_s']:.0f} MB/s)",
+                    round(r["after_junk_s"], 3) if r["after_junk_s"] is not None else None, "s", "<= 1",
+                    r["pass"], r["bytes_rx_timed_run"])
+            else:
+                what = {"flood": "reply processed amid a flood of junk and stray replies",
+                        "half_close": "peer half-closes mid-frame: loss noticed",
+                        "silent": "silent peer: timeout raised beyond the request's own timeout"}[name]
+                late = r["seconds"] - (r["timeout_s"] if name == "silent" else 0.0)
+                fig(9, f"host receive path, {what}", round(late, 3), "s", "<= 1", r["pass"], 1)
+            fig(9, f"host receive path ({name.replace('_', ' ')}): peak traced memory "
+                   f"(unfinished frame peaked at {r['peak_pending_bytes']} of {r['pending_cap_bytes']} bytes)",
+                r["peak_traced_bytes"], "bytes", "< 1 MiB, frame buffer <= cap", r["pass"], r["bytes_rx_timed_run"])
+    lt = c.get("loader_time")
+    if lt:
+        worst = max(lt["files"].items(), key=lambda kv: kv[1]["cpu_s"])
+        fig(12, f"topology loader: slowest of {len(lt['files'])} hostile files within 1 MiB ({worst[0]}, "
+                f"{worst[1]['outcome'][:40]})", round(lt["worst_cpu_s"], 3), "CPU s", f"<= {lt['limit_s']:g}",
+            lt["pass"], len(lt["files"]))
     return out
 
 

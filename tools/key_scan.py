@@ -10,7 +10,8 @@ the key of every network file (JSON with a 32-hex-digit ``key``) found under the
 roots. Each file is searched as bytes (the raw key or either 8-byte half: an
 sglog or a core dump) and as text (either half in hex of any case, with or
 without separators, ``\\x`` or ``0x`` prefixes, or as Python prints bytes; the
-whole key as a decimal byte list; the key in base64 at each of the three alignments).
+whole key as a decimal byte list (unless its bytes count up by one, like a list of
+indices would); the key in base64 at each of the three alignments).
 """
 
 from __future__ import annotations
@@ -77,7 +78,8 @@ def patterns(key: bytes) -> tuple[list[bytes], list[re.Pattern[str]]]:
         h = half.hex()
         text.append(re.compile(r"(?:\\x|0x)?" + sep.join(re.escape(h[i:i + 2]) for i in range(0, 16, 2)), re.I))
         text.append(re.compile(re.escape(repr(half)[2:-1])))  # a printed Python bytes object
-    text.append(re.compile(r",\s*".join(str(b) for b in key)))
+    if any(b - a != 1 for a, b in zip(key, key[1:])):  # 0, 1, 2, ... 15 is just as likely a list of indices
+        text.append(re.compile(r",\s*".join(str(b) for b in key)))
     for pad in range(3):  # base64 inside longer data: the stable middle at each alignment
         enc = base64.b64encode(bytes(pad) + key).decode()
         middle = enc[4 if pad else 0:-4]

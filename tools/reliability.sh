@@ -8,8 +8,11 @@
 #     --fuzz S       also run the libFuzzer targets S seconds each (tools/fuzz.sh)
 #     --out FILE     report path (default reliability-report.md)
 #
-# Builds in build-rel/ (Release). Exit status 0 only if every check passed,
-# every figure met its criterion and no log of the run holds key material.
+# Builds in build-rel/ (Release). Everything the run writes goes under
+# build-rel/ (logs, test temporaries, Python caches, Hypothesis examples),
+# build-fuzz/ (tools/fuzz.sh) and the --out report; the run checks that itself.
+# Exit status 0 only if every check passed, every figure met its criterion,
+# no file the run wrote holds key material and nothing was written elsewhere.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
@@ -25,12 +28,20 @@ while [ $# -gt 0 ]; do
   esac
   shift
 done
+case "$OUT" in /*) ;; *) OUT=$ROOT/$OUT ;; esac
 BUILD=$ROOT/build-rel
 LOGS=$BUILD/reliability-logs
-mkdir -p "$LOGS"
+RUNTMP=$BUILD/reliability-tmp
+rm -rf "$RUNTMP"
+mkdir -p "$LOGS" "$RUNTMP/tmp"
+STAMP=$RUNTMP/started
+: >"$STAMP"
 FIG=$LOGS/figures.jsonl
 : >"$FIG"
 export SG_REL_OUT=$FIG SG_REL_FULL=$FULL
+# Temporary files, bytecode and Hypothesis' example database would otherwise land
+# in /tmp and in the source tree; here they stay where the key scan reads them.
+export TMPDIR=$RUNTMP/tmp PYTHONPYCACHEPREFIX=$BUILD/pycache HYPOTHESIS_STORAGE_DIRECTORY=$BUILD/hypothesis
 PY=$ROOT/.venv/bin/python
 status=0
 stamp() { date +%s; }
@@ -47,10 +58,11 @@ echo "reliability: core checks (SG_REL_FULL=$FULL)"
 t1=$(stamp)
 echo "reliability: host checks"
 SYNCGRAPH_EMU=$BUILD/sim_harness/syncgraph-emu PATH=$ROOT/.venv/bin:$PATH \
-  "$PY" -m pytest tests/reliability -q -p no:cacheprovider >"$LOGS/host.log" 2>&1 || { status=1; tail -40 "$LOGS/host.log" >&2; }
+  "$PY" -m pytest tests/reliability -q -p no:cacheprovider --basetemp="$RUNTMP/pytest" >"$LOGS/host.log" 2>&1 \
+  || { status=1; tail -40 "$LOGS/host.log" >&2; }
 if [ "$FULL" = 1 ]; then campaign_args=(--minutes 10); else campaign_args=(--quick); fi
 SYNCGRAPH_EMU=$BUILD/sim_harness/syncgraph-emu PATH=$ROOT/.venv/bin:$PATH \
-  "$PY" tests/reliability/host_campaign.py --out "$LOGS/host_campaign.json" "${campaign_args[@]}" \
+  "$PY" tests/reliability/host_campaign.py --out "$LOGS/host_campaign.json" --work "$RUNTMP/campaign" "${campaign_args[@]}" \
   >"$LOGS/host_campaign.log" 2>&1 || { status=1; tail -20 "$LOGS/host_campaign.log" >&2; }
 [ -f "$LOGS/host_campaign.json" ] && "$PY" tools/host_figures.py "$LOGS/host_campaign.json" "$FIG"
 t2=$(stamp)
@@ -71,35 +83,22 @@ with open(os.environ["SG_REL_OUT"], "a") as out:
 fi
 t3=$(stamp)
 
-# Check 7: the key must not appear in any log of this run, in hex (any case,
-# with or without separators) or base64. Keys used: the core rigs' test key
-# and the fuzz harness key.
-"$PY" - "$LOGS" "$FIG" "$FULL" <<'PYEOF'
-import base64, json, pathlib, re, sys
-logs, fig, full = pathlib.Path(sys.argv[1]), sys.argv[2], sys.argv[3] == "1"
-keys = [bytes(range(0xA0, 0xB0))]
-pats = []
-for k in keys:
-    for half in (k[:8], k[8:]):
-        h = half.hex()
-        pats.append(re.compile(re.escape(h), re.I))
-        pats.append(re.compile(r"[\s:,-]?".join(re.escape(h[i:i + 2]) for i in range(0, 16, 2)), re.I))
-        pats.append(re.compile(r",\s*".join(str(b) for b in half)))  # a printed byte list
-    pats.append(re.compile(re.escape(base64.b64encode(k).decode().rstrip("="))))
-hits, scanned = 0, 0
-for f in sorted(logs.glob("*.log")):
-    text = f.read_text(errors="replace")
-    scanned += len(text)
-    hits += sum(len(p.findall(text)) for p in pats)
-with open(fig, "a") as out:
-    out.write(json.dumps({"check": 7, "what": "key bytes (hex, separated hex, byte list, base64) in the run's logs",
-                          "value": hits, "unit": "matches", "criterion": "0", "pass": hits == 0,
-                          "trials": scanned, "variant": "full" if full else "small"}) + "\n")
-sys.exit(1 if hits else 0)
-PYEOF
-[ $? -eq 0 ] || status=1
+# Check 7: no key the tests use may appear in any file the run wrote (logs, sglog,
+# CSV, JSON, reports, test temporaries), in any common spelling (tools/key_scan.py).
+variant=small; [ "$FULL" = 1 ] && variant=full
+"$PY" tools/key_scan.py "$LOGS" "$RUNTMP" --figures "$FIG" --variant "$variant" >"$LOGS/key_scan.json" \
+  || { status=1; cat "$LOGS/key_scan.json" >&2; }
+
+# The run's own hygiene: files written since it started anywhere but ignored build
+# folders (build*/) and the report. .git is git's; the report is written below.
+stray=$(find "$ROOT" \( -path "$ROOT/.git" -o -path "$ROOT/build*" \) -prune -o -type f -newer "$STAMP" \
+  ! -path "$OUT" -print)
+n_stray=$(printf '%s' "$stray" | grep -c . || true)
+[ "$n_stray" = 0 ] || { status=1; printf 'reliability: files written outside build folders:\n%s\n' "$stray" >&2; }
+echo "{\"check\": 7, \"what\": \"files the run wrote outside build*/ and the report\", \"value\": $n_stray, \"unit\": \"files\", \"criterion\": \"0\", \"pass\": $([ "$n_stray" = 0 ] && echo true || echo false), \"trials\": 1, \"variant\": \"$variant\"}" >>"$FIG"
 
 "$PY" tools/reliability_report.py "$FIG" --out "$OUT" --timing "core=$((t1 - t0))" "host=$((t2 - t1))" "fuzz=$((t3 - t2))" \
   --logs "$LOGS" || status=1
+"$PY" tools/key_scan.py "$OUT" >>"$LOGS/key_scan.json" || { status=1; echo "reliability: key material in $OUT" >&2; }
 echo "reliability: report written to $OUT"
 exit $status

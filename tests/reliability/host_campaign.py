@@ -15,6 +15,7 @@ has ``pass``; the exit status is 0 only if all pass.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import random
 import sys
@@ -157,7 +158,7 @@ def hostile(quick: bool) -> dict[str, Any]:
             mem = hello_through(peer.url, timeout_s=timeout_s * 20, read_on_s=read_on_s, trace_memory=True)
         after = None if done is None else max(0.0, timed["answered_at"] - done)
         latency = timed["seconds"] - (timeout_s if scenario == "silent" else 0.0)
-        row = {"junk_bytes": nbytes, "outcome": timed["outcome"], "seconds": timed["seconds"],
+        row = {"junk_bytes": nbytes, "outcome": timed["outcome"], "seconds": timed["seconds"], "timeout_s": timeout_s,
                "after_junk_s": after, "junk_mb_per_s": nbytes / timed["seconds"] / 1e6 if nbytes else None,
                "peak_traced_bytes": mem["peak_traced_bytes"],
                "peak_pending_bytes": max(timed["peak_pending_bytes"], mem["peak_pending_bytes"]),
@@ -225,9 +226,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--minutes", type=float, default=10.0, help="length of the long runs at tick 5 ms")
     ap.add_argument("--quick", action="store_true", help="6 s long runs and fewer fuzz cases (smoke test)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--work", type=Path, default=None,
+                    help="keep the files the checks write here (default: a temporary folder, removed after)")
     a = ap.parse_args(argv)
     t0 = time.monotonic()
-    with tempfile.TemporaryDirectory(prefix="sg-host-campaign-") as d:
+    if a.work is not None:
+        a.work.mkdir(parents=True, exist_ok=True)
+    with (contextlib.nullcontext(str(a.work)) if a.work is not None
+          else tempfile.TemporaryDirectory(prefix="sg-host-campaign-")) as d:
         tmp = Path(d)
         steps: dict[str, Callable[[], dict[str, Any]]] = {
             "check10_loader": lambda: fuzz_loader(2_000 if a.quick else 50_000, a.seed),
