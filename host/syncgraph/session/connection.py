@@ -53,7 +53,8 @@ SECRET_FIELDS = ("key",)
 
 def redacted(msg: Any) -> tuple[Any, list[str]]:
     """``msg`` with every secret field zeroed, and the names of the fields that were."""
-    names = [f.name for f in dataclasses.fields(msg) if f.name in SECRET_FIELDS] \
+    names = [f.name for f in dataclasses.fields(msg)
+             if f.name in SECRET_FIELDS and isinstance(getattr(msg, f.name), bytes)] \
         if dataclasses.is_dataclass(msg) else []
     if not names:
         return msg, []
@@ -194,7 +195,6 @@ class Connection:
         """Read what arrives within ``wait_s`` (at least one poll), dispatch it; return bytes read."""
         if self.lost:
             raise DeviceLost(f"device lost: {self.lost}")
-        data = b""
         failure: Exception | None = None
         data = bytearray()
         try:
