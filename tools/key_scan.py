@@ -6,12 +6,14 @@ The keys looked for are every key the tests use, gathered rather than listed by
 hand so a new test key is not forgotten: 16-byte keys written in the test
 sources (``bytes(range(A, A + 16))``, a C++ loop ``key[i] = ... (A + i)``, a
 32-hex-digit string next to the word key), the keys of the protocol vectors, and
-the key of every network file (JSON with a 32-hex-digit ``key``) found under the
-roots. Each file is searched as bytes (the raw key or either 8-byte half: an
-sglog or a core dump) and as text (either half in hex of any case, with or
-without separators, ``\\x`` or ``0x`` prefixes, or as Python prints bytes; the
-whole key as a decimal byte list (unless its bytes count up by one, like a list of
-indices would); the key in base64 at each of the three alignments).
+the key of every network file (JSON with a ``network_id`` and a 32-hex-digit
+``key``) found under the roots; the network files themselves, where the key
+belongs, are not searched. Each file is searched as bytes (the raw key or
+either 8-byte half: an sglog or a core dump) and as text (either half in hex of
+any case, with or without separators, ``\\x`` or ``0x`` prefixes, or as Python
+prints bytes; the whole key as a decimal byte list, unless its bytes count up
+by one as a list of indices would; the key in base64 at each of the three
+alignments).
 """
 
 from __future__ import annotations
@@ -53,20 +55,21 @@ def keys_in_sources(paths: list[Path]) -> set[bytes]:
     return keys
 
 
-def keys_in_network_files(roots: list[Path]) -> set[bytes]:
-    """The key of every JSON file under ``roots`` shaped like a network file."""
-    keys: set[bytes] = set()
-    for f in _files(roots):
+def network_file_key(f: Path) -> bytes | None:
+    """The key of ``f`` if it is shaped like a network file (JSON with a network id and a 32-hex-digit key)."""
+    try:
         if f.suffix != ".json" or f.stat().st_size > 1 << 16:
-            continue
-        try:
-            d = json.loads(f.read_text())
-        except (OSError, ValueError):
-            continue
-        k = d.get("key") if isinstance(d, dict) else None
-        if isinstance(k, str) and _HEX32.fullmatch(k):
-            keys.add(bytes.fromhex(k))
-    return keys
+            return None
+        d = json.loads(f.read_text())
+    except (OSError, ValueError):
+        return None
+    k = d.get("key") if isinstance(d, dict) and "network_id" in d else None
+    return bytes.fromhex(k) if isinstance(k, str) and _HEX32.fullmatch(k) else None
+
+
+def keys_in_network_files(roots: list[Path]) -> set[bytes]:
+    """The key of every network file under ``roots``."""
+    return {k for f in _files(roots) if (k := network_file_key(f)) is not None}
 
 
 def patterns(key: bytes) -> tuple[list[bytes], list[re.Pattern[str]]]:
@@ -96,11 +99,14 @@ def _files(roots: list[Path]):  # noqa: ANN202  (a generator of files)
 
 
 def scan(roots: list[Path], keys: set[bytes]) -> dict:
-    """Every hit of every key in every file under ``roots``."""
+    """Every hit of every key in every file under ``roots`` except network files (the key's home)."""
     compiled = [patterns(k) for k in sorted(keys)]
     hits: list[dict] = []
-    files = scanned = 0
+    files = scanned = skipped = 0
     for f in _files(roots):
+        if network_file_key(f) is not None:
+            skipped += 1
+            continue
         try:
             data = f.read_bytes()[:_MAX_FILE]
         except OSError:
@@ -112,7 +118,7 @@ def scan(roots: list[Path], keys: set[bytes]) -> dict:
             n = sum(data.count(r) for r in raw) + sum(len(p.findall(text)) for p in pats)
             if n:
                 hits.append({"file": str(f), "key": i, "matches": n})
-    return {"keys": len(compiled), "files": files, "bytes": scanned, "hits": hits,
+    return {"keys": len(compiled), "files": files, "network_files_skipped": skipped, "bytes": scanned, "hits": hits,
             "matches": sum(h["matches"] for h in hits)}
 
 
@@ -130,7 +136,8 @@ def main(argv: list[str] | None = None) -> int:
     if a.figures:
         with open(a.figures, "a") as out:
             out.write(json.dumps({"check": 7, "what": f"key bytes of {r['keys']} test keys (raw, hex, byte list, "
-                                                      f"base64) in the {r['files']} files the run wrote",
+                                                      f"base64) in the {r['files']} files the run wrote ({r['network_files_skipped']} "
+                                                      "network files, the key's home, not searched)",
                                   "value": r["matches"], "unit": "matches", "criterion": "0",
                                   "pass": r["matches"] == 0, "trials": r["bytes"], "variant": a.variant}) + "\n")
     return 1 if r["matches"] else 0

@@ -72,6 +72,9 @@ def test_the_key_scan_gathers_the_test_keys_and_network_files(tmp_path: Path) ->
     assert KEY in keys  # this file's
     (tmp_path / "net.json").write_text(json.dumps({"network_id": 1, "key": "11" * 16}))
     assert key_scan.keys_in_network_files([tmp_path]) == {bytes([0x11]) * 16}
+    (tmp_path / "run.log").write_text("11" * 16)
+    found = key_scan.scan([tmp_path], key_scan.keys_in_network_files([tmp_path]))
+    assert found["network_files_skipped"] == 1 and found["files"] == 1 and found["matches"] >= 1
 
 
 def _net_file(tmp_path: Path, mode: int) -> Path:
