@@ -126,6 +126,7 @@ class Overlong:
     """Bytes thrown away (the delimiter not counted)."""
 
     def error(self) -> FrameError:
+        """The rejection a decoder reports for this run (``bad_length``, as SPEC.md asks)."""
         return FrameError(Status.bad_length, f"{self.dropped} bytes without a 0x00 dropped "
                                              f"(a frame has at most {MAX_PENDING} encoded bytes)")
 
@@ -160,6 +161,7 @@ class FrameSplitter:
         return self._skipped if self._skipping else len(self._pending)
 
     def feed(self, data: bytes | bytearray | memoryview) -> list[bytes | Overlong]:
+        """Take the next bytes of the stream; return what they completed (see the class)."""
         out: list[bytes | Overlong] = []
         if not isinstance(data, (bytes, bytearray)):
             data = bytes(data)
@@ -186,6 +188,7 @@ class FrameSplitter:
         return raw
 
     def reset(self) -> None:
+        """Forget the unfinished frame (after a reconnect, or once it is handed over); counters stay."""
         self._pending = bytearray()
         self._skipping = False
         self._skipped = 0
