@@ -1,6 +1,6 @@
 """Looks for network keys in every file a test run wrote; prints one JSON line and exits 1 on a hit.
 
-    key_scan.py ROOT... [--figures FIGURES.jsonl] [--variant small|full]
+    key_scan.py ROOT... [--keys-from DIR...] [--figures FIGURES.jsonl] [--variant small|full]
 
 The keys looked for are every key the tests use, gathered rather than listed by
 hand so a new test key is not forgotten: 16-byte keys written in the test
@@ -125,12 +125,14 @@ def scan(roots: list[Path], keys: set[bytes]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("roots", nargs="+", type=Path, help="files and folders the run wrote")
+    ap.add_argument("--keys-from", nargs="*", type=Path, default=[],
+                    help="more folders whose network files' keys are looked for (not searched themselves)")
     ap.add_argument("--figures", type=Path, help="append the figure line here")
     ap.add_argument("--variant", default="small")
     a = ap.parse_args(argv)
     sources = [p for d in ("tests", "protocol/vectors") for p in (REPO / d).rglob("*")
                if p.suffix in (".py", ".cpp", ".hpp", ".json") and p.is_file()]
-    keys = keys_in_sources(sources) | keys_in_network_files(a.roots)
+    keys = keys_in_sources(sources) | keys_in_network_files(a.roots + a.keys_from)
     r = scan(a.roots, keys)
     print(json.dumps({k: v for k, v in r.items() if k != "hits"} | {"hits": r["hits"][:20]}))
     if a.figures:

@@ -99,6 +99,6 @@ echo "{\"check\": 7, \"what\": \"files the run wrote outside build*/ and the rep
 
 "$PY" tools/reliability_report.py "$FIG" --out "$OUT" --timing "core=$((t1 - t0))" "host=$((t2 - t1))" "fuzz=$((t3 - t2))" \
   --logs "$LOGS" || status=1
-"$PY" tools/key_scan.py "$OUT" >>"$LOGS/key_scan.json" || { status=1; echo "reliability: key material in $OUT" >&2; }
+"$PY" tools/key_scan.py "$OUT" --keys-from "$RUNTMP" >>"$LOGS/key_scan.json" || { status=1; echo "reliability: key material in $OUT" >&2; }
 echo "reliability: report written to $OUT"
 exit $status
