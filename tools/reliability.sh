@@ -83,7 +83,7 @@ with open(os.environ["SG_REL_OUT"], "a") as out:
 fi
 t3=$(stamp)
 
-# Check 7: no key the tests use may appear in any file the run wrote (logs, sglog,
+# The key scan: no key the tests use may appear in any file the run wrote (logs, sglog,
 # CSV, JSON, reports, test temporaries), in any common spelling (tools/key_scan.py).
 variant=small; [ "$FULL" = 1 ] && variant=full
 "$PY" tools/key_scan.py "$LOGS" "$RUNTMP" --figures "$FIG" --variant "$variant" >"$LOGS/key_scan.json" \
