@@ -152,7 +152,7 @@ def test_successful_provisioning_saves_the_new_key_owner_only(tmp_path: Path) ->
 
 def test_board_is_reset_after_provisioning_so_it_boots_with_its_identity(monkeypatch, tmp_path: Path) -> None:
     calls: list[str] = []
-    monkeypatch.setattr(fl, "provision", lambda port, mid, net: calls.append(f"provision {port} {mid}") or {})
+    monkeypatch.setattr(fl, "provision", lambda port, mid, net, **kw: calls.append(f"provision {port} {mid}") or {})
     monkeypatch.setattr(fl, "reset_board", lambda port: calls.append(f"reset {port}") or True)
     r = run("flash", "module-c6", "--port", "/dev/ttyACM3", "--module-id", "4", "--no-build", "--network-file",
             str(tmp_path / "n.json"), "--json")

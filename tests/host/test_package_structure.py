@@ -21,8 +21,6 @@ ROOT = Path(syncgraph.__file__).resolve().parent
 
 # Function-level imports that remain, each with why it is not fixed here.
 KNOWN_INNER_IMPORTS = {
-    # flash.py is being reworked separately; its import has no cycle behind it and can move up.
-    ("syncgraph.flash", "syncgraph.session.device"),
     # The loader imports calibration, and calibration reuses the loader's size-limited file read:
     # a real cycle inside topology, to be cut by giving that reader a module of its own.
     ("syncgraph.topology.calibration", "syncgraph.topology.loader"),

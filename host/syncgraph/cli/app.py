@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from syncgraph.cli import device_cmds, experiment_cmds, offline_cmds, topology_cmds
+from syncgraph.cli import device_cmds, experiment_cmds, network_cmds, offline_cmds, topology_cmds
 from syncgraph.errors import SyncgraphError
 from syncgraph.proto.errors import ProtocolError
 from syncgraph.version import __version__
@@ -33,7 +33,7 @@ def cli() -> None:
     """
 
 
-for _mod in (device_cmds, offline_cmds, experiment_cmds):
+for _mod in (device_cmds, offline_cmds, experiment_cmds, network_cmds):
     for _cmd in _mod.COMMANDS:
         cli.add_command(_cmd)
 cli.add_command(topology_cmds.topology)

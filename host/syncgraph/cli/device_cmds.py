@@ -15,6 +15,7 @@ from syncgraph.calibrate import store_curves
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
 from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import DeviceError, DeviceLost, SyncgraphError
+from syncgraph.link.endpoints import require_local
 from syncgraph.experiments.reproduce import reproduce
 from syncgraph.proto import generated as g
 from syncgraph.recording.files import run_metadata, run_paths, save_run
@@ -222,9 +223,11 @@ def calibrate(port: str | None, modules: int | None, steps: int, cmp_min: int, c
                    "checkout's firmware/)")
 @click.option("--no-build", is_flag=True, help="skip PlatformIO; only provision and reset the board")
 @click.option("--no-reset", is_flag=True, help="do not pulse the board's reset lines (DTR/RTS) after provisioning")
+@click.option("--insecure-remote", is_flag=True,
+              help="allow provisioning over socket:// to another machine (the key travels unencrypted)")
 @json_option
 def flash(firmware: str, port: str, module_id: int | None, network_file: Path | None, project: Path | None,
-          no_build: bool, no_reset: bool, as_json: bool) -> None:
+          no_build: bool, no_reset: bool, insecure_remote: bool, as_json: bool) -> None:
     """Build and upload ENV with PlatformIO, provision id and network key, then reset the board.
 
     ENV is any firmware environment of firmware/platformio.ini: module, coordinator, module-s3,
@@ -246,12 +249,13 @@ def flash(firmware: str, port: str, module_id: int | None, network_file: Path | 
         role = envs[firmware]
     if role == "module" and module_id is None:
         raise click.UsageError("module firmware needs --module-id K")
+    require_local(port, insecure_remote=insecure_remote)  # before building: an upload goes to the same port
     net_path = network_file or fl.DEFAULT_NETWORK_FILE
     fresh = not Path(net_path).exists()
     net = fl.new_network() if fresh else fl.load_network(net_path)
     if proj is not None:
         fl.build_and_upload(firmware, port, proj)
-    res = fl.provision(port, module_id or 0, net)
+    res = fl.provision(port, module_id or 0, net, insecure_remote=insecure_remote)
     if fresh:
         res["network_file"] = str(fl.save_network(net, net_path))
     # The firmware reads its identity at boot: reset it so the new id and key take effect.
