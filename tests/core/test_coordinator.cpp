@@ -154,7 +154,7 @@ TEST_CASE("hello answers info; a mismatching fingerprint locks every other reque
   h.fingerprint ^= 1;
   w.ask(h);
   auto stats = decode_as<proto::Stats>(w.ask(proto::GetStats{}));
-  CHECK(stats.counters.size == 13);
+  CHECK(stats.counters.size == proto::kStatCount);  // every counter, the radio driver's included
   CHECK(stats.counters.data[static_cast<int>(proto::Stat::serial_frames_rx)] == 5);
 }
 

@@ -198,10 +198,18 @@ inline Stat enum_from(const json::Value& v, Stat*) {
   if (n == "tick_overruns") return Stat::tick_overruns;
   if (n == "tables_applied") return Stat::tables_applied;
   if (n == "tables_rejected") return Stat::tables_rejected;
+  if (n == "radio_rx_overflow") return Stat::radio_rx_overflow;
+  if (n == "radio_rx_oversize") return Stat::radio_rx_oversize;
+  if (n == "radio_tx_dropped") return Stat::radio_tx_dropped;
+  if (n == "radio_tx_failed") return Stat::radio_tx_failed;
+  if (n == "radio_tx_timeouts") return Stat::radio_tx_timeouts;
+  if (n == "law_compare_ticks") return Stat::law_compare_ticks;
+  if (n == "law_compare_differing") return Stat::law_compare_differing;
+  if (n == "law_compare_max_diff") return Stat::law_compare_max_diff;
   throw std::runtime_error("not a stat: " + n);
 }
 inline Stat random_enum(Rng& rng, Stat*) {
-  static const Stat all[] = {Stat::serial_frames_rx, Stat::serial_frames_tx, Stat::serial_errors, Stat::telemetry_tx, Stat::radio_tx, Stat::radio_rx, Stat::radio_bad_tag, Stat::radio_replayed, Stat::radio_malformed, Stat::ticks, Stat::tick_overruns, Stat::tables_applied, Stat::tables_rejected};
+  static const Stat all[] = {Stat::serial_frames_rx, Stat::serial_frames_tx, Stat::serial_errors, Stat::telemetry_tx, Stat::radio_tx, Stat::radio_rx, Stat::radio_bad_tag, Stat::radio_replayed, Stat::radio_malformed, Stat::ticks, Stat::tick_overruns, Stat::tables_applied, Stat::tables_rejected, Stat::radio_rx_overflow, Stat::radio_rx_oversize, Stat::radio_tx_dropped, Stat::radio_tx_failed, Stat::radio_tx_timeouts, Stat::law_compare_ticks, Stat::law_compare_differing, Stat::law_compare_max_diff};
   return all[rng() % (sizeof all / sizeof all[0])];
 }
 

@@ -29,6 +29,13 @@ Status Coordinator::begin() {
   // safe choice: no radio without a trustworthy identity and epoch, a latched
   // stop when the stop record is unreadable, no calibration when it is corrupt.
   Status result = Status::ok;
+  if (law_.set_arithmetic(cfg_.law) != Status::ok) {
+    send_log(proto::LogLevel::warning, "integer law not in this build: the float law runs");
+  }
+  if (law_.set_compare(cfg_.compare_laws) != Status::ok) {
+    send_log(proto::LogLevel::warning, "law comparison needs the integer law: not in this build");
+  }
+  law_.prepare(table_, learner_);
   const Status id = session_.load_identity();
   if (id == Status::not_found) send_log(proto::LogLevel::info, "not provisioned: radio off until provisioned");
   if (id != Status::ok && id != Status::not_found) {
@@ -127,7 +134,7 @@ void Coordinator::enter_estop() {
 void Coordinator::tick() {
   const uint64_t now = clock_.now_us();
   if (now >= ticks_.next_us + ticks_.period_us) stats_.count(proto::Stat::tick_overruns);
-  (void)tables_.apply_pending(&table_, &ticks_.period_us, stats_);
+  if (tables_.apply_pending(&table_, &ticks_.period_us, stats_)) law_.prepare(table_, learner_);
   const RunOutputs out = coordinator_run_outputs(run_);
 
   track_modules();
@@ -136,26 +143,15 @@ void Coordinator::tick() {
     // A deactivated module's last angles keep driving the others (the
     // paper's unit deactivation). A missing one's do not: its legs have
     // stopped (fail-safe) or it is gone, and a frozen phase pulling every
-    // neighbour towards it would break the synchrony of the rest.
+    // neighbour towards it would break the synchrony of the rest. A node
+    // never reported pulls on nobody either.
     const ModuleTrack& t = track_[i / 2];
     const bool missing = (nodes_.flags[i] & proto::NodeFlag::missing) != 0;
-    if (t.heard && (t.deactivated || !missing)) {
-      const SinCos sc = sincos_counts(nodes_.angle[i]);
-      nodes_.phase.sin_v[i] = sc.s;
-      nodes_.phase.cos_v[i] = sc.c;
-    } else {
-      nodes_.phase.sin_v[i] = 0.0f;  // never reported, or missing: pulls on nobody
-      nodes_.phase.cos_v[i] = 0.0f;
-    }
+    nodes_.known[i] = t.heard && (t.deactivated || !missing) ? 1 : 0;
   }
-  if (out.law) {
-    const size_t n_extra = learner_.extra_edges(extra_, sizeof extra_ / sizeof extra_[0]);
-    compute_law(table_, nodes_.phase, extra_, n_extra, nodes_.hold_base, nodes_.cmp);
-  } else {
-    for (size_t i = 0; i < kMaxNodes; ++i) nodes_.cmp[i] = 0;
-  }
-  for (size_t i = nodes; i < kMaxNodes; ++i) nodes_.cmp[i] = 0;
-  order_ = compute_order(nodes_.phase, nodes_.in_order, nodes);
+  LawInputs in{nodes_.angle, nodes_.known, extra_, 0, nodes_.hold_base, nodes_.in_order, out.law};
+  if (out.law) in.extra_count = learner_.extra_edges(extra_, sizeof extra_ / sizeof extra_[0]);
+  law_.tick(table_, in, nodes_.cmp, &order_);
 
   send_commands();
   if (cfg_.telemetry) send_telemetry();

@@ -101,7 +101,11 @@ struct Coordinator::RequestServer {
     }
     Status on(const proto::GetStats&, uint16_t seq) {
       proto::Stats st;
-      c().stats_.fill(&st);
+      c().stats_.fill(&st, c().radio_.driver_stats());
+      const LawComparison& lc = c().law_.comparison();
+      StatCounters::put(&st, proto::Stat::law_compare_ticks, lc.ticks);
+      StatCounters::put(&st, proto::Stat::law_compare_differing, lc.ticks_differing);
+      StatCounters::put(&st, proto::Stat::law_compare_max_diff, lc.max_difference);
       return take(srv.reply(st, seq));
     }
     Status on(const proto::CalibSet& m, uint16_t seq) { return done_or(c().calib_.set(m, c().store_), seq); }
@@ -122,6 +126,7 @@ struct Coordinator::RequestServer {
       if (c().learner_.configure(cfg) != Status::ok) {
         return take(refuse(Status::bad_field, kNoDetail, "learner constant not finite or out of range"));
       }
+      c().on_learner_changed();
       return take(srv.ack(seq));
     }
     Status on(const proto::LearnerCandidates& m, uint16_t seq) {
@@ -135,6 +140,7 @@ struct Coordinator::RequestServer {
       if (s != Status::ok) {
         return take(refuse(s, bad, "candidate needs an even left node, odd right node in the table, sign +-1"));
       }
+      c().on_learner_changed();
       return take(srv.ack(seq));
     }
     Status on(const proto::LearnerControl& m, uint16_t seq) {

@@ -47,7 +47,7 @@ struct Module::SerialServer {
     }
     Status on(const proto::GetStats&, uint16_t seq) {
       proto::Stats st;
-      srv.m.stats_.fill(&st);
+      srv.m.stats_.fill(&st, srv.m.radio_.driver_stats());
       return srv.reply(st, seq).status;
     }
     template <class M>

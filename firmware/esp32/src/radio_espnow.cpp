@@ -37,6 +37,16 @@ struct EspNowRadio final : Radio {
     return Status::ok;
   }
 
+  RadioDriverStats driver_stats() const override {
+    RadioDriverStats s;
+    s.rx_overflow = rx_dropped_full.load(std::memory_order_relaxed);
+    s.rx_oversize = rx_dropped_oversize.load(std::memory_order_relaxed);
+    s.tx_dropped = tx_rejected_full + tx_send_errors;
+    s.tx_failed = tx_status_fail.load(std::memory_order_relaxed);
+    s.tx_timeouts = tx_timeouts;
+    return s;
+  }
+
   Status receive(uint8_t* buf, size_t cap, size_t* len) override {
     size_t frame_len = 0;
     const uint8_t* frame = rx.front(&frame_len);

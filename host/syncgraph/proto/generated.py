@@ -20,7 +20,7 @@ PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
 MAX_BODY = 1280
 MAX_RADIO = 250
-FINGERPRINT = 0xF7A7C76E
+FINGERPRINT = 0x14031A9B
 SERIAL_HEADER_SIZE = 4
 CRC_SIZE = 4
 MAX_SERIAL_PAYLOAD = 1272
@@ -46,7 +46,7 @@ BROADCAST_ID = 255  # radio target id meaning every module
 RADIO_CMP_PER_FRAME = 64  # comparators in one radio command frame
 TABLE_FORMAT = 1  # graph-table blob format byte
 KEY_BYTES = 16  # network key length (SipHash-2-4 key)
-STAT_COUNT = 13  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
+STAT_COUNT = 21  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
 
 
 class Role(IntEnum):
@@ -159,6 +159,14 @@ class Stat(IntEnum):
     tick_overruns = 10  # ticks that started after their deadline
     tables_applied = 11  # graph tables swapped in
     tables_rejected = 12  # graph tables rejected at commit
+    radio_rx_overflow = 13  # radio frames the driver dropped: its receive ring was full
+    radio_rx_oversize = 14  # radio frames the driver dropped: longer than max_radio
+    radio_tx_dropped = 15  # radio frames the driver could not queue or the radio refused
+    radio_tx_failed = 16  # radio sends the driver's completion reported failed
+    radio_tx_timeouts = 17  # radio sends whose completion never came
+    law_compare_ticks = 18  # ticks the law ran in both arithmetics (comparison mode)
+    law_compare_differing = 19  # of those, ticks where some comparator differed
+    law_compare_max_diff = 20  # largest comparator difference between the two arithmetics
 
 
 class NodeFlag(IntFlag):

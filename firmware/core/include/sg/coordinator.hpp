@@ -29,6 +29,7 @@
 #include "sg/hal.hpp"
 #include "sg/identity.hpp"
 #include "sg/law.hpp"
+#include "sg/law_engine.hpp"
 #include "sg/learner.hpp"
 #include "sg/order.hpp"
 #include "sg/proto/messages.hpp"
@@ -57,6 +58,12 @@ struct CoordinatorConfig {
   /// Radio counter of the first frame after begin(). The protocol starts at 0;
   /// reliability tests start near 2^32 to exercise the epoch bump at the wrap.
   uint32_t first_counter = 0;
+  /// The law's arithmetic; the integer law exists only in builds that hold it
+  /// (SG_HAS_FIXED_LAW), elsewhere begin() keeps the float law and says so.
+  LawArithmetic law = capacity::kActive.law;
+  /// Also run the other arithmetic every tick and record how far the two
+  /// differ (law_comparison()); a diagnostic for the emulator.
+  bool compare_laws = false;
 };
 
 /// Simulation-only requests, implemented by the emulator's world. On
@@ -134,6 +141,8 @@ class Coordinator {
   uint32_t module_epoch_floor(size_t m) const { return session_.peer_floor(m); }
   const OrderParams& order() const { return order_; }
   const Learner& learner() const { return learner_; }
+  LawArithmetic law_arithmetic() const { return law_.arithmetic(); }
+  const LawComparison& law_comparison() const { return law_.comparison(); }
 
  private:
   struct ModuleTrack {
@@ -157,7 +166,7 @@ class Coordinator {
     uint8_t flags[kMaxNodes] = {};
     uint8_t hold_base[kMaxNodes] = {};
     uint8_t in_order[kMaxNodes] = {};
-    PhaseVectors phase = {};
+    uint8_t known[kMaxNodes] = {};  ///< the node's angle takes part in the law
   };
 
   /// The tick schedule.
@@ -208,6 +217,9 @@ class Coordinator {
   void send_commands();
 
   void enter_estop();
+  /// The learned links' weight or candidates changed: they bound the integer
+  /// law's scale, so its weights are quantized again.
+  void on_learner_changed() { law_.prepare(table_, learner_); }
 
   CoordinatorConfig cfg_;
   Clock& clock_;
@@ -227,6 +239,7 @@ class Coordinator {
   ModuleTrack track_[kMaxModules];
   Burst burst_[kMaxBursts];
   Learner learner_;
+  LawEngine law_;
   ExtraEdge extra_[2 * kMaxCandidates] = {};
   OrderParams order_;
   Calibration calib_;

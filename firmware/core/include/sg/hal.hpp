@@ -46,9 +46,22 @@ class EncoderInput {
 
 /// Broadcast datagram radio (ESP-NOW on hardware). Frames are opaque bytes
 /// here; sealing and checking tags is the core's job.
+/// What a radio driver counts below the core: frames lost before the core
+/// could see them, sends that never reached the air. Reported in the stats
+/// reply; a driver that counts nothing reports zeros.
+struct RadioDriverStats {
+  uint32_t rx_overflow = 0;  ///< received frames dropped: the receive ring was full
+  uint32_t rx_oversize = 0;  ///< received frames dropped: longer than max_radio
+  uint32_t tx_dropped = 0;   ///< frames not queued (ring full) or refused by the radio
+  uint32_t tx_failed = 0;    ///< sends whose completion reported failure
+  uint32_t tx_timeouts = 0;  ///< sends whose completion never came
+};
+
 class Radio {
  public:
   virtual ~Radio() = default;
+  /// The driver's own counters (see RadioDriverStats).
+  virtual RadioDriverStats driver_stats() const { return {}; }
   /// Queues one frame (at most max_radio bytes) for broadcast.
   [[nodiscard]] virtual Status send(const uint8_t* frame, size_t len) = 0;
   /// Copies the oldest received frame into buf and sets *len; returns

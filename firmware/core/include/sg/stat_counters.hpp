@@ -6,6 +6,7 @@
 #include <cstdint>
 
 #include "sg/config.hpp"
+#include "sg/hal.hpp"
 #include "sg/proto/messages.hpp"
 
 namespace sg {
@@ -18,11 +19,18 @@ class StatCounters {
     const size_t i = static_cast<size_t>(s);
     return i < kStatCount ? v_[i] : 0;
   }
-  /// Fills a stats reply.
-  void fill(proto::Stats* st) const {
+  /// Fills a stats reply: the core's counters, then the radio driver's.
+  void fill(proto::Stats* st, const RadioDriverStats& radio) const {
     st->counters.size = static_cast<uint16_t>(kStatCount);
     for (size_t i = 0; i < kStatCount; ++i) st->counters.data[i] = v_[i];
+    put(st, proto::Stat::radio_rx_overflow, radio.rx_overflow);
+    put(st, proto::Stat::radio_rx_oversize, radio.rx_oversize);
+    put(st, proto::Stat::radio_tx_dropped, radio.tx_dropped);
+    put(st, proto::Stat::radio_tx_failed, radio.tx_failed);
+    put(st, proto::Stat::radio_tx_timeouts, radio.tx_timeouts);
   }
+  /// Sets one entry of a filled reply (a value the core does not count itself).
+  static void put(proto::Stats* st, proto::Stat s, uint32_t v) { st->counters.data[static_cast<size_t>(s)] = v; }
 
  private:
   uint32_t v_[kStatCount] = {};

@@ -17,7 +17,7 @@ inline constexpr uint8_t kProtocolVersion = 1;
 inline constexpr uint8_t kRadioVersion = 1;
 inline constexpr size_t kMaxBody = 1280;  ///< serial body limit, version..crc
 inline constexpr size_t kMaxRadio = 250;  ///< radio frame limit (ESP-NOW payload)
-inline constexpr uint32_t kFingerprint = 0xF7A7C76Eu;  ///< CRC-32C of the canonical schema
+inline constexpr uint32_t kFingerprint = 0x14031A9Bu;  ///< CRC-32C of the canonical schema
 inline constexpr size_t kSerialHeaderSize = 4;  ///< version, msg_id, seq
 inline constexpr size_t kCrcSize = 4;
 inline constexpr size_t kMaxSerialPayload = 1272;
@@ -42,7 +42,7 @@ inline constexpr uint32_t kBroadcastId = 255u;  ///< radio target id meaning eve
 inline constexpr uint32_t kRadioCmpPerFrame = 64u;  ///< comparators in one radio command frame
 inline constexpr uint32_t kTableFormat = 1u;  ///< graph-table blob format byte
 inline constexpr uint32_t kKeyBytes = 16u;  ///< network key length (SipHash-2-4 key)
-inline constexpr size_t kStatCount = 13;  ///< counters a device keeps (Stat runs 0..kStatCount-1)
+inline constexpr size_t kStatCount = 21;  ///< counters a device keeps (Stat runs 0..kStatCount-1)
 
 /// what answers the handshake
 enum class Role : uint8_t {
@@ -133,6 +133,14 @@ enum class Stat : uint8_t {
   tick_overruns = 10,  ///< ticks that started after their deadline
   tables_applied = 11,  ///< graph tables swapped in
   tables_rejected = 12,  ///< graph tables rejected at commit
+  radio_rx_overflow = 13,  ///< radio frames the driver dropped: its receive ring was full
+  radio_rx_oversize = 14,  ///< radio frames the driver dropped: longer than max_radio
+  radio_tx_dropped = 15,  ///< radio frames the driver could not queue or the radio refused
+  radio_tx_failed = 16,  ///< radio sends the driver's completion reported failed
+  radio_tx_timeouts = 17,  ///< radio sends whose completion never came
+  law_compare_ticks = 18,  ///< ticks the law ran in both arithmetics (comparison mode)
+  law_compare_differing = 19,  ///< of those, ticks where some comparator differed
+  law_compare_max_diff = 20,  ///< largest comparator difference between the two arithmetics
 };
 
 // is_valid(x): x holds a listed value. to_string(x): its schema name, or "unknown".
@@ -299,7 +307,7 @@ inline const char* to_string(LogLevel v) {
 }
 inline bool is_valid(Stat v) {
   switch (static_cast<uint8_t>(v)) {
-    case 0: case 1: case 2: case 3: case 4: case 5: case 6: case 7: case 8: case 9: case 10: case 11: case 12: return true;
+    case 0: case 1: case 2: case 3: case 4: case 5: case 6: case 7: case 8: case 9: case 10: case 11: case 12: case 13: case 14: case 15: case 16: case 17: case 18: case 19: case 20: return true;
     default: return false;
   }
 }
@@ -318,6 +326,14 @@ inline const char* to_string(Stat v) {
     case Stat::tick_overruns: return "tick_overruns";
     case Stat::tables_applied: return "tables_applied";
     case Stat::tables_rejected: return "tables_rejected";
+    case Stat::radio_rx_overflow: return "radio_rx_overflow";
+    case Stat::radio_rx_oversize: return "radio_rx_oversize";
+    case Stat::radio_tx_dropped: return "radio_tx_dropped";
+    case Stat::radio_tx_failed: return "radio_tx_failed";
+    case Stat::radio_tx_timeouts: return "radio_tx_timeouts";
+    case Stat::law_compare_ticks: return "law_compare_ticks";
+    case Stat::law_compare_differing: return "law_compare_differing";
+    case Stat::law_compare_max_diff: return "law_compare_max_diff";
   }
   return "unknown";
 }
