@@ -4,51 +4,66 @@
 #include <cstring>
 
 namespace sg::sim {
-namespace {
-constexpr uint64_t kHoldTimeoutUs = 200000;
-}
 
 Status SimRadio::send(const uint8_t* frame, size_t len) { return channel_->transmit(endpoint_, frame, len); }
 
 Status SimRadio::receive(uint8_t* buf, size_t cap, size_t* len) { return channel_->take(endpoint_, buf, cap, len); }
 
 RadioChannel::RadioChannel(size_t modules, const RadioParams& params, uint64_t seed, const uint64_t* now_us)
-    : params_(params), now_us_(now_us), inbox_(modules + 1), cut_(modules, false) {
+    : params_{params, params},
+      now_us_(now_us),
+      inbox_(modules + 1),
+      cut_down_(modules, false),
+      cut_up_(modules, false),
+      silent_(modules + 1, false) {
   for (size_t e = 0; e <= modules; ++e) radios_.push_back(std::make_unique<SimRadio>(this, static_cast<uint32_t>(e)));
   for (size_t l = 0; l < 2 * modules; ++l) links_.push_back(Link{Rng(seed, RngStream::radio, static_cast<uint32_t>(l))});
+  // Every capacity is taken here, once: the firmware's calls never make the channel allocate.
+  for (Inbox& q : inbox_) q.ring.assign(std::max<size_t>(1, params.inbox_frames), 0);
+  heap_capacity_ = kInFlightPerLink * links_.size();
+  heap_.reserve(heap_capacity_);
+  // A frame occupies one slot however many inboxes and deliveries point at it.
+  const size_t slots = params.inbox_frames * inbox_.size() + heap_capacity_ + links_.size() + 1;
+  pool_.resize(slots);
+  free_.reserve(slots);
+  for (size_t i = slots; i > 0; --i) free_.push_back(static_cast<uint32_t>(i - 1));
 }
 
-void RadioChannel::set_params(const RadioParams& p) { params_ = p; }
+void RadioChannel::set_params(const RadioParams& p) { params_[0] = params_[1] = p; }
+
+void RadioChannel::set_params(Direction d, const RadioParams& p) { params_[static_cast<size_t>(d)] = p; }
 
 void RadioChannel::set_cut(size_t module, bool c) {
-  if (module < cut_.size()) cut_[module] = c;
+  set_cut(module, Direction::down, c);
+  set_cut(module, Direction::up, c);
 }
 
-void RadioChannel::clear_inbox_of_module(size_t module) {
-  if (module + 1 >= inbox_.size()) return;
-  for (uint32_t f : inbox_[module + 1]) unref(f);
-  inbox_[module + 1].clear();
+void RadioChannel::set_cut(size_t module, Direction d, bool c) {
+  if (module >= cut_down_.size()) return;
+  (d == Direction::down ? cut_down_ : cut_up_)[module] = c;
 }
 
-void RadioChannel::clear_inbox_of_coordinator() {
-  for (uint32_t f : inbox_[0]) unref(f);
-  inbox_[0].clear();
+void RadioChannel::set_silent(uint32_t endpoint, bool s) {
+  if (endpoint < silent_.size()) silent_[endpoint] = s;
 }
 
-uint32_t RadioChannel::store_frame(const uint8_t* data, size_t len) {
-  uint32_t i;
-  if (!free_.empty()) {
-    i = free_.back();
-    free_.pop_back();
-  } else {
-    i = static_cast<uint32_t>(pool_.size());
-    pool_.emplace_back();
-  }
-  Frame& f = pool_[i];
-  f.len = static_cast<uint16_t>(len);
-  f.refs = 0;
-  std::memcpy(f.data, data, len);
-  return i;
+void RadioChannel::clear_inbox(uint32_t endpoint) {
+  if (endpoint >= inbox_.size()) return;
+  Inbox& q = inbox_[endpoint];
+  for (size_t i = 0; i < q.count; ++i) unref(q.ring[(q.head + i) % q.ring.size()]);
+  q.head = q.count = 0;
+}
+
+bool RadioChannel::store_frame(const uint8_t* data, size_t len, uint32_t* index) {
+  if (free_.empty()) return false;
+  const uint32_t i = free_.back();
+  free_.pop_back();
+  Slot& s = pool_[i];
+  s.frame.len = static_cast<uint16_t>(len);
+  s.refs = 0;
+  std::memcpy(s.frame.data, data, len);
+  *index = i;
+  return true;
 }
 
 void RadioChannel::unref(uint32_t frame) {
@@ -60,11 +75,20 @@ Status RadioChannel::transmit(uint32_t src, const uint8_t* frame, size_t len) {
     ++stats_.oversize;
     return Status::bad_length;
   }
+  if (silent_[src]) {
+    ++stats_.silenced;  // a powered-off device sends nothing, and nothing it did is counted as sent
+    return Status::ok;
+  }
   ++stats_.sent;
-  const uint32_t f = store_frame(frame, len);
+  if (observer != nullptr) observer->on_send(src, frame, len);
+  uint32_t f = 0;
+  if (!store_frame(frame, len, &f)) {
+    ++stats_.overflow;
+    return Status::ok;  // lost in the air, as far as the sender can tell
+  }
   pool_[f].refs = 1;  // held by this call until every link has taken its reference
   if (src == 0) {
-    for (uint32_t m = 0; m < cut_.size(); ++m) send_on_link(2 * m, m + 1, f);
+    for (uint32_t m = 0; m < cut_down_.size(); ++m) send_on_link(2 * m, m + 1, f);
   } else {
     send_on_link(2 * (src - 1) + 1, 0, f);
   }
@@ -72,40 +96,43 @@ Status RadioChannel::transmit(uint32_t src, const uint8_t* frame, size_t len) {
   return Status::ok;
 }
 
-bool RadioChannel::lose(Link& l) {
-  const double p = params_.loss;
-  if (p <= 0) return false;
-  if (p >= 1) return true;
+bool RadioChannel::lose(Link& l, const RadioParams& p) {
+  const double loss = p.loss;
+  if (loss <= 0) return false;
+  if (loss >= 1) return true;
   // Independent loss already has mean burst length 1/(1-p); longer bursts need the two-state model.
-  if (params_.burst_len <= 1.0 / (1.0 - p)) return l.rng.chance(p);
-  const double p_bad_to_good = 1.0 / params_.burst_len;
-  const double p_good_to_bad = p * p_bad_to_good / (1.0 - p);
+  if (p.burst_len <= 1.0 / (1.0 - loss)) return l.rng.chance(loss);
+  const double p_bad_to_good = 1.0 / p.burst_len;
+  const double p_good_to_bad = loss * p_bad_to_good / (1.0 - loss);  // keeps the stationary P(bad) at `loss`
   l.bad = l.bad ? !l.rng.chance(p_bad_to_good) : l.rng.chance(p_good_to_bad);
   return l.bad;
 }
 
 void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
-  const uint32_t module_endpoint = (link / 2) + 1;
-  if (endpoint_cut(module_endpoint) || coordinator_cut_) {
+  const size_t module = link / 2;
+  const Direction dir = direction_of_link(link);
+  const bool link_cut = dir == Direction::down ? cut_down_[module] : cut_up_[module];
+  if (link_cut || coordinator_cut_) {
     ++stats_.cut;
     return;
   }
-  if (params_.ideal) {
-    push_inbox(dst, frame);
+  const RadioParams& p = params_[static_cast<size_t>(dir)];
+  if (p.ideal) {
+    push_inbox(dst, frame, true);
     return;
   }
   Link& l = links_[link];
   // The random draws happen in a fixed order per link whatever the outcome: determinism.
-  const bool lost = lose(l);
-  const double jitter = l.rng.uniform(-1.0, 1.0) * params_.jitter_us;
-  const bool dup = l.rng.chance(params_.duplicate);
+  const bool lost = lose(l, p);
+  const double jitter = l.rng.uniform(-1.0, 1.0) * p.jitter_us;
+  const bool dup = l.rng.chance(p.duplicate);
   const double dup_extra = l.rng.uniform(50.0, 500.0);
-  const bool hold = l.rng.chance(params_.reorder);
+  const bool hold = l.rng.chance(p.reorder);
   if (lost) {
     ++stats_.lost;
     return;
   }
-  const double lat = std::max(0.0, static_cast<double>(params_.latency_us) + jitter);
+  const double lat = std::max(0.0, static_cast<double>(p.latency_us) + jitter);
   Delivery d{*now_us_ + static_cast<uint64_t>(lat), order_++, dst, frame};
   if (l.has_held) {
     // The held frame is overtaken by this one: deliver it just after.
@@ -113,7 +140,7 @@ void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
     --held_count_;
     Delivery h = l.held;
     h.due_us = std::max(h.due_us, d.due_us + 1);
-    schedule(h);  // its reference was taken when it was held
+    if (!schedule(h)) unref(h.frame);  // its reference was taken when it was held
   }
   if (dup) {
     ++stats_.duplicated;
@@ -121,7 +148,7 @@ void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
     c.order = order_++;
     c.due_us += static_cast<uint64_t>(dup_extra);
     ++pool_[frame].refs;
-    schedule(c);
+    if (!schedule(c)) unref(frame);
   }
   ++pool_[frame].refs;
   if (hold) {
@@ -132,39 +159,68 @@ void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
     l.held = d;
     return;
   }
-  schedule(d);
+  if (!schedule(d)) unref(frame);
 }
 
-void RadioChannel::schedule(Delivery d) {
+bool RadioChannel::schedule(Delivery d) {
+  if (heap_.size() >= heap_capacity_) {
+    ++stats_.overflow;
+    return false;
+  }
   heap_.push_back(d);
   std::push_heap(heap_.begin(), heap_.end(), Later{});
+  return true;
 }
 
-void RadioChannel::push_inbox(uint32_t dst, uint32_t frame) {
-  if (endpoint_cut(dst)) {
+void RadioChannel::push_inbox(uint32_t dst, uint32_t frame, bool filtered_path) {
+  if (delivery_cut(dst)) {
     ++stats_.cut;
     return;
   }
-  auto& q = inbox_[dst];
-  if (q.size() >= params_.inbox_frames) {
+  if (silent_[dst]) {
+    ++stats_.silenced;
+    return;
+  }
+  if (filtered_path && filter && filter(dst, pool_[frame].frame)) {
+    ++stats_.filtered;
+    return;
+  }
+  Inbox& q = inbox_[dst];
+  // A module's inbox takes downlink frames, the coordinator's uplink frames.
+  const size_t limit = std::min(q.ring.size(), params_[dst == 0 ? 1 : 0].inbox_frames);
+  if (q.count >= limit) {
     ++stats_.overflow;
     return;
   }
   ++pool_[frame].refs;
-  q.push_back(frame);
+  q.ring[(q.head + q.count) % q.ring.size()] = frame;
+  ++q.count;
   ++stats_.delivered;
+}
+
+void RadioChannel::inject(uint32_t dst, const uint8_t* frame, size_t len) {
+  if (dst >= inbox_.size() || frame == nullptr || len == 0 || len > kMaxFrame) return;
+  uint32_t f = 0;
+  if (!store_frame(frame, len, &f)) {
+    ++stats_.overflow;
+    return;
+  }
+  pool_[f].refs = 1;
+  push_inbox(dst, f, false);
+  unref(f);
 }
 
 void RadioChannel::deliver_due() {
   const uint64_t now = *now_us_;
   if (held_count_ > 0) {
-    for (Link& l : links_) {
-      if (l.has_held && now >= l.held_since_us + kHoldTimeoutUs) {
+    for (uint32_t i = 0; i < links_.size(); ++i) {
+      Link& l = links_[i];
+      if (l.has_held && now >= l.held_since_us + hold_timeout_of(i)) {
         l.has_held = false;
         --held_count_;
         Delivery h = l.held;
         h.due_us = now;
-        schedule(h);
+        if (!schedule(h)) unref(h.frame);
       }
     }
   }
@@ -172,7 +228,7 @@ void RadioChannel::deliver_due() {
     std::pop_heap(heap_.begin(), heap_.end(), Later{});
     const Delivery d = heap_.back();
     heap_.pop_back();
-    push_inbox(d.dst, d.frame);
+    push_inbox(d.dst, d.frame, true);
     unref(d.frame);
   }
 }
@@ -180,19 +236,21 @@ void RadioChannel::deliver_due() {
 uint64_t RadioChannel::next_due_us() const {
   uint64_t t = heap_.empty() ? UINT64_MAX : heap_.front().due_us;
   if (held_count_ > 0) {
-    for (const Link& l : links_) {
-      if (l.has_held) t = std::min(t, l.held_since_us + kHoldTimeoutUs);
+    for (uint32_t i = 0; i < links_.size(); ++i) {
+      if (links_[i].has_held) t = std::min(t, links_[i].held_since_us + hold_timeout_of(i));
     }
   }
   return t;
 }
 
 Status RadioChannel::take(uint32_t endpoint, uint8_t* buf, size_t cap, size_t* len) {
-  auto& q = inbox_[endpoint];
-  if (q.empty()) return Status::not_found;
-  const uint32_t fi = q.front();
-  q.pop_front();
-  const Frame& f = pool_[fi];
+  Inbox& q = inbox_[endpoint];
+  if (q.count == 0) return Status::not_found;
+  const uint32_t fi = q.ring[q.head];
+  q.head = (q.head + 1) % q.ring.size();
+  --q.count;
+  const RadioFrame& f = pool_[fi].frame;
+  if (observer != nullptr) observer->on_take(endpoint, f);
   Status s = Status::ok;
   if (f.len > cap) {
     s = Status::buffer_too_small;

@@ -1,4 +1,6 @@
 // The simulated radio: one coordinator and N modules on a shared channel.
+// It is the one lossy-channel model of the project: the emulator, the core
+// tests and the reliability checks all run the firmware on it.
 //
 // Frames from the coordinator are broadcast to every module; frames from a
 // module go to the coordinator only (on ESP-NOW they would be unicast to its
@@ -10,12 +12,22 @@
 // Per frame: latency + uniform jitter, loss (independent, or Gilbert-Elliott
 // bursts when burst_len exceeds what independent loss would give),
 // duplication, reordering (the frame is held back and delivered just after
-// the next frame on its link, or after 200 ms if none follows), and a per-
-// module link cut. `ideal` delivers every frame instantly and losslessly.
+// the next frame on its link, or after hold_timeout_us if none follows), and
+// link cuts per module and direction. `ideal` delivers every frame instantly
+// and losslessly. Each direction can have its own parameters.
+//
+// Test hooks (the emulator's faults use the same ones): silencing an endpoint
+// (a powered-off device sends and hears nothing), a filter that drops chosen
+// frames on delivery, injecting a frame straight into an inbox (replays,
+// forgeries) and an observer that sees every frame sent and taken.
+//
+// Every queue has a fixed capacity chosen at construction, so the channel
+// never allocates while the firmware calls into it; what does not fit is
+// dropped and counted, as a full receive queue drops on hardware.
 #pragma once
 
 #include <cstdint>
-#include <deque>
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -23,6 +35,9 @@
 #include "sg/sim/rng.hpp"
 
 namespace sg::sim {
+
+/// down: coordinator -> modules, up: modules -> coordinator.
+enum class Direction : uint8_t { down = 0, up = 1 };
 
 struct RadioParams {
   bool ideal = false;
@@ -32,6 +47,7 @@ struct RadioParams {
   uint32_t jitter_us = 1000;   ///< latency spread, uniform +-
   double duplicate = 0.0;      ///< probability a frame arrives twice
   double reorder = 0.0;        ///< probability a frame is overtaken by the next one
+  uint32_t hold_timeout_us = 200000;  ///< a held frame with no successor is delivered after this
   size_t inbox_frames = 64;    ///< receive queue per endpoint; overflow is dropped
 };
 
@@ -42,8 +58,26 @@ struct RadioStats {
   uint64_t cut = 0;         ///< dropped because a link was cut
   uint64_t duplicated = 0;  ///< extra copies scheduled
   uint64_t reordered = 0;   ///< frames held back
-  uint64_t overflow = 0;    ///< dropped because an inbox was full
+  uint64_t overflow = 0;    ///< dropped because an inbox or the in-flight queue was full
   uint64_t oversize = 0;    ///< send() refused: longer than MAX_RADIO
+  uint64_t filtered = 0;    ///< dropped by the test filter
+  uint64_t silenced = 0;    ///< sends from or deliveries to a silenced endpoint
+};
+
+/// One frame as it travels (MAX_RADIO in the schema is 250 bytes).
+struct RadioFrame {
+  static constexpr size_t kMax = 250;
+  uint16_t len = 0;
+  uint8_t data[kMax];
+};
+
+/// Sees every frame an endpoint sends and every frame it takes (just before
+/// the device gets it). Endpoint 0 is the coordinator, 1 + m module m.
+class RadioObserver {
+ public:
+  virtual ~RadioObserver() = default;
+  virtual void on_send(uint32_t /*endpoint*/, const uint8_t* /*frame*/, size_t /*len*/) {}
+  virtual void on_take(uint32_t /*endpoint*/, const RadioFrame& /*frame*/) {}
 };
 
 class RadioChannel;
@@ -62,24 +96,48 @@ class SimRadio final : public Radio {
 
 class RadioChannel {
  public:
-  static constexpr size_t kMaxFrame = 250;  // MAX_RADIO in the schema
+  static constexpr size_t kMaxFrame = RadioFrame::kMax;
+  /// Deliveries that may be scheduled at once, per directed link.
+  static constexpr size_t kInFlightPerLink = 128;
 
   /// `now_us` points at the world clock (frames are stamped with world time).
+  /// The inbox capacity is params.inbox_frames; a later set_params cannot grow it.
   RadioChannel(size_t modules, const RadioParams& params, uint64_t seed, const uint64_t* now_us);
 
   Radio& coordinator() { return *radios_[0]; }
   Radio& module(size_t m) { return *radios_[m + 1]; }
   size_t modules() const { return radios_.size() - 1; }
 
+  /// Both directions.
   void set_params(const RadioParams& p);
-  const RadioParams& params() const { return params_; }
+  void set_params(Direction d, const RadioParams& p);
+  /// The downlink's parameters (the same as the uplink's unless set apart).
+  const RadioParams& params() const { return params_[0]; }
+  const RadioParams& params(Direction d) const { return params_[static_cast<size_t>(d)]; }
+
+  /// Cuts module m's link both ways.
   void set_cut(size_t module, bool cut);
-  bool cut(size_t module) const { return cut_[module]; }
+  void set_cut(size_t module, Direction d, bool cut);
+  bool cut(size_t module) const { return cut_down_[module] || cut_up_[module]; }
   /// The coordinator hears and sends nothing (a stalled coordinator).
   void set_coordinator_cut(bool cut) { coordinator_cut_ = cut; }
+  /// A silenced endpoint (0 coordinator, 1 + m module m) is powered off: what
+  /// it sends goes nowhere and nothing reaches its inbox.
+  void set_silent(uint32_t endpoint, bool silent);
+  bool silent(uint32_t endpoint) const { return silent_[endpoint]; }
   /// Drops everything queued for an endpoint (its RAM is gone after a reboot).
-  void clear_inbox_of_module(size_t module);
-  void clear_inbox_of_coordinator();
+  void clear_inbox_of_module(size_t module) { clear_inbox(static_cast<uint32_t>(module + 1)); }
+  void clear_inbox_of_coordinator() { clear_inbox(0); }
+  void clear_inbox(uint32_t endpoint);
+  size_t inbox_size(uint32_t endpoint) const { return inbox_[endpoint].count; }
+
+  /// Test hook: frames on their way to `dst` are dropped when this returns true.
+  std::function<bool(uint32_t dst, const RadioFrame& f)> filter;
+  /// Test hook: told of every frame sent and taken (nullptr: nobody).
+  RadioObserver* observer = nullptr;
+  /// Test hook: puts a frame straight into an endpoint's inbox, past the loss
+  /// model and the filter (a replay or a forgery from a third party).
+  void inject(uint32_t dst, const uint8_t* frame, size_t len);
 
   /// Moves every frame due at or before now into its inbox.
   void deliver_due();
@@ -89,10 +147,9 @@ class RadioChannel {
 
  private:
   friend class SimRadio;
-  struct Frame {
-    uint16_t len = 0;
+  struct Slot {
+    RadioFrame frame;
     uint32_t refs = 0;  // deliveries and inbox entries still pointing here
-    uint8_t data[kMaxFrame];
   };
   // Frames live once in a pool (a broadcast to 64 modules is one copy); the
   // delivery heap and the inboxes hold pool indices.
@@ -114,28 +171,37 @@ class RadioChannel {
       return a.due_us != b.due_us ? a.due_us > b.due_us : a.order > b.order;
     }
   };
+  // A fixed ring of pool indices.
+  struct Inbox {
+    std::vector<uint32_t> ring;
+    size_t head = 0;
+    size_t count = 0;
+  };
 
   Status transmit(uint32_t src, const uint8_t* frame, size_t len);
   Status take(uint32_t endpoint, uint8_t* buf, size_t cap, size_t* len);
   void send_on_link(uint32_t link, uint32_t dst, uint32_t frame);
-  uint32_t store_frame(const uint8_t* data, size_t len);
+  bool store_frame(const uint8_t* data, size_t len, uint32_t* index);
   void unref(uint32_t frame);
-  bool lose(Link& l);
-  bool endpoint_cut(uint32_t endpoint) const { return endpoint == 0 ? coordinator_cut_ : cut_[endpoint - 1]; }
-  void push_inbox(uint32_t dst, uint32_t frame);
-  void schedule(Delivery d);
+  bool lose(Link& l, const RadioParams& p);
+  static Direction direction_of_link(uint32_t link) { return link % 2 == 0 ? Direction::down : Direction::up; }
+  bool delivery_cut(uint32_t dst) const { return dst == 0 ? coordinator_cut_ : cut_down_[dst - 1]; }
+  void push_inbox(uint32_t dst, uint32_t frame, bool filtered_path);
+  bool schedule(Delivery d);
+  uint32_t hold_timeout_of(uint32_t link) const { return params_[link % 2].hold_timeout_us; }
 
-  RadioParams params_;
+  RadioParams params_[2];
   const uint64_t* now_us_;
   std::vector<std::unique_ptr<SimRadio>> radios_;
-  std::vector<std::deque<uint32_t>> inbox_;
-  std::vector<Frame> pool_;
+  std::vector<Inbox> inbox_;
+  std::vector<Slot> pool_;
   std::vector<uint32_t> free_;
   size_t held_count_ = 0;
   std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator
-  std::vector<bool> cut_;
+  std::vector<bool> cut_down_, cut_up_, silent_;
   bool coordinator_cut_ = false;
   std::vector<Delivery> heap_;
+  size_t heap_capacity_ = 0;
   uint64_t order_ = 0;
   RadioStats stats_;
 };
