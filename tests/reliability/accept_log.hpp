@@ -1,4 +1,4 @@
-// Tells, for every radio frame a device took from the bus, whether the
+// Tells, for every radio frame a device took from the channel, whether the
 // device accepted it: the device's radio_rx counter is compared just before
 // it takes its next frame (a device handles one frame completely before it
 // asks for the next) and after every step.
@@ -19,11 +19,11 @@ struct Taken {
   Bytes frame;
 };
 
-class AcceptLog final : public BusObserver {
+class AcceptLog final : public sg::sim::RadioObserver {
  public:
   explicit AcceptLog(Rig& r) : r_(r), pending_(r.mods.size() + 1) {}
 
-  void on_take(size_t ep, const BusFrame& f) override {
+  void on_take(uint32_t ep, const RadioFrame& f) override {
     close(ep);
     Pending& p = pending_[ep];
     p.has = true;

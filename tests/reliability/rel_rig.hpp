@@ -1,4 +1,5 @@
-// A coordinator and N real modules on the lossy bus, with a fake clock,
+// A coordinator and N real modules on the emulator's radio channel (with no
+// latency, so a frame sent in one step is heard in the next), with a fake clock,
 // ideal legs (angle speed proportional to the comparator: enough for the
 // reports to move; check 4 uses the emulator's plant instead), comparator
 // checking PWMs and stores that can lose power in the middle of a write.
@@ -14,10 +15,11 @@
 #include <vector>
 
 #include "fakes.hpp"
-#include "lossy_bus.hpp"
+#include "rel_campaign.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/crc32c.hpp"
 #include "sg/module.hpp"
+#include "sg/sim/radio_channel.hpp"
 #include "table_builder.hpp"
 
 namespace rel {
@@ -25,6 +27,19 @@ namespace rel {
 namespace proto = sg::proto;
 using sg::Status;
 using sgtest::Bytes;
+using sg::sim::Direction;
+using sg::sim::RadioFrame;
+using sg::sim::RadioParams;
+
+/// The channel the checks start from: lossless and instant; each check adds its impairments.
+inline RadioParams clean_channel() {
+  RadioParams p;
+  p.loss = 0.0;
+  p.latency_us = 0;
+  p.jitter_us = 0;
+  p.inbox_frames = 128;
+  return p;
+}
 
 /// Records every comparator written; never refuses, so a bad value is seen, not hidden.
 class CheckPwm final : public sg::PwmOutput {
@@ -123,7 +138,7 @@ class Rig {
   };
 
   explicit Rig(const RigOptions& o, SaveCounter* saves = nullptr)
-      : opt(o), bus(o.modules, o.seed), cstore(saves, -1), saves_(saves) {
+      : opt(o), bus(o.modules, clean_channel(), o.seed, &clock.t), cstore(saves, -1), saves_(saves) {
     clock.t = 1000000 + (o.seed * 7919) % 50000;  // random phase between runs
     const uint64_t cut_at = saves_ != nullptr ? saves_->cut_at : 0;
     if (saves_ != nullptr) saves_->cut_at = UINT64_MAX;  // provisioning is not part of the sweep
@@ -166,7 +181,7 @@ class Rig {
   Status boot_coordinator() {
     coord.reset();
     bus.clear_inbox(0);
-    bus.dead[0] = false;
+    bus.set_silent(0, false);
     cstore.powered = true;
     decoder_.reset();
     coord = std::make_unique<sg::Coordinator>(coordinator_config(), clock, bus.coordinator(), serial, cstore);
@@ -177,8 +192,8 @@ class Rig {
   Status boot_module(size_t i) {
     Mod& md = *mods[i];
     md.m.reset();
-    bus.clear_inbox(i + 1);
-    bus.dead[i + 1] = false;
+    bus.clear_inbox(static_cast<uint32_t>(i + 1));
+    bus.set_silent(static_cast<uint32_t>(i + 1), false);
     md.store->powered = true;
     md.m = std::make_unique<sg::Module>(module_config(), clock, md.pwm, md.enc, bus.module(i), *md.store);
     return md.m->begin();
@@ -197,7 +212,7 @@ class Rig {
     }
   }
   void mark_dead_if_cut() {
-    if (saves_ != nullptr && saves_->cut_device != -2) bus.dead[saves_->cut_device == -1 ? 0 : saves_->cut_device + 1] = true;
+    if (saves_ != nullptr && saves_->cut_device != -2) bus.set_silent(saves_->cut_device == -1 ? 0u : static_cast<uint32_t>(saves_->cut_device + 1), true);
   }
 
   /// Advances device time, running every device the way the emulator does.
@@ -211,7 +226,7 @@ class Rig {
           md->enc.angle[s] = static_cast<float>(std::fmod(md->enc.angle[s] + w * dt, 6.283185307179586));
         }
       }
-      bus.step();
+      bus.deliver_due();
       for (size_t i = 0; i < mods.size(); ++i) {
         mods[i]->m->poll();
         mark_dead_if_cut();
@@ -219,6 +234,7 @@ class Rig {
         mark_dead_if_cut();
         reboot_cut_devices();
       }
+      bus.deliver_due();  // the reports sent in this step reach the coordinator in this step
       coord->poll();
       mark_dead_if_cut();
       if (clock.t >= coord->next_tick_us()) {
@@ -298,7 +314,7 @@ class Rig {
   RigOptions opt;
   sgtest::FakeClock clock;
   sgtest::FakeSerial serial;
-  LossyBus bus;
+  sg::sim::RadioChannel bus;
   CutStore cstore;
   std::unique_ptr<sg::Coordinator> coord;
   std::vector<std::unique_ptr<Mod>> mods;

@@ -10,7 +10,7 @@ namespace {
 
 bool legs_at_zero(const Rig::Mod& md) { return md.pwm.cmp[0] == 0 && md.pwm.cmp[1] == 0; }
 
-bool is_control(const BusFrame& f) { return f.len > 1 && f.data[1] == static_cast<uint8_t>(proto::RadioKind::control); }
+bool is_control(const RadioFrame& f) { return f.len > 1 && f.data[1] == static_cast<uint8_t>(proto::RadioKind::control); }
 
 }  // namespace
 
@@ -28,7 +28,7 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     o.seed = seed_base() * 1000 + trial;
     Rig r(o);
     std::vector<Bytes> recorded_arms;
-    r.bus.filter = [&](size_t, const BusFrame& f) {
+    r.bus.filter = [&](uint32_t, const RadioFrame& f) {
       if (is_control(f) && recorded_arms.size() < 64) recorded_arms.emplace_back(f.data, f.data + f.len);
       return false;
     };
@@ -40,7 +40,7 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     std::vector<uint16_t> held(2 * m_count);
     for (size_t m = 0; m < m_count; ++m) REQUIRE((r.mods[m]->pwm.cmp[0] != 0 || r.mods[m]->pwm.cmp[1] != 0));
     for (size_t m = 0; m < m_count; ++m) {
-      r.bus.cut_down[m] = true;
+      r.bus.set_cut(m, Direction::down, true);
       r.mods[m]->m->poll();  // frames already in flight when the link died still land, at this instant
       held[2 * m] = r.mods[m]->pwm.cmp[0];
       held[2 * m + 1] = r.mods[m]->pwm.cmp[1];
@@ -71,8 +71,8 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     // recorded arms are replayed: the legs must stay at 0.
     r.on_tick = nullptr;
     r.on_step = nullptr;
-    for (size_t m = 0; m < m_count; ++m) r.bus.cut_down[m] = false;
-    r.bus.filter = [](size_t dst, const BusFrame& f) { return dst != 0 && is_control(f); };
+    for (size_t m = 0; m < m_count; ++m) r.bus.set_cut(m, Direction::down, false);
+    r.bus.filter = [](uint32_t dst, const RadioFrame& f) { return dst != 0 && is_control(f); };
     std::vector<uint32_t> replayed_before(m_count);
     for (size_t m = 0; m < m_count; ++m) replayed_before[m] = r.mods[m]->m->stat(proto::Stat::radio_replayed);
     for (int k = 0; k < 10; ++k) {
@@ -122,7 +122,9 @@ TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched th
     RigOptions o;
     o.seed = seed_base() * 2000 + trial;
     Rig r(o);
-    r.bus.down.loss = r.bus.up.loss = 0.3;
+    RadioParams lossy = clean_channel();
+    lossy.loss = 0.3;
+    r.bus.set_params(lossy);
     r.start_default();
     for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
     REQUIRE(r.all_armed());

@@ -59,7 +59,7 @@ TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no fals
   // Every simulated minute: replay a frame recorded a minute earlier and a
   // forged one to every receiver; around the wraps this includes frames of
   // the epoch just left.
-  std::array<BusFrame, 4> old_down{}, old_up{};  // fixed: the recorder must not allocate inside core calls
+  std::array<RadioFrame, 4> old_down{}, old_up{};  // fixed: the recorder must not allocate inside core calls
   size_t n_down = 0, n_up = 0;
   uint64_t injected = 0;
   uint64_t rejects_before = 0;
@@ -72,7 +72,7 @@ TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no fals
     return n;
   };
   rejects_before = rejects();
-  r.bus.filter = [&](size_t dst, const BusFrame& f) {
+  r.bus.filter = [&](uint32_t dst, const RadioFrame& f) {
     if (dst == 0 && n_up < old_up.size()) old_up[n_up++] = f;
     if (dst == 1 && n_down < old_down.size()) old_down[n_down++] = f;
     return false;

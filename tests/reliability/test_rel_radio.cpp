@@ -22,11 +22,11 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
   RigOptions o;
   o.seed = seed_base() * 55;
   Rig r(o);
-  for (ChannelParams* p : {&r.bus.down, &r.bus.up}) {
-    p->duplicate = 0.10;
-    p->reorder = 0.10;
-    p->hold_steps = 30;
-  }
+  RadioParams noisy = clean_channel();
+  noisy.duplicate = 0.10;
+  noisy.reorder = 0.10;
+  noisy.hold_timeout_us = 30000;
+  r.bus.set_params(noisy);
   AcceptLog acc(r);
   const sg::Identity id = sgtest::test_identity(0);
   // newest accepted command comparators per module, newest accepted report angles per module
@@ -113,12 +113,12 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
          "= refused deliveries", counted == refused, seconds);
   figure(5, "copies of an already delivered frame", static_cast<double>(repeats_delivered), "frames", "<= counted",
          repeats_delivered <= counted, seconds);
-  figure(5, "duplicates made by the medium", static_cast<double>(r.bus.duplicated), "frames", "(info)", true, seconds);
-  figure(5, "frames reordered by the medium", static_cast<double>(r.bus.reordered), "frames", "(info)", true, seconds);
+  figure(5, "duplicates made by the medium", static_cast<double>(r.bus.stats().duplicated), "frames", "(info)", true, seconds);
+  figure(5, "frames reordered by the medium", static_cast<double>(r.bus.stats().reordered), "frames", "(info)", true, seconds);
   CHECK(accepted > 1000);
   CHECK(checked > 1000);
-  CHECK(r.bus.duplicated > 100);
-  CHECK(r.bus.reordered > 100);
+  CHECK(r.bus.stats().duplicated > 100);
+  CHECK(r.bus.stats().reordered > 100);
   CHECK(out_of_order_accepts == 0);
   CHECK(newer_refused == 0);
   CHECK(stale_output == 0);

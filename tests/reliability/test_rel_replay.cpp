@@ -17,7 +17,7 @@ struct Recorder {
   std::set<Bytes> down, up;
   std::map<uint8_t, std::vector<uint32_t>> epochs;  // sender -> epoch of every frame, in send order
   void attach(Rig& r) {
-    r.bus.filter = [this](size_t dst, const BusFrame& f) {
+    r.bus.filter = [this](uint32_t dst, const RadioFrame& f) {
       Bytes b(f.data, f.data + f.len);
       const proto::RadioHeader h = peek_header(f.data, f.len);
       const bool fresh = dst == 0 ? up.insert(b).second : down.insert(b).second;
