@@ -12,11 +12,19 @@ Status SimPwm::set_comparator(Side side, uint16_t cmp) {
     return Status::bad_field;
   }
   cmp_[side == Side::left ? 0 : 1] = cmp;
+  ++writes_;
   return Status::ok;
 }
 
 double SimPwm::duty(Side side) const {
   return static_cast<double>(comparator(side)) / static_cast<double>(proto::kTop);
+}
+
+SimStore::SimStore() : SimStore(nullptr, 0) {}
+
+SimStore::SimStore(PowerCutPlan* plan, int device) : plan_(plan), device_(device) {
+  for (Record& r : records_) r.data.reserve(kMaxRecord);
+  staging_.reserve(kMaxRecord);
 }
 
 Status SimStore::load(StoreKey key, uint8_t* buf, size_t cap, size_t* len) {
@@ -32,17 +40,49 @@ Status SimStore::load(StoreKey key, uint8_t* buf, size_t cap, size_t* len) {
 Status SimStore::save(StoreKey key, const uint8_t* data, size_t len) {
   const size_t k = static_cast<size_t>(key);
   if (k >= records_.size() || len > kMaxRecord || (len > 0 && data == nullptr)) return Status::store_error;
+  if (!powered_ || fail_all_) return Status::store_error;
   if (fail_next_) {
     fail_next_ = false;
     return Status::store_error;
   }
-  // Build the new record completely before swapping it in: a reader never sees half of it.
-  Record next;
-  next.present = true;
-  next.data.assign(data, data + len);
-  records_[k].data.swap(next.data);
+  size_t keep = len;
+  bool cut = false;
+  if (plan_ != nullptr && plan_->saves++ == plan_->cut_at) {
+    // Power fails during this write: the device is dead from here on.
+    powered_ = false;
+    plan_->cut_device = device_;
+    if (!plan_->torn) return Status::store_error;  // an atomic store keeps the old value
+    keep = len / 2;
+    cut = true;
+  }
+  // Build the new record completely before swapping it in: a reader never sees half of it
+  // (unless the plan tore this write on purpose). Both buffers keep their reserved capacity.
+  staging_.assign(data, data + keep);
+  records_[k].data.swap(staging_);
   records_[k].present = true;
+  if (cut) return Status::store_error;
   ++saves_;
+  return Status::ok;
+}
+
+void SimStore::erase(StoreKey key) {
+  const size_t k = static_cast<size_t>(key);
+  if (k >= records_.size()) return;
+  records_[k].present = false;
+  records_[k].data.clear();
+}
+
+size_t MemorySerial::read(uint8_t* buf, size_t cap) {
+  size_t n = 0;
+  while (n < cap && !in.empty()) {
+    buf[n++] = in.front();
+    in.pop_front();
+  }
+  return n;
+}
+
+Status MemorySerial::write(const uint8_t* data, size_t len) {
+  out.insert(out.end(), data, data + len);
   return Status::ok;
 }
 

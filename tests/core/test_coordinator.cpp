@@ -4,7 +4,7 @@
 #include <memory>
 #include <string>
 
-#include "fakes.hpp"
+#include "test_kit.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/crc32c.hpp"
 #include "sg/fast_math.hpp"
@@ -17,53 +17,64 @@ using sg::Status;
 
 namespace {
 
-/// A coordinator and n real modules on one fake radio bus.
+/// Radio for the closed-loop tests: the emulator's channel, instant and lossless.
+sg::sim::RadioParams instant_radio() {
+  sg::sim::RadioParams p;
+  p.ideal = true;
+  p.inbox_frames = 128;
+  return p;
+}
+
+/// A coordinator and n real modules on the emulator's radio channel and devices.
 struct World {
-  RadioBus bus;
-  FakeClock clock;
-  FakeSerial serial;
-  FakeStore cstore;
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  sg::sim::RadioChannel bus;
+  SendCounter coord_sent{0};  // frames the coordinator put on air
+  MemorySerial serial;
+  SimStore cstore;
   std::unique_ptr<sg::Coordinator> coord;
   struct Mod {
-    FakePwm pwm;
-    FakeEncoder enc;
-    FakeStore store;
+    SimPwm pwm;
+    Legs enc;
+    SimStore store;
     std::unique_ptr<sg::Module> m;
   };
   std::vector<std::unique_ptr<Mod>> mods;
-  FakeRadio* coord_radio = nullptr;
   uint16_t seq = 1;
 
-  explicit World(int n_modules, bool provisioned = true) {
-    coord_radio = &bus.add();
+  explicit World(int n_modules, bool provisioned = true)
+      : bus(static_cast<size_t>(n_modules), instant_radio(), 1, &now_us) {
+    bus.observer = &coord_sent;
     if (provisioned) provision(cstore, 0);
-    coord = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, clock, *coord_radio, serial, cstore);
+    coord = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, clock, bus.coordinator(), serial, cstore);
     REQUIRE(coord->begin() == Status::ok);
     for (int i = 0; i < n_modules; ++i) {
       auto md = std::make_unique<Mod>();
       provision(md->store, static_cast<uint8_t>(i));
-      md->m = std::make_unique<sg::Module>(sg::ModuleConfig{}, clock, md->pwm, md->enc, bus.add(), md->store);
+      md->m = std::make_unique<sg::Module>(sg::ModuleConfig{}, clock, md->pwm, md->enc, bus.module(static_cast<size_t>(i)),
+                                           md->store);
       REQUIRE(md->m->begin() == Status::ok);
       mods.push_back(std::move(md));
     }
   }
   void reboot_module(int i) {
     Mod& md = *mods[i];
-    FakeRadio* r = bus.ends[i + 1];
-    r->inbox.clear();
-    md.m = std::make_unique<sg::Module>(sg::ModuleConfig{}, clock, md.pwm, md.enc, *r, md.store);
+    bus.clear_inbox_of_module(static_cast<size_t>(i));
+    md.m = std::make_unique<sg::Module>(sg::ModuleConfig{}, clock, md.pwm, md.enc, bus.module(static_cast<size_t>(i)),
+                                        md.store);
     REQUIRE(md.m->begin() == Status::ok);
   }
   /// Advances device time in 1 ms steps, running everything like the emulator would.
   void run_us(uint64_t us) {
     for (uint64_t t = 0; t < us; t += 1000) {
-      clock.t += 1000;
+      now_us += 1000;
       for (auto& md : mods) {
         md->m->poll();
         md->m->update();
       }
       coord->poll();
-      if (clock.t >= coord->next_tick_us()) coord->tick();
+      if (now_us >= coord->next_tick_us()) coord->tick();
     }
   }
   template <class M>
@@ -291,8 +302,8 @@ TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tr
   World w(2);
   // module 0 left and module 1 left pull on each other
   w.upload(make_table(2, 0, {1000, 1000, 1000, 1000}, {{2, 0, 200.0f}, {0, 2, 150.0f}}));
-  w.mods[0]->enc.angle[0] = 0.0f;
-  w.mods[1]->enc.angle[0] = static_cast<float>(M_PI / 2);
+  w.mods[0]->enc.set(sg::Side::left, 0.0f);
+  w.mods[1]->enc.set(sg::Side::left, static_cast<float>(M_PI / 2));
   proto::RunControl rc;
   rc.op = proto::RunOp::start;
   w.expect_ack(rc);
@@ -300,10 +311,10 @@ TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tr
   CHECK(w.mods[0]->m->armed());
   CHECK(w.mods[1]->m->armed());
   CHECK(w.coord->comparator(0) == 1200);  // 1000 + 200 sin(pi/2 - 0)
-  CHECK(w.mods[0]->pwm.cmp[0] == 1200);
-  CHECK(w.mods[0]->pwm.cmp[1] == 1000);
+  CHECK(w.mods[0]->pwm.comparator(sg::Side::left) == 1200);
+  CHECK(w.mods[0]->pwm.comparator(sg::Side::right) == 1000);
   CHECK(w.coord->comparator(2) == 850);  // 1000 + 150 sin(0 - pi/2)
-  CHECK(w.mods[1]->pwm.cmp[0] == 850);
+  CHECK(w.mods[1]->pwm.comparator(sg::Side::left) == 850);
   CHECK((w.coord->node_flags(0) & proto::NodeFlag::active) != 0);
   CHECK((w.coord->node_flags(0) & proto::NodeFlag::missing) == 0);
   auto frames = drain_frames(w.serial);
@@ -328,12 +339,12 @@ TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tr
     w.run_us(300000);
     CHECK(w.mods[1]->m->deactivated());
     const uint16_t frozen = w.coord->angle_counts(2);
-    w.mods[1]->enc.angle[0] = 3.0f;  // it moves, but it no longer tells anyone
+    w.mods[1]->enc.set(sg::Side::left, 3.0f);  // it moves, but it no longer tells anyone
     w.run_us(300000);
     CHECK(w.coord->angle_counts(2) == frozen);
     CHECK(w.coord->comparator(0) == 1200);  // still pulled by the last known angle
     CHECK(w.coord->comparator(2) == 1000);
-    CHECK(w.mods[1]->pwm.cmp[0] == 1000);   // base from the control frame
+    CHECK(w.mods[1]->pwm.comparator(sg::Side::left) == 1000);   // base from the control frame
     CHECK((w.coord->node_flags(2) & proto::NodeFlag::active) == 0);
     CHECK((w.coord->node_flags(2) & proto::NodeFlag::stale) != 0);
     mc.op = proto::ModuleOp::reactivate;
@@ -343,7 +354,7 @@ TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tr
     CHECK(w.coord->angle_counts(2) == sg::rad_to_counts(3.0f));
   }
   SUBCASE("a silent module becomes missing: its legs get their base and its frozen angle pulls nobody") {
-    w.bus.ends[2]->deaf = true;  // module 1 hears nothing: it fails safe and its reports still arrive
+    w.bus.set_cut(1, sg::sim::Direction::down, true);  // module 1 hears nothing: it fails safe and its reports still arrive
     w.mods.pop_back();           // module 1 powered off
     w.run_us(75000 * 3);
     CHECK((w.coord->node_flags(2) & proto::NodeFlag::missing) == 0);
@@ -359,7 +370,7 @@ TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tr
     w.run_us(600000);
     CHECK(w.coord->epoch() > e0);
     CHECK(w.mods[0]->m->armed());
-    CHECK(w.mods[0]->pwm.cmp[0] == 1200);
+    CHECK(w.mods[0]->pwm.comparator(sg::Side::left) == 1200);
   }
 }
 
@@ -368,24 +379,24 @@ TEST_CASE("emergency stop: latched, persisted, repeated from poll, reaches every
   w.upload(make_table(3, 0, {1000, 1000, 1000, 1000, 1000, 1000}, {}));
   w.run_op(proto::RunOp::start);
   w.run_us(300000);
-  REQUIRE(w.mods[2]->pwm.cmp[0] == 1000);
-  const size_t before = w.coord_radio->sent.size();
+  REQUIRE(w.mods[2]->pwm.comparator(sg::Side::left) == 1000);
+  const uint64_t before = w.coord_sent.sent;
   w.run_op(proto::RunOp::estop);
   w.run_us(200000);
   // count control frames sent during the first 200 ms (besides 2-3 ticks of commands)
-  const size_t sent = w.coord_radio->sent.size() - before;
+  const uint64_t sent = w.coord_sent.sent - before;
   CHECK(sent >= 15);
   for (auto& md : w.mods) {
     CHECK(md->m->estopped());
-    CHECK(md->pwm.cmp[0] == 0);
-    CHECK(md->pwm.cmp[1] == 0);
+    CHECK(md->pwm.comparator(sg::Side::left) == 0);
+    CHECK(md->pwm.comparator(sg::Side::right) == 0);
   }
   CHECK(w.coord->estopped());
   CHECK_FALSE(w.coord->running());
-  CHECK(w.cstore.u32(sg::StoreKey::estop) == 1);
+  CHECK(stored_u32(w.cstore, sg::StoreKey::estop) == 1);
   CHECK(w.expect_nack(proto::RunControl{proto::RunOp::start}).status == Status::estop_latched);
   // survives a coordinator reboot
-  w.coord = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, w.clock, *w.coord_radio, w.serial, w.cstore);
+  w.coord = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, w.clock, w.bus.coordinator(), w.serial, w.cstore);
   REQUIRE(w.coord->begin() == Status::ok);
   CHECK(w.coord->estopped());
   w.run_op(proto::RunOp::arm);
@@ -395,7 +406,7 @@ TEST_CASE("emergency stop: latched, persisted, repeated from poll, reaches every
   w.run_us(400000);
   for (auto& md : w.mods) {
     CHECK_FALSE(md->m->estopped());
-    CHECK(md->pwm.cmp[0] == 1000);
+    CHECK(md->pwm.comparator(sg::Side::left) == 1000);
   }
 }
 

@@ -2,7 +2,7 @@
 
 #include <memory>
 
-#include "fakes.hpp"
+#include "test_kit.hpp"
 #include "sg/fast_math.hpp"
 #include "sg/module.hpp"
 
@@ -14,11 +14,12 @@ using sg::proto::RadioOp;
 namespace {
 
 struct Rig {
-  FakeClock clock;
-  FakePwm pwm;
-  FakeEncoder enc;
-  FakeRadio radio;
-  FakeStore store;
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  SimPwm pwm;
+  sgtest::Legs enc;
+  sgtest::Alone radio;
+  SimStore store;
   sg::ModuleConfig cfg;
   std::unique_ptr<sg::Module> mod;
   uint32_t epoch = 7;
@@ -34,7 +35,7 @@ struct Rig {
   }
   template <class M>
   void deliver(const M& m) {
-    radio.inbox.push_back(seal(m, epoch, counter++));
+    radio.hear(seal(m, epoch, counter++));
     mod->poll();
   }
   void control(RadioOp op, uint8_t target = 3, uint16_t bl = 0, uint16_t br = 0) {
@@ -59,7 +60,7 @@ struct Rig {
   }
   void advance(uint64_t us) {
     for (uint64_t t = 0; t < us; t += 1000) {
-      clock.t += 1000;
+      now_us += 1000;
       mod->update();
     }
   }
@@ -69,21 +70,21 @@ struct Rig {
 
 TEST_CASE("module boots disarmed with both legs at 0 and ignores commands until armed") {
   Rig r;
-  CHECK(r.pwm.cmp[0] == 0);
-  CHECK(r.pwm.cmp[1] == 0);
+  CHECK(r.pwm.comparator(sg::Side::left) == 0);
+  CHECK(r.pwm.comparator(sg::Side::right) == 0);
   CHECK_FALSE(r.mod->armed());
   r.command(900, 1100);
-  CHECK(r.pwm.cmp[0] == 0);
+  CHECK(r.pwm.comparator(sg::Side::left) == 0);
   r.control(RadioOp::arm);
   CHECK(r.mod->armed());
   r.command(900, 1100);
-  CHECK(r.pwm.cmp[0] == 900);
-  CHECK(r.pwm.cmp[1] == 1100);
+  CHECK(r.pwm.comparator(sg::Side::left) == 900);
+  CHECK(r.pwm.comparator(sg::Side::right) == 1100);
   CHECK(r.mod->applied_comparator(sg::Side::right) == 1100);
   CHECK(r.mod->last_tick() == 1);
   r.command(2500, 3000);  // above TOP: clamped, never passed through
-  CHECK(r.pwm.cmp[0] == 2000);
-  CHECK(r.pwm.cmp[1] == 2000);
+  CHECK(r.pwm.comparator(sg::Side::left) == 2000);
+  CHECK(r.pwm.comparator(sg::Side::right) == 2000);
 }
 
 TEST_CASE("fail-safe: holds the last command for at most 3 missed ticks, then 0 until armed") {
@@ -92,28 +93,28 @@ TEST_CASE("fail-safe: holds the last command for at most 3 missed ticks, then 0 
     Rig r;
     r.control(RadioOp::arm);
     r.command(900, 1100, period);
-    const uint64_t t0 = r.clock.t;
+    const uint64_t t0 = r.now_us;
     const uint64_t hold = r.mod->failsafe_deadline_us() - t0;
     CHECK(hold >= 3 * period);        // three missed ticks are tolerated
     CHECK(hold < 4 * period);         // a fourth is not
     CHECK(hold < 500000);             // and never more than 500 ms
-    while (r.clock.t + 1000 < t0 + hold) {
-      r.clock.t += 1000;
+    while (r.now_us + 1000 < t0 + hold) {
+      r.now_us += 1000;
       r.mod->update();
-      REQUIRE(r.pwm.cmp[0] == 900);
+      REQUIRE(r.pwm.comparator(sg::Side::left) == 900);
     }
     r.advance(2000);
-    CHECK(r.pwm.cmp[0] == 0);
-    CHECK(r.pwm.cmp[1] == 0);
+    CHECK(r.pwm.comparator(sg::Side::left) == 0);
+    CHECK(r.pwm.comparator(sg::Side::right) == 0);
     CHECK(r.mod->failsafe());
-    CHECK(r.clock.t - t0 <= 500000);
+    CHECK(r.now_us - t0 <= 500000);
     r.command(900, 1100, period);  // commands alone do not restart it
-    CHECK(r.pwm.cmp[0] == 0);
+    CHECK(r.pwm.comparator(sg::Side::left) == 0);
     r.control(RadioOp::arm);
     CHECK_FALSE(r.mod->failsafe());
-    CHECK(r.pwm.cmp[0] == 0);  // the stale command is not resumed
+    CHECK(r.pwm.comparator(sg::Side::left) == 0);  // the stale command is not resumed
     r.command(950, 1050, period);
-    CHECK(r.pwm.cmp[0] == 950);
+    CHECK(r.pwm.comparator(sg::Side::left) == 950);
   }
 }
 
@@ -131,7 +132,7 @@ TEST_CASE("fail-safe: a frame addressed to other modules is no sign of life") {
     r.deliver(other);
   }
   CHECK(r.mod->failsafe());
-  CHECK(r.pwm.cmp[0] == 0);
+  CHECK(r.pwm.comparator(sg::Side::left) == 0);
 }
 
 TEST_CASE("emergency stop latches from control or command state, persists, and only arm clears it") {
@@ -140,16 +141,16 @@ TEST_CASE("emergency stop latches from control or command state, persists, and o
   r.command(900, 1100);
   r.command(900, 1100, 75000, sg::proto::StateFlag::estop);
   CHECK(r.mod->estopped());
-  CHECK(r.pwm.cmp[0] == 0);
+  CHECK(r.pwm.comparator(sg::Side::left) == 0);
   r.command(900, 1100);
-  CHECK(r.pwm.cmp[0] == 0);
-  CHECK(r.store.u32(sg::StoreKey::estop) == 1);
+  CHECK(r.pwm.comparator(sg::Side::left) == 0);
+  CHECK(stored_u32(r.store, sg::StoreKey::estop) == 1);
   r.boot();  // survives a reboot
   CHECK(r.mod->estopped());
   r.epoch = 8;  // the coordinator's next session
   r.control(RadioOp::arm);
   CHECK_FALSE(r.mod->estopped());
-  CHECK(r.store.u32(sg::StoreKey::estop) == 0);
+  CHECK(stored_u32(r.store, sg::StoreKey::estop) == 0);
   r.control(RadioOp::estop, sg::kBroadcastId);
   CHECK(r.mod->estopped());
 }
@@ -163,28 +164,28 @@ TEST_CASE("deactivated: base comparators, silent, deaf to all but reactivate and
   CHECK(reports > 0);
   r.control(RadioOp::deactivate, 3, 700, 800);
   CHECK(r.mod->deactivated());
-  CHECK(r.pwm.cmp[0] == 700);
-  CHECK(r.pwm.cmp[1] == 800);
+  CHECK(r.pwm.comparator(sg::Side::left) == 700);
+  CHECK(r.pwm.comparator(sg::Side::right) == 800);
   for (int i = 0; i < 10; ++i) {
     r.command(1500, 1500);  // ignored, but keeps the fail-safe fed
     r.advance(50000);
   }
-  CHECK(r.pwm.cmp[0] == 700);
+  CHECK(r.pwm.comparator(sg::Side::left) == 700);
   CHECK_FALSE(r.mod->failsafe());
   CHECK(r.radio.sent.size() == reports);  // sends nothing
   r.control(RadioOp::arm);  // ignored while deactivated
   r.control(RadioOp::reactivate);
   CHECK_FALSE(r.mod->deactivated());
   // Rejoining does not stop the legs: they hold the bases until a fresh command...
-  CHECK(r.pwm.cmp[0] == 700);
-  CHECK(r.pwm.cmp[1] == 800);
+  CHECK(r.pwm.comparator(sg::Side::left) == 700);
+  CHECK(r.pwm.comparator(sg::Side::right) == 800);
   r.advance(100000);
-  CHECK(r.pwm.cmp[0] == 700);
+  CHECK(r.pwm.comparator(sg::Side::left) == 700);
   r.command(1234, 1300);
-  CHECK(r.pwm.cmp[0] == 1234);
+  CHECK(r.pwm.comparator(sg::Side::left) == 1234);
   r.control(RadioOp::deactivate, 3, 700, 800);
   r.control(RadioOp::estop, 3);  // deliberate deviation from the paper: a stop always stops
-  CHECK(r.pwm.cmp[0] == 0);
+  CHECK(r.pwm.comparator(sg::Side::left) == 0);
 }
 
 TEST_CASE("a reactivated module that hears no command stops like any other") {
@@ -193,17 +194,17 @@ TEST_CASE("a reactivated module that hears no command stops like any other") {
   r.command(900, 1100);
   r.control(RadioOp::deactivate, 3, 700, 800);
   r.control(RadioOp::reactivate);
-  CHECK(r.pwm.cmp[0] == 700);
+  CHECK(r.pwm.comparator(sg::Side::left) == 700);
   r.advance(500000);  // no command for 500 ms: the held bases are dropped by the fail-safe
   CHECK(r.mod->failsafe());
-  CHECK(r.pwm.cmp[0] == 0);
-  CHECK(r.pwm.cmp[1] == 0);
+  CHECK(r.pwm.comparator(sg::Side::left) == 0);
+  CHECK(r.pwm.comparator(sg::Side::right) == 0);
 }
 
 TEST_CASE("reports carry the angles, status and last tick at the report period") {
   Rig r;
-  r.enc.angle[0] = 1.0f;
-  r.enc.angle[1] = 4.0f;
+  r.enc.set(sg::Side::left, 1.0f);
+  r.enc.set(sg::Side::right, 4.0f);
   r.control(RadioOp::arm);
   r.command(900, 1100, 75000, 1, 42);
   r.advance(r.cfg.report_period_us);  // the first report is due at boot
@@ -223,7 +224,7 @@ TEST_CASE("reports carry the angles, status and last tick at the report period")
   CHECK(rep.angle_left == sg::rad_to_counts(1.0f));
   CHECK(rep.angle_right == sg::rad_to_counts(4.0f));
   CHECK((rep.status & sg::proto::ModuleStatusFlag::armed) != 0);
-  r.enc.fail[1] = true;
+  r.enc.fail(sg::Side::right);
   r.advance(r.cfg.report_period_us);
   REQUIRE(sg::radio_open(r.radio.sent.back().data(), r.radio.sent.back().size(), id.key, id.network_id, &h, &body,
                          &blen) == sg::Status::ok);

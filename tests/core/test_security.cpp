@@ -2,7 +2,7 @@
 
 #include <memory>
 
-#include "fakes.hpp"
+#include "test_kit.hpp"
 #include "sg/module.hpp"
 
 using namespace sgtest;
@@ -14,11 +14,12 @@ using sg::proto::Stat;
 namespace {
 
 struct Rig {
-  FakeClock clock;
-  FakePwm pwm;
-  FakeEncoder enc;
-  FakeRadio radio;
-  FakeStore store;
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  SimPwm pwm;
+  sgtest::Legs enc;
+  sgtest::Alone radio;
+  SimStore store;
   std::unique_ptr<sg::Module> mod;
   Rig() {
     provision(store, 0);
@@ -29,7 +30,7 @@ struct Rig {
     REQUIRE(mod->begin() == sg::Status::ok);
   }
   void push(const Bytes& f) {
-    radio.inbox.push_back(f);
+    radio.hear(f);
     mod->poll();
   }
 };
@@ -60,14 +61,14 @@ TEST_CASE("a replayed frame is counted and changes nothing") {
   r.push(seal(arm(), 3, 1));
   const Bytes first = seal(cmd(900), 3, 2);
   r.push(first);
-  REQUIRE(r.pwm.cmp[0] == 900);
+  REQUIRE(r.pwm.comparator(sg::Side::left) == 900);
   r.push(seal(cmd(1000), 3, 3));
-  REQUIRE(r.pwm.cmp[0] == 1000);
+  REQUIRE(r.pwm.comparator(sg::Side::left) == 1000);
   r.push(first);  // an attacker replays the older command
-  CHECK(r.pwm.cmp[0] == 1000);
+  CHECK(r.pwm.comparator(sg::Side::left) == 1000);
   CHECK(r.mod->stat(Stat::radio_replayed) == 1);
   r.push(seal(cmd(1100), 2, 99));  // an older epoch, however large the counter
-  CHECK(r.pwm.cmp[0] == 1000);
+  CHECK(r.pwm.comparator(sg::Side::left) == 1000);
   CHECK(r.mod->stat(Stat::radio_replayed) == 2);
 }
 
@@ -87,16 +88,16 @@ TEST_CASE("forged, foreign and malformed frames are counted and change nothing")
   r.push(seal(cmd(1500), 3, 5, 254, foreign));
   r.push(Bytes{1, 2, 3});
   CHECK(r.mod->stat(Stat::radio_malformed) == 2);
-  CHECK(r.pwm.cmp[0] == 900);
+  CHECK(r.pwm.comparator(sg::Side::left) == 900);
   // the rejected counters were never accepted: the genuine frame 3 still works
   r.push(seal(cmd(1000), 3, 3));
-  CHECK(r.pwm.cmp[0] == 1000);
+  CHECK(r.pwm.comparator(sg::Side::left) == 1000);
 }
 
 TEST_CASE("after a reboot only coordinator epochs strictly above the persisted one are trusted") {
   Rig r;
   r.push(seal(arm(), 3, 1));
-  CHECK(r.store.u32(sg::StoreKey::peer_epoch) == 3);
+  CHECK(stored_u32(r.store, sg::StoreKey::peer_epoch) == 3);
   const uint32_t own_epoch = r.mod->epoch();
   r.boot();
   CHECK(r.mod->epoch() == own_epoch + 1);  // its own epoch moves on too
@@ -105,7 +106,7 @@ TEST_CASE("after a reboot only coordinator epochs strictly above the persisted o
   CHECK(r.mod->stat(Stat::radio_replayed) == 1);
   r.push(seal(arm(), 4, 0));
   CHECK(r.mod->armed());
-  CHECK(r.store.u32(sg::StoreKey::peer_epoch) == 4);
+  CHECK(stored_u32(r.store, sg::StoreKey::peer_epoch) == 4);
 }
 
 TEST_CASE("reports from other modules are ignored quietly") {
@@ -117,21 +118,22 @@ TEST_CASE("reports from other modules are ignored quietly") {
 }
 
 TEST_CASE("an unprovisioned module stays silent and disarmed") {
-  FakeClock clock;
-  FakePwm pwm;
-  FakeEncoder enc;
-  FakeRadio radio;
-  FakeStore store;
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  SimPwm pwm;
+  sgtest::Legs enc;
+  sgtest::Alone radio;
+  SimStore store;
   sg::Module m(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
   REQUIRE(m.begin() == sg::Status::ok);
   CHECK_FALSE(m.provisioned());
-  radio.inbox.push_back(seal(arm(), 3, 1));
+  radio.hear(seal(arm(), 3, 1));
   m.poll();
   for (int i = 0; i < 100; ++i) {
-    clock.t += 1000;
+    now_us += 1000;
     m.update();
   }
   CHECK(radio.sent.empty());
   CHECK_FALSE(m.armed());
-  CHECK(pwm.cmp[0] == 0);
+  CHECK(pwm.comparator(sg::Side::left) == 0);
 }

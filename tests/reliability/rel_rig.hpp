@@ -1,8 +1,9 @@
 // A coordinator and N real modules on the emulator's radio channel (with no
-// latency, so a frame sent in one step is heard in the next), with a fake clock,
-// ideal legs (angle speed proportional to the comparator: enough for the
-// reports to move; check 4 uses the emulator's plant instead), comparator
-// checking PWMs and stores that can lose power in the middle of a write.
+// latency, so a frame sent in one step is heard in the next) and devices: one
+// world clock, ideal legs (angle speed proportional to the comparator: enough
+// for the reports to move; check 4 uses the emulator's whole world instead),
+// PWMs that count refused values and stores that can lose power in the middle
+// of a write.
 #pragma once
 
 #include <doctest/doctest.h>
@@ -14,7 +15,7 @@
 #include <string>
 #include <vector>
 
-#include "fakes.hpp"
+#include "test_kit.hpp"
 #include "rel_campaign.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/crc32c.hpp"
@@ -41,72 +42,10 @@ inline RadioParams clean_channel() {
   return p;
 }
 
-/// Records every comparator written; never refuses, so a bad value is seen, not hidden.
-class CheckPwm final : public sg::PwmOutput {
- public:
-  uint16_t cmp[2] = {0, 0};
-  uint64_t writes = 0;
-  uint64_t out_of_range = 0;
-  Status set_comparator(sg::Side side, uint16_t value) override {
-    ++writes;
-    if (value > proto::kTop) ++out_of_range;
-    cmp[static_cast<int>(side)] = value;
-    return Status::ok;
-  }
-};
-
-/// Leg angle integrated by the rig from the comparator.
-class LegEncoder final : public sg::EncoderInput {
- public:
-  float angle[2] = {0, 0};
-  Status read_angle(sg::Side side, float* a) override {
-    *a = angle[static_cast<int>(side)];
-    return Status::ok;
-  }
-};
-
-/// Counts saves across every store of a rig, so a power cut can be placed at
-/// any one of them ("swept over every write").
-struct SaveCounter {
-  uint64_t saves = 0;
-  uint64_t cut_at = UINT64_MAX;  ///< index of the save during which power fails
-  bool torn = false;             ///< true: that record is left corrupt; false: old value kept (atomic store)
-  int cut_device = -2;           ///< -1 coordinator, m module, -2 none yet
-};
-
-/// In-memory store; with a SaveCounter it can lose power during a save.
-class CutStore final : public sg::Store {
- public:
-  CutStore(SaveCounter* counter, int device) : counter_(counter), device_(device) {}
-  std::map<sg::StoreKey, Bytes> rec;
-  bool powered = true;
-  Status load(sg::StoreKey key, uint8_t* buf, size_t cap, size_t* len) override {
-    auto it = rec.find(key);
-    if (it == rec.end()) return Status::not_found;
-    if (it->second.size() > cap) return Status::buffer_too_small;
-    std::copy(it->second.begin(), it->second.end(), buf);
-    *len = it->second.size();
-    return Status::ok;
-  }
-  Status save(sg::StoreKey key, const uint8_t* data, size_t len) override {
-    if (!powered) return Status::store_error;
-    if (counter_ != nullptr && counter_->saves++ == counter_->cut_at) {
-      powered = false;  // the device is dead from here; the rig reboots it after this call
-      counter_->cut_device = device_;
-      if (counter_->torn) {
-        Bytes half(data, data + len / 2);  // a non-atomic store: half a record
-        rec[key] = half;
-      }
-      return Status::store_error;
-    }
-    rec[key].assign(data, data + len);  // reuses the record's buffer: no heap once a key exists
-    return Status::ok;
-  }
-
- private:
-  SaveCounter* counter_;
-  int device_;
-};
+using sg::sim::PowerCutPlan;
+using sg::sim::SimPwm;
+using sg::sim::SimStore;
+using sgtest::Legs;
 
 struct RigOptions {
   size_t modules = 9;
@@ -131,25 +70,26 @@ inline Bytes complete_two_subgraph_table(size_t modules, float k, uint16_t base,
 class Rig {
  public:
   struct Mod {
-    CheckPwm pwm;
-    LegEncoder enc;
-    std::unique_ptr<CutStore> store;
+    explicit Mod(double ideal_hz) : enc(ideal_hz) {}
+    SimPwm pwm;
+    Legs enc;
+    std::unique_ptr<SimStore> store;
     std::unique_ptr<sg::Module> m;
   };
 
-  explicit Rig(const RigOptions& o, SaveCounter* saves = nullptr)
-      : opt(o), bus(o.modules, clean_channel(), o.seed, &clock.t), cstore(saves, -1), saves_(saves) {
-    clock.t = 1000000 + (o.seed * 7919) % 50000;  // random phase between runs
+  explicit Rig(const RigOptions& o, PowerCutPlan* saves = nullptr)
+      : opt(o), now_us(1000000 + (o.seed * 7919) % 50000),  // random phase between runs
+        bus(o.modules, clean_channel(), o.seed, &now_us), cstore(saves, -1), saves_(saves) {
     const uint64_t cut_at = saves_ != nullptr ? saves_->cut_at : 0;
     if (saves_ != nullptr) saves_->cut_at = UINT64_MAX;  // provisioning is not part of the sweep
     REQUIRE(sg::save_identity(cstore, sgtest::test_identity(0)) == Status::ok);
     for (size_t i = 0; i < o.modules; ++i) {
-      auto md = std::make_unique<Mod>();
-      md->store = std::make_unique<CutStore>(saves, static_cast<int>(i));
+      auto md = std::make_unique<Mod>(o.ideal_hz);
+      md->store = std::make_unique<SimStore>(saves, static_cast<int>(i));
       REQUIRE(sg::save_identity(*md->store, sgtest::test_identity(static_cast<uint8_t>(i))) == Status::ok);
       Rng r(o.seed * 31 + i);
-      md->enc.angle[0] = static_cast<float>(r.uniform() * 6.283185307179586);
-      md->enc.angle[1] = static_cast<float>(r.uniform() * 6.283185307179586);
+      md->enc.set(sg::Side::left, r.uniform() * 6.283185307179586);
+      md->enc.set(sg::Side::right, r.uniform() * 6.283185307179586);
       mods.push_back(std::move(md));
     }
     if (saves_ != nullptr) {
@@ -182,7 +122,7 @@ class Rig {
     coord.reset();
     bus.clear_inbox(0);
     bus.set_silent(0, false);
-    cstore.powered = true;
+    cstore.set_powered(true);
     decoder_.reset();
     coord = std::make_unique<sg::Coordinator>(coordinator_config(), clock, bus.coordinator(), serial, cstore);
     const Status s = coord->begin();
@@ -194,16 +134,16 @@ class Rig {
     md.m.reset();
     bus.clear_inbox(static_cast<uint32_t>(i + 1));
     bus.set_silent(static_cast<uint32_t>(i + 1), false);
-    md.store->powered = true;
+    md.store->set_powered(true);
     md.m = std::make_unique<sg::Module>(module_config(), clock, md.pwm, md.enc, bus.module(i), *md.store);
     return md.m->begin();
   }
 
   /// Reboots whichever device lost power in a save during the last call.
   void reboot_cut_devices() {
-    if (saves_ == nullptr || saves_->cut_device == -2) return;
+    if (saves_ == nullptr || saves_->cut_device == PowerCutPlan::kNoDevice) return;
     const int d = saves_->cut_device;
-    saves_->cut_device = -2;
+    saves_->cut_device = PowerCutPlan::kNoDevice;
     saves_->cut_at = UINT64_MAX;  // one power cut per run
     if (d == -1) {
       (void)boot_coordinator();
@@ -212,20 +152,15 @@ class Rig {
     }
   }
   void mark_dead_if_cut() {
-    if (saves_ != nullptr && saves_->cut_device != -2) bus.set_silent(saves_->cut_device == -1 ? 0u : static_cast<uint32_t>(saves_->cut_device + 1), true);
+    if (saves_ != nullptr && saves_->cut_device != PowerCutPlan::kNoDevice) bus.set_silent(saves_->cut_device == -1 ? 0u : static_cast<uint32_t>(saves_->cut_device + 1), true);
   }
 
   /// Advances device time, running every device the way the emulator does.
   void run_us(uint64_t us, uint32_t step_us = 1000) {
     const double dt = step_us * 1e-6;
     for (uint64_t t = 0; t < us; t += step_us) {
-      clock.t += step_us;
-      for (auto& md : mods) {
-        for (int s = 0; s < 2; ++s) {
-          const double w = 6.283185307179586 * opt.ideal_hz * md->pwm.cmp[s] / proto::kTop;
-          md->enc.angle[s] = static_cast<float>(std::fmod(md->enc.angle[s] + w * dt, 6.283185307179586));
-        }
-      }
+      now_us += step_us;
+      for (auto& md : mods) md->enc.turn(md->pwm, dt);
       bus.deliver_due();
       for (size_t i = 0; i < mods.size(); ++i) {
         mods[i]->m->poll();
@@ -237,7 +172,7 @@ class Rig {
       bus.deliver_due();  // the reports sent in this step reach the coordinator in this step
       coord->poll();
       mark_dead_if_cut();
-      if (clock.t >= coord->next_tick_us()) {
+      if (now_us >= coord->next_tick_us()) {
         coord->tick();
         mark_dead_if_cut();
         ++ticks_run;
@@ -312,10 +247,11 @@ class Rig {
   }
 
   RigOptions opt;
-  sgtest::FakeClock clock;
-  sgtest::FakeSerial serial;
+  uint64_t now_us;
+  sg::sim::SimClock clock{&now_us, 0, 0};
   sg::sim::RadioChannel bus;
-  CutStore cstore;
+  sgtest::MemorySerial serial;
+  SimStore cstore;
   std::unique_ptr<sg::Coordinator> coord;
   std::vector<std::unique_ptr<Mod>> mods;
   uint16_t seq = 1;
@@ -325,7 +261,7 @@ class Rig {
   std::function<void()> on_step;
 
  private:
-  SaveCounter* saves_;
+  PowerCutPlan* saves_;
   sg::SerialDecoder decoder_;
 };
 

@@ -12,15 +12,16 @@ using namespace rel;
 namespace {
 
 struct Dev {
-  sgtest::FakeClock clock;
-  sgtest::FakeSerial serial;
-  sgtest::FakeRadio radio;
-  SaveCounter sc;
-  CutStore store{&sc, -1};
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  sgtest::MemorySerial serial;
+  sgtest::Alone radio{sgtest::Alone::As::coordinator};
+  PowerCutPlan sc;
+  SimStore store{&sc, -1};
   std::unique_ptr<sg::Coordinator> c;
   uint16_t seq = 1;
   Status boot() {
-    store.powered = true;
+    store.set_powered(true);
     serial.out.clear();
     c = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, clock, radio, serial, store);
     return c->begin();
@@ -162,7 +163,7 @@ TEST_CASE("check 14: blank or corrupt records boot to safe defaults, motors disa
       Bytes junk(rng.below(3) == 0 ? 0 : 1 + rng.below(40));
       for (uint8_t& b : junk) b = rng.byte();
       if (junk.size() == 4 || junk.size() == 20) junk.push_back(1);  // never a well-formed record by chance
-      d.store.rec[k] = junk;
+      sgtest::put_record(d.store, k, junk);
       const Status st = d.boot();
       const std::vector<std::string> logs = d.boot_logs();
       const bool trust_lost = k == sg::StoreKey::identity || k == sg::StoreKey::boot_epoch || k == sg::StoreKey::module_epochs;
@@ -173,7 +174,7 @@ TEST_CASE("check 14: blank or corrupt records boot to safe defaults, motors disa
         rc.op = proto::RunOp::start;
         safe = safe && d.request(rc) != Status::ok;  // cannot drive anything
         d.radio.sent.clear();
-        d.clock.t += 100000;
+        d.now_us += 100000;
         d.c->tick();
         safe = safe && d.radio.sent.empty();  // and says nothing on air
       }
@@ -189,21 +190,22 @@ TEST_CASE("check 14: blank or corrupt records boot to safe defaults, motors disa
       if (logs.empty()) ++unlogged;
     }
     // the module with one corrupt record
-    sgtest::FakeClock clock;
-    CheckPwm pwm;
-    sgtest::FakeEncoder enc;
-    sgtest::FakeRadio radio;
-    sgtest::FakeStore ms;
+    uint64_t now_us = 1000000;
+    sg::sim::SimClock clock{&now_us, 0, 0};
+    SimPwm pwm;
+    sgtest::Legs enc;
+    sgtest::Alone radio;
+    SimStore ms;
     sgtest::provision(ms, 1);
     const sg::StoreKey mk = keys[rng.below(5)];  // the module has no module_epochs record
     Bytes junk(1 + rng.below(30));
     for (uint8_t& b : junk) b = rng.byte();
     if (junk.size() == 4 || junk.size() == 20) junk.push_back(1);
-    ms.rec[mk] = junk;
+    sgtest::put_record(ms, mk, junk);
     sg::Module m(sg::ModuleConfig{}, clock, pwm, enc, radio, ms);
     const Status st = m.begin();
     const bool latched_at_boot = m.estopped();  // an authentic arm may clear it afterwards: that is the host's call
-    radio.inbox.push_back(sgtest::seal(
+    radio.hear(sgtest::seal(
         [] {
           proto::RadioControl c;
           c.op = proto::RadioOp::arm;
@@ -212,14 +214,14 @@ TEST_CASE("check 14: blank or corrupt records boot to safe defaults, motors disa
         }(),
         50, 1, 254, sgtest::test_identity(1)));
     m.poll();
-    clock.t += 20000;
+    now_us += 20000;
     m.update();
-    const bool legs_off = pwm.cmp[0] == 0 && pwm.cmp[1] == 0;
+    const bool legs_off = pwm.comparator(sg::Side::left) == 0 && pwm.comparator(sg::Side::right) == 0;
     const bool mod_trust_lost = mk == sg::StoreKey::identity || mk == sg::StoreKey::boot_epoch || mk == sg::StoreKey::peer_epoch;
     if (mk != sg::StoreKey::calibration) {
       if (!legs_off || (mod_trust_lost && (!radio.sent.empty() || m.armed()))) ++module_unsafe;
       if (mk == sg::StoreKey::estop && !latched_at_boot) ++module_unsafe;
-      sgtest::FakeSerial link;
+      sgtest::MemorySerial link;
       m.on_serial(link);
       bool logged = false;
       for (const auto& f : sgtest::drain_frames(link)) logged = logged || f.msg_id == proto::Log::kId;

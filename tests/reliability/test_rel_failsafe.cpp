@@ -1,5 +1,5 @@
 // Checks 1 and 2 of issue 8: loss of command (fail-safe) and emergency stop
-// under loss, with the real Coordinator and Modules on the lossy bus.
+// under loss, with the real Coordinator and Modules on the emulator's radio channel.
 #include <doctest/doctest.h>
 
 #include "rel_rig.hpp"
@@ -8,7 +8,7 @@ using namespace rel;
 
 namespace {
 
-bool legs_at_zero(const Rig::Mod& md) { return md.pwm.cmp[0] == 0 && md.pwm.cmp[1] == 0; }
+bool legs_at_zero(const Rig::Mod& md) { return md.pwm.comparator(sg::Side::left) == 0 && md.pwm.comparator(sg::Side::right) == 0; }
 
 bool is_control(const RadioFrame& f) { return f.len > 1 && f.data[1] == static_cast<uint8_t>(proto::RadioKind::control); }
 
@@ -38,14 +38,14 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     r.run_us(100 * (1 + rng.below(750)), 100);  // a random phase within a tick
     const size_t m_count = r.mods.size();
     std::vector<uint16_t> held(2 * m_count);
-    for (size_t m = 0; m < m_count; ++m) REQUIRE((r.mods[m]->pwm.cmp[0] != 0 || r.mods[m]->pwm.cmp[1] != 0));
+    for (size_t m = 0; m < m_count; ++m) REQUIRE((r.mods[m]->pwm.comparator(sg::Side::left) != 0 || r.mods[m]->pwm.comparator(sg::Side::right) != 0));
     for (size_t m = 0; m < m_count; ++m) {
       r.bus.set_cut(m, Direction::down, true);
       r.mods[m]->m->poll();  // frames already in flight when the link died still land, at this instant
-      held[2 * m] = r.mods[m]->pwm.cmp[0];
-      held[2 * m + 1] = r.mods[m]->pwm.cmp[1];
+      held[2 * m] = r.mods[m]->pwm.comparator(sg::Side::left);
+      held[2 * m + 1] = r.mods[m]->pwm.comparator(sg::Side::right);
     }
-    const uint64_t cut_us = r.clock.t;
+    const uint64_t cut_us = r.now_us;
     const uint64_t ticks_at_cut = r.ticks_run;
     std::vector<int64_t> zero_at(m_count, -1);
     std::vector<uint64_t> missed(m_count, 0);
@@ -57,8 +57,8 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
       for (size_t m = 0; m < m_count; ++m) {
         const Rig::Mod& md = *r.mods[m];
         for (int s = 0; s < 2; ++s)
-          if (md.pwm.cmp[s] != 0 && md.pwm.cmp[s] != held[2 * m + s]) ++held_other_value;
-        if (zero_at[m] < 0 && legs_at_zero(md)) zero_at[m] = static_cast<int64_t>(r.clock.t - cut_us);
+          if (md.pwm.comparator(s == 0 ? sg::Side::left : sg::Side::right) != 0 && md.pwm.comparator(s == 0 ? sg::Side::left : sg::Side::right) != held[2 * m + s]) ++held_other_value;
+        if (zero_at[m] < 0 && legs_at_zero(md)) zero_at[m] = static_cast<int64_t>(r.now_us - cut_us);
       }
     };
     r.run_us(600000, 500);
@@ -130,12 +130,12 @@ TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched th
     REQUIRE(r.all_armed());
     r.run_us(100 * (1 + rng.below(750)), 100);
     const size_t m_count = r.mods.size();
-    const uint64_t t0 = r.clock.t;
+    const uint64_t t0 = r.now_us;
     REQUIRE(r.run_op(proto::RunOp::estop) == Status::ok);
     std::vector<int64_t> at(m_count, -1);
     r.on_step = [&] {
       for (size_t m = 0; m < m_count; ++m)
-        if (at[m] < 0 && legs_at_zero(*r.mods[m]) && r.mods[m]->m->estopped()) at[m] = static_cast<int64_t>(r.clock.t - t0);
+        if (at[m] < 0 && legs_at_zero(*r.mods[m]) && r.mods[m]->m->estopped()) at[m] = static_cast<int64_t>(r.now_us - t0);
     };
     for (size_t m = 0; m < m_count; ++m)  // the request itself may already have reached them
       if (legs_at_zero(*r.mods[m]) && r.mods[m]->m->estopped()) at[m] = 0;

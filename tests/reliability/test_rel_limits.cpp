@@ -26,11 +26,12 @@ uint16_t hostile_cmp(Rng& rng, uint16_t prev) {
 
 TEST_CASE("check 3: no module output outside 0..TOP for random and malformed authenticated commands") {
   const uint64_t n = trials(20000, 1000000);
-  sgtest::FakeClock clock;
-  CheckPwm pwm;
-  sgtest::FakeEncoder enc;
-  sgtest::FakeRadio radio;
-  sgtest::FakeStore store;
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  SimPwm pwm;
+  sgtest::Legs enc;
+  sgtest::Alone radio;
+  SimStore store;
   sgtest::provision(store, 3);
   sg::Module mod(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
   REQUIRE(mod.begin() == Status::ok);
@@ -81,23 +82,23 @@ TEST_CASE("check 3: no module output outside 0..TOP for random and malformed aut
       REQUIRE(sg::radio_seal(h, body, blen, id.key, buf, sizeof buf, &len) == Status::ok);
       f.assign(buf, buf + len);
     }
-    radio.inbox.push_back(f);
+    radio.hear(f);
     mod.poll();
-    clock.t += rng.below(40000);
+    now_us += rng.below(40000);
     mod.update();
     for (int s = 0; s < 2; ++s) {
       if (mod.applied_comparator(static_cast<sg::Side>(s)) > proto::kTop) ++bad_applied;
     }
-    if (pwm.cmp[0] >= proto::kTop / 2 || pwm.cmp[1] >= proto::kTop / 2) ++applied_high;
+    if (pwm.comparator(sg::Side::left) >= proto::kTop / 2 || pwm.comparator(sg::Side::right) >= proto::kTop / 2) ++applied_high;
   }
-  figure(3, "module PWM writes outside 0..TOP", static_cast<double>(pwm.out_of_range), "writes", "0", pwm.out_of_range == 0, n);
-  figure(3, "module PWM writes in total", static_cast<double>(pwm.writes), "writes", "(info)", true, n);
+  figure(3, "module PWM writes outside 0..TOP", static_cast<double>(pwm.rejected_writes()), "writes", "0", pwm.rejected_writes() == 0, n);
+  figure(3, "module PWM writes in total", static_cast<double>(pwm.writes()), "writes", "(info)", true, n);
   figure(3, "frames after which a leg ran at >= TOP/2 (hostile commands were applied, clamped)",
          static_cast<double>(applied_high), "frames", "> 0", applied_high > 0, n);
-  CHECK(pwm.out_of_range == 0);
+  CHECK(pwm.rejected_writes() == 0);
   CHECK(bad_applied == 0);
   CHECK(applied_high > 0);
-  CHECK(pwm.writes > n / 100);
+  CHECK(pwm.writes() > n / 100);
 }
 
 namespace {
@@ -127,10 +128,11 @@ Bytes extreme_table(Rng& rng) {
 
 TEST_CASE("check 3: the law never commands outside 0..TOP, and non-finite or oversized weights never reach it") {
   const uint64_t n = trials(3000, 200000);  // ticks
-  sgtest::FakeClock clock;
-  sgtest::FakeSerial serial;
-  sgtest::FakeStore store;
-  sgtest::FakeRadio radio;
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  sgtest::MemorySerial serial;
+  SimStore store;
+  sgtest::Alone radio{sgtest::Alone::As::coordinator};
   sgtest::provision(store, 0);
   sg::Coordinator c(sg::CoordinatorConfig{}, clock, radio, serial, store);
   REQUIRE(c.begin() == Status::ok);
@@ -201,11 +203,11 @@ TEST_CASE("check 3: the law never commands outside 0..TOP, and non-finite or ove
       rep.angle_left = static_cast<uint16_t>(rng.next());
       rep.angle_right = static_cast<uint16_t>(rng.next());
       rep.status = 1;
-      radio.inbox.push_back(sgtest::seal(rep, 1, report_counter++, static_cast<uint8_t>(rng.below(64)), id));
+      radio.hear(sgtest::seal(rep, 1, report_counter++, static_cast<uint8_t>(rng.below(64)), id));
     }
     radio.sent.clear();
     c.poll();
-    clock.t += 75000;
+    now_us += 75000;
     c.tick();
     for (size_t i = 0; i < sg::kMaxNodes; ++i)
       if (c.comparator(i) > proto::kTop) ++over_top;

@@ -123,7 +123,7 @@ TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no fals
   uint64_t modules_wrapped = 0, modules_running = 0;
   for (size_t m = 0; m < r.mods.size(); ++m) {
     if (r.mods[m]->m->epoch() > mod_epoch0[m]) ++modules_wrapped;
-    if (r.mods[m]->m->armed() && (r.mods[m]->pwm.cmp[0] != 0 || r.mods[m]->pwm.cmp[1] != 0)) ++modules_running;
+    if (r.mods[m]->m->armed() && (r.mods[m]->pwm.comparator(sg::Side::left) != 0 || r.mods[m]->pwm.comparator(sg::Side::right) != 0)) ++modules_running;
   }
   const bool coord_wrapped = r.coord->epoch() > coord_epoch0;
   const uint32_t overruns = r.coord->stat(proto::Stat::tick_overruns) - overruns0;

@@ -62,7 +62,7 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
       const sg::Module& mod = *r.mods[m]->m;
       if (mod.armed() && !mod.failsafe() && !mod.estopped() && cmd_left[m] >= 0) {
         ++checked;
-        if (r.mods[m]->pwm.cmp[0] != cmd_left[m] || r.mods[m]->pwm.cmp[1] != cmd_right[m]) ++stale_output;
+        if (r.mods[m]->pwm.comparator(sg::Side::left) != cmd_left[m] || r.mods[m]->pwm.comparator(sg::Side::right) != cmd_right[m]) ++stale_output;
       }
       if (rep_left[m] >= 0 && (r.coord->angle_counts(2 * m) != rep_left[m] || r.coord->angle_counts(2 * m + 1) != rep_right[m]))
         ++stale_angle;
@@ -167,11 +167,12 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
   uint64_t forged_accepted = 0, state_changed = 0, valid_refused = 0;
   uint64_t by_kind[4] = {};
   // -- module side: forged coordinator commands
-  sgtest::FakeClock clock;
-  CheckPwm pwm;
-  sgtest::FakeEncoder enc;
-  sgtest::FakeRadio radio;
-  sgtest::FakeStore store;
+  uint64_t now_us = 1000000;
+  sg::sim::SimClock clock{&now_us, 0, 0};
+  SimPwm pwm;
+  sgtest::Legs enc;
+  sgtest::Alone radio;
+  SimStore store;
   sgtest::provision(store, 0);
   sg::Module mod(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
   REQUIRE(mod.begin() == Status::ok);
@@ -179,13 +180,13 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
   proto::RadioControl arm;
   arm.op = proto::RadioOp::arm;
   arm.target = 0;
-  radio.inbox.push_back(sgtest::seal(arm, 9, counter++, 254, id));
+  radio.hear(sgtest::seal(arm, 9, counter++, 254, id));
   mod.poll();
   REQUIRE(mod.armed());
   // -- coordinator side: forged module reports
-  sgtest::FakeSerial serial;
-  sgtest::FakeStore cstore;
-  sgtest::FakeRadio cradio;
+  sgtest::MemorySerial serial;
+  SimStore cstore;
+  sgtest::Alone cradio{sgtest::Alone::As::coordinator};
   sgtest::provision(cstore, 0);
   sg::Coordinator coord(sg::CoordinatorConfig{}, clock, cradio, serial, cstore);
   REQUIRE(coord.begin() == Status::ok);
@@ -233,14 +234,14 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
       const Bytes valid = sgtest::seal(c, h.epoch, h.counter, 254, id);
       const Bytes f = forge(valid, kind, rng, h, Bytes(body, body + blen));
       const uint32_t rx = mod.stat(proto::Stat::radio_rx);
-      const uint16_t before[2] = {pwm.cmp[0], pwm.cmp[1]};
-      radio.inbox.push_back(f);
+      const uint16_t before[2] = {pwm.comparator(sg::Side::left), pwm.comparator(sg::Side::right)};
+      radio.hear(f);
       mod.poll();
       if (mod.stat(proto::Stat::radio_rx) != rx) ++forged_accepted;
-      if (pwm.cmp[0] != before[0] || pwm.cmp[1] != before[1] || !mod.armed()) ++state_changed;
-      radio.inbox.push_back(valid);  // the genuine frame with this very counter must still be accepted
+      if (pwm.comparator(sg::Side::left) != before[0] || pwm.comparator(sg::Side::right) != before[1] || !mod.armed()) ++state_changed;
+      radio.hear(valid);  // the genuine frame with this very counter must still be accepted
       mod.poll();
-      if (mod.stat(proto::Stat::radio_rx) != rx + 1 || pwm.cmp[0] != c.cmp.data[0] || pwm.cmp[1] != c.cmp.data[1])
+      if (mod.stat(proto::Stat::radio_rx) != rx + 1 || pwm.comparator(sg::Side::left) != c.cmp.data[0] || pwm.comparator(sg::Side::right) != c.cmp.data[1])
         ++valid_refused;
     } else {
       proto::RadioReport rep;
@@ -257,11 +258,11 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
       const Bytes f = forge(valid, kind, rng, h, Bytes(body, body + blen));
       const uint32_t rx = coord.stat(proto::Stat::radio_rx);
       const uint16_t a0 = coord.angle_counts(2), a1 = coord.angle_counts(3);
-      cradio.inbox.push_back(f);
+      cradio.hear(f);
       coord.poll();
       if (coord.stat(proto::Stat::radio_rx) != rx) ++forged_accepted;
       if (coord.angle_counts(2) != a0 || coord.angle_counts(3) != a1) ++state_changed;
-      cradio.inbox.push_back(valid);
+      cradio.hear(valid);
       coord.poll();
       if (coord.stat(proto::Stat::radio_rx) != rx + 1 || coord.angle_counts(2) != rep.angle_left) ++valid_refused;
     }

@@ -170,7 +170,7 @@ TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat 
   // First count the saves of the scenario, then run it once per save with the
   // power failing during that save (atomic store: the old record stays; torn
   // store: half a record is left, which must read as corrupt).
-  auto scenario = [](SaveCounter* sc, uint64_t* accepted, uint64_t* regressions, uint64_t* dead_devices, uint64_t* first) {
+  auto scenario = [](PowerCutPlan* sc, uint64_t* accepted, uint64_t* regressions, uint64_t* dead_devices, uint64_t* first) {
     RigOptions o;
     o.modules = 3;
     o.seed = seed_base() * 77;
@@ -207,7 +207,7 @@ TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat 
     for (auto& md : r.mods)
       if (!md->m->provisioned()) ++*dead_devices;
   };
-  SaveCounter probe;
+  PowerCutPlan probe;
   uint64_t a = 0, g = 0, d = 0, fc = 0;
   scenario(&probe, &a, &g, &d, &fc);
   const uint64_t writes = probe.saves;
@@ -217,7 +217,7 @@ TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat 
   const uint64_t stride = full_campaign() ? 1 : 4;  // small run: every 4th write, both store kinds
   for (int torn = 0; torn < 2; ++torn) {
     for (uint64_t k = 0; k < writes; k += stride) {
-      SaveCounter sc;
+      PowerCutPlan sc;
       sc.cut_at = k;
       sc.torn = torn == 1;
       scenario(&sc, &accepted, &regressions, &dead, torn == 1 ? &first : nullptr);  // atomic: every replay counts

@@ -18,7 +18,7 @@ constexpr size_t kModules = 9;
 constexpr float kK = 300.0f;  // coupling k (weights k/N), as the emulator sync tests
 
 struct EmuRun {
-  sgtest::FakeSerial serial;
+  sgtest::MemorySerial serial;
   std::unique_ptr<sg::sim::World> world;
   uint16_t seq = 1;
 

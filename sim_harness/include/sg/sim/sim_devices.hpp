@@ -1,9 +1,12 @@
 // The small hardware interfaces of one simulated device that need no model of
-// their own: PWM comparators, the persistent store and the clock.
+// their own: PWM comparators, the persistent store, the clock and an
+// in-memory serial link. They are the one set of stand-ins for hardware: the
+// emulator, the core tests and the reliability checks all use them.
 #pragma once
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <vector>
 
 #include "sg/hal.hpp"
@@ -18,24 +21,51 @@ class SimPwm final : public PwmOutput {
   [[nodiscard]] Status set_comparator(Side side, uint16_t cmp) override;
   uint16_t comparator(Side side) const { return cmp_[side == Side::left ? 0 : 1]; }
   double duty(Side side) const;
+  /// Values above TOP the firmware tried to write (refused, as the driver refuses them).
   uint32_t rejected_writes() const { return rejected_; }
+  /// Comparator values taken.
+  uint64_t writes() const { return writes_; }
   /// Power-on state: both outputs LOW.
   void reset() { cmp_ = {0, 0}; }
 
  private:
   std::array<uint16_t, 2> cmp_{0, 0};
   uint32_t rejected_ = 0;
+  uint64_t writes_ = 0;
+};
+
+/// Power loss during a save, planned across several stores: the save with
+/// index `cut_at`, counted over every store that shares the plan, fails and
+/// the device that made it is dead until it is powered on again.
+struct PowerCutPlan {
+  uint64_t saves = 0;            ///< saves counted so far
+  uint64_t cut_at = UINT64_MAX;  ///< index of the save during which power fails
+  bool torn = false;             ///< true: that record is left half written (a non-atomic store)
+  int cut_device = kNoDevice;    ///< the device whose save was cut
+  static constexpr int kNoDevice = -2;
 };
 
 /// In-memory persistent store. Records are replaced whole (atomic by
-/// construction); the object outlives reboots of the device that uses it.
+/// construction, unless a PowerCutPlan asks for a torn write); the object
+/// outlives reboots of the device that uses it. Every buffer is reserved at
+/// construction, so saves never allocate.
 class SimStore final : public Store {
  public:
   static constexpr size_t kMaxRecord = kMaxStoreRecordBytes;
+  SimStore();
+  /// `device` is what the plan reports as cut_device when this store's save is cut.
+  SimStore(PowerCutPlan* plan, int device);
   [[nodiscard]] Status load(StoreKey key, uint8_t* buf, size_t cap, size_t* len) override;
   [[nodiscard]] Status save(StoreKey key, const uint8_t* data, size_t len) override;
   /// Fault injection: the next save fails with store_error and changes nothing.
   void fail_next_save() { fail_next_ = true; }
+  /// Fault injection: every save fails until this is cleared.
+  void set_fail_saves(bool fail) { fail_all_ = fail; }
+  /// A store without power refuses saves (set when a planned cut hits it).
+  bool powered() const { return powered_; }
+  void set_powered(bool p) { powered_ = p; }
+  /// Removes a record, as a flash erase would.
+  void erase(StoreKey key);
   uint32_t saves() const { return saves_; }
 
  private:
@@ -44,7 +74,12 @@ class SimStore final : public Store {
     std::vector<uint8_t> data;
   };
   std::array<Record, 16> records_{};
+  std::vector<uint8_t> staging_;  // the next value is built here, then swapped in
+  PowerCutPlan* plan_ = nullptr;
+  int device_ = 0;
+  bool powered_ = true;
   bool fail_next_ = false;
+  bool fail_all_ = false;
   uint32_t saves_ = 0;
 };
 
@@ -65,6 +100,16 @@ class SimClock final : public Clock {
  private:
   const uint64_t* world_us_;
   int64_t offset_us_;
+};
+
+/// A serial link that is two byte queues in memory: what a test writes into
+/// `in` the device reads; what the device writes lands in `out`.
+class MemorySerial final : public SerialLink {
+ public:
+  std::deque<uint8_t> in;
+  std::vector<uint8_t> out;
+  size_t read(uint8_t* buf, size_t cap) override;
+  [[nodiscard]] Status write(const uint8_t* data, size_t len) override;
 };
 
 }  // namespace sg::sim
