@@ -13,12 +13,17 @@ bool finite(double v) { return std::isfinite(v); }
 }  // namespace
 
 World::World(const WorldOptions& opt, SerialLink& serial, FdSerialLink* fd_link)
-    : opt_(opt), serial_(serial), fd_link_(fd_link) {}
+    : opt_(opt), serial_(serial), fd_link_(fd_link), coordinator_store_(opt.power_cuts, -1) {}
 
 World::~World() {
   // Firmware objects hold references to the models: destroy them first.
   coordinator_.reset();
   for (auto& s : slots_) s->module.reset();
+}
+
+std::unique_ptr<SimClock> World::device_clock(uint32_t device) {
+  if (opt_.device_time_is_world_time) return std::make_unique<SimClock>(&now_us_, 0, 0);
+  return std::make_unique<SimClock>(&now_us_, now_us_, power_on_offset(device));
 }
 
 uint64_t World::power_on_offset(uint32_t device) {
@@ -29,11 +34,14 @@ uint64_t World::power_on_offset(uint32_t device) {
 
 Status World::begin() {
   const size_t n = opt_.modules;
-  if (n == 0 || n > proto::kMaxModules || opt_.physics_step_us == 0) return Status::bad_field;
+  // No module at all is a coordinator alone, which only tests ask for.
+  if (n > proto::kMaxModules || opt_.physics_step_us == 0) return Status::bad_field;
+  now_us_ = opt_.start_us;
 
   Rng id_rng(opt_.seed, RngStream::misc, 7);
   identity_.network_id = static_cast<uint16_t>(1 + id_rng.below(65000));
   for (uint8_t& b : identity_.key) b = static_cast<uint8_t>(id_rng.below(256));
+  if (opt_.identity) identity_ = *opt_.identity;
 
   const LegParams nominal = nominal_leg_params(opt_.design);
   plants_.clear();
@@ -62,16 +70,23 @@ Status World::begin() {
   module_cfg_.default_period_us = opt_.tick_us;
   // Ideal radio: update() runs only at tick instants and reports every time it runs.
   module_cfg_.report_period_us = opt_.radio.ideal ? 1 : opt_.report_period_us;
+  if (opt_.module_config) module_cfg_ = *opt_.module_config;
 
   coordinator_cfg_ = CoordinatorConfig{};
   coordinator_cfg_.role = proto::Role::emulator;
   coordinator_cfg_.device_id = static_cast<uint32_t>(0xE0000000u | (opt_.seed & 0xFFFFu));
   coordinator_cfg_.firmware_version = "syncgraph-emu 0.1";
   coordinator_cfg_.tick_period_us = opt_.tick_us;
+  if (opt_.coordinator_config) coordinator_cfg_ = *opt_.coordinator_config;
+
+  // Provisioning is the factory's, not part of a power-cut plan.
+  PowerCutPlan* plan = opt_.power_cuts;
+  const uint64_t planned_cut = plan != nullptr ? plan->cut_at : 0;
+  if (plan != nullptr) plan->cut_at = UINT64_MAX;
 
   slots_.clear();
   for (size_t m = 0; m < n; ++m) {
-    auto slot = std::make_unique<Slot>();
+    auto slot = std::make_unique<Slot>(plan, static_cast<int>(m));
     slot->encoder = std::make_unique<SimEncoderInput>(&plants_[2 * m], &plants_[2 * m + 1], enc, opt_.seed,
                                                       static_cast<uint32_t>(m));
     Identity id = identity_;
@@ -80,17 +95,24 @@ Status World::begin() {
     if (s != Status::ok) return s;
     slots_.push_back(std::move(slot));
   }
-  {
+  if (opt_.provision_coordinator) {
     Identity id = identity_;
     id.device_id = 0;
     Status s = save_identity(coordinator_store_, id);
     if (s != Status::ok) return s;
   }
+  if (plan != nullptr) {
+    plan->saves = 0;
+    plan->cut_at = planned_cut;
+  }
   for (size_t m = 0; m < n; ++m) {
     Status s = power_on_module(m);
-    if (s != Status::ok) return s;
+    restart_cut_device();
+    if (s != Status::ok && plan == nullptr) return s;
   }
-  return power_on_coordinator();
+  Status s = power_on_coordinator();
+  restart_cut_device();
+  return plan == nullptr ? s : Status::ok;  // under a plan a failed boot is the point
 }
 
 Status World::power_on_module(size_t m) {
@@ -98,18 +120,50 @@ Status World::power_on_module(size_t m) {
   s.module.reset();
   s.pwm.reset();  // power-on: outputs LOW until the firmware drives them
   radio_->clear_inbox_of_module(m);
-  s.clock = std::make_unique<SimClock>(&now_us_, now_us_, power_on_offset(static_cast<uint32_t>(m)));
+  radio_->set_silent(static_cast<uint32_t>(m + 1), false);
+  s.store.set_powered(true);
+  s.clock = device_clock(static_cast<uint32_t>(m));
   s.module = std::make_unique<Module>(module_cfg_, *s.clock, s.pwm, *s.encoder, radio_->module(m), s.store);
   return s.module->begin();
+}
+
+void World::power_off_module(size_t m) {
+  Slot& s = *slots_[m];
+  s.module.reset();
+  radio_->clear_inbox_of_module(m);
+  radio_->set_silent(static_cast<uint32_t>(m + 1), true);
+}
+
+void World::silence_cut_device() {
+  // A device whose store lost power in a save is dead at once: it neither sends nor hears.
+  const PowerCutPlan* plan = opt_.power_cuts;
+  if (plan == nullptr || plan->cut_device == PowerCutPlan::kNoDevice) return;
+  radio_->set_silent(plan->cut_device < 0 ? 0u : static_cast<uint32_t>(plan->cut_device + 1), true);
+}
+
+void World::restart_cut_device() {
+  PowerCutPlan* plan = opt_.power_cuts;
+  if (plan == nullptr || plan->cut_device == PowerCutPlan::kNoDevice) return;
+  const int d = plan->cut_device;
+  plan->cut_device = PowerCutPlan::kNoDevice;
+  plan->cut_at = UINT64_MAX;  // one power cut per plan
+  if (d < 0) {
+    (void)power_on_coordinator();
+  } else {
+    (void)power_on_module(static_cast<size_t>(d));
+  }
 }
 
 Status World::power_on_coordinator() {
   coordinator_.reset();
   radio_->clear_inbox_of_coordinator();
-  coordinator_clock_ = std::make_unique<SimClock>(&now_us_, now_us_, power_on_offset(1000));
+  radio_->set_silent(0, false);
+  coordinator_store_.set_powered(true);
+  coordinator_clock_ = device_clock(1000);
   coordinator_ = std::make_unique<Coordinator>(coordinator_cfg_, *coordinator_clock_, radio_->coordinator(), serial_,
-                                               coordinator_store_, this);
+                                               coordinator_store_, opt_.sim_hooks ? this : nullptr);
   min_next_tick_us_ = 0;
+  ++coordinator_boots_;
   return coordinator_->begin();
 }
 
@@ -159,12 +213,18 @@ void World::step() {
   radio_->deliver_due();
   const bool ideal_radio = opt_.radio.ideal;
   for (auto& s : slots_) {
+    if (s->module == nullptr) continue;  // powered off
     s->module->poll();
+    silence_cut_device();
     if (!ideal_radio) s->module->update();
+    silence_cut_device();
+    restart_cut_device();
   }
   coordinator_->poll();
+  silence_cut_device();
   after_coordinator_poll();
   if (now_us_ >= next_tick_world_us()) run_tick();
+  restart_cut_device();
 }
 
 void World::run_tick() {
@@ -177,16 +237,22 @@ void World::run_tick() {
   const bool ideal_radio = opt_.radio.ideal;
   if (ideal_radio) {
     // Every module samples and reports at this very instant; the channel is instant.
-    for (auto& s : slots_) s->module->update();
+    for (auto& s : slots_) {
+      if (s->module != nullptr) s->module->update();
+    }
     coordinator_->poll();
   }
   coordinator_->tick();
+  silence_cut_device();
   ++ticks_run_;
+  if (on_tick) on_tick();
   const uint64_t next = coordinator_clock_->to_world_us(coordinator_->next_tick_us());
   min_next_tick_us_ = next > now_us_ ? 0 : now_us_ + coordinator_->tick_period_us();
   if (ideal_radio) {
     // Commands take effect at the tick instant: a zero-order hold.
-    for (auto& s : slots_) s->module->poll();
+    for (auto& s : slots_) {
+      if (s->module != nullptr) s->module->poll();
+    }
   }
 }
 
@@ -229,7 +295,9 @@ void World::idle_poll() {
   after_coordinator_poll();
   // Frames the request caused (control, arm) reach the modules at this instant, not a step later.
   radio_->deliver_due();
-  for (auto& s : slots_) s->module->poll();
+  for (auto& s : slots_) {
+    if (s->module != nullptr) s->module->poll();
+  }
 }
 
 bool World::send_due_acks() {

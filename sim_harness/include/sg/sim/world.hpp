@@ -16,13 +16,23 @@
 // The world implements SimHooks: sim_step (lockstep time), sim_fault,
 // sim_plant, sim_radio. Everything random is drawn from streams of the one
 // seed, and time is integer microseconds, so runs are reproducible.
+//
+// The world is also the rig of the core and reliability tests: they choose
+// the firmware configs and identity, can leave the coordinator unprovisioned
+// or without sim hooks, let every device clock show world time, plan power
+// cuts during store saves (the device dies in that save and is powered on
+// again at the end of the step), power modules off and on, and reach the
+// devices, the channel's test hooks and a per-tick callback.
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "sg/coordinator.hpp"
+#include "sg/identity.hpp"
 #include "sg/module.hpp"
 #include "sg/sim/encoder.hpp"
 #include "sg/sim/leg_plant.hpp"
@@ -53,6 +63,16 @@ struct WorldOptions {
   uint32_t report_period_us = 15000;   ///< module report interval (realistic radio)
   bool random_initial_angles = true;
   bool lockstep = true;                ///< sim_step is refused in realtime mode
+
+  // For tests that use the world as their rig; the emulator leaves these alone.
+  std::optional<CoordinatorConfig> coordinator_config;  ///< used as given instead of the emulator's
+  std::optional<ModuleConfig> module_config;            ///< used as given instead of the emulator's
+  std::optional<Identity> identity;                     ///< instead of one drawn from the seed
+  bool provision_coordinator = true;     ///< false: the coordinator's store starts blank
+  bool sim_hooks = true;                 ///< false: sim_* requests are refused, as on hardware
+  bool device_time_is_world_time = false;///< every device clock shows world time, through reboots too
+  uint64_t start_us = 0;                 ///< world time at begin()
+  PowerCutPlan* power_cuts = nullptr;    ///< shared by every store (coordinator -1, module m); not counted while provisioning
 };
 
 class World final : public SimHooks {
@@ -82,8 +102,22 @@ class World final : public SimHooks {
   Module& module(size_t m) { return *slots_[m]->module; }
   LegPlant& leg(size_t node) { return plants_[node]; }
   SimPwm& pwm(size_t m) { return slots_[m]->pwm; }
+  SimEncoderInput& encoder(size_t m) { return *slots_[m]->encoder; }
+  SimStore& store(size_t m) { return slots_[m]->store; }
+  SimStore& coordinator_store() { return coordinator_store_; }
   RadioChannel& radio() { return *radio_; }
   const WorldOptions& options() const { return opt_; }
+  const Identity& identity() const { return identity_; }
+
+  /// Test hooks (the faults use the same paths). A powered-off module is not
+  /// stepped and its endpoint is silent until it is powered on again.
+  [[nodiscard]] Status power_on_module(size_t m);
+  void power_off_module(size_t m);
+  bool module_powered(size_t m) const { return slots_[m]->module != nullptr; }
+  [[nodiscard]] Status power_on_coordinator();
+  uint32_t coordinator_boots() const { return coordinator_boots_; }
+  /// Called after every coordinator tick the world runs.
+  std::function<void()> on_tick;
 
   [[nodiscard]] Status on_sim_step(const proto::SimStep& m, uint16_t seq) override;
   [[nodiscard]] Status on_sim_fault(const proto::SimFault& m, uint16_t seq) override;
@@ -96,6 +130,7 @@ class World final : public SimHooks {
 
  private:
   struct Slot {
+    Slot(PowerCutPlan* plan, int device) : store(plan, device) {}
     SimPwm pwm;
     SimStore store;
     std::unique_ptr<SimEncoderInput> encoder;
@@ -107,8 +142,6 @@ class World final : public SimHooks {
     uint16_t seq;
   };
 
-  [[nodiscard]] Status power_on_module(size_t m);
-  [[nodiscard]] Status power_on_coordinator();
   void integrate(double dt_s);
   uint64_t next_tick_world_us() const;
   void run_tick();
@@ -116,6 +149,9 @@ class World final : public SimHooks {
   void follow_provisioning();
   bool stalled() const { return now_us_ < stall_until_us_; }
   uint64_t power_on_offset(uint32_t device);
+  std::unique_ptr<SimClock> device_clock(uint32_t device);
+  void silence_cut_device();
+  void restart_cut_device();
 
   WorldOptions opt_;
   SerialLink& serial_;
@@ -142,6 +178,7 @@ class World final : public SimHooks {
   bool reboot_coordinator_ = false;
   uint32_t pending_corrupt_ = 0;    // corrupt_serial bytes, armed after the fault's ack
   uint32_t boots_ = 0;
+  uint32_t coordinator_boots_ = 0;
 };
 
 }  // namespace sg::sim
