@@ -4,6 +4,7 @@
 #include <memory>
 #include <string>
 
+#include "sg/sim/world.hpp"
 #include "test_kit.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/crc32c.hpp"
@@ -17,71 +18,54 @@ using sg::Status;
 
 namespace {
 
-/// Radio for the closed-loop tests: the emulator's channel, instant and lossless.
-sg::sim::RadioParams instant_radio() {
-  sg::sim::RadioParams p;
-  p.ideal = true;
-  p.inbox_frames = 128;
-  return p;
+/// The emulator's world as the rig of these tests: an instant, lossless
+/// channel, motionless ideal legs at angle 0, one clock for every device, the
+/// firmware's default configs and no sim hooks (as on hardware).
+sg::sim::WorldOptions rig_options(int n_modules, bool provisioned) {
+  sg::sim::WorldOptions o;
+  o.modules = static_cast<size_t>(n_modules);
+  o.plant = sg::sim::PlantKind::ideal;
+  o.ideal_hz = 0.0;
+  o.random_initial_angles = false;
+  o.radio.loss = 0.0;
+  o.radio.latency_us = 0;
+  o.radio.jitter_us = 0;
+  o.radio.inbox_frames = 128;
+  o.coordinator_config = sg::CoordinatorConfig{};
+  o.module_config = sg::ModuleConfig{};
+  o.identity = test_identity(0);
+  o.provision_coordinator = provisioned;
+  o.sim_hooks = false;
+  o.device_time_is_world_time = true;
+  o.start_us = 1000000;
+  return o;
 }
 
-/// A coordinator and n real modules on the emulator's radio channel and devices.
+/// A coordinator and n real modules in the emulator's world.
 struct World {
-  uint64_t now_us = 1000000;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  sg::sim::RadioChannel bus;
-  SendCounter coord_sent{0};  // frames the coordinator put on air
   MemorySerial serial;
-  SimStore cstore;
-  std::unique_ptr<sg::Coordinator> coord;
-  struct Mod {
-    SimPwm pwm;
-    Legs enc;
-    SimStore store;
-    std::unique_ptr<sg::Module> m;
-  };
-  std::vector<std::unique_ptr<Mod>> mods;
+  sg::sim::World world;
+  SendCounter coord_sent{0};  // frames the coordinator put on air
   uint16_t seq = 1;
 
-  explicit World(int n_modules, bool provisioned = true)
-      : bus(static_cast<size_t>(n_modules), instant_radio(), 1, &now_us) {
-    bus.observer = &coord_sent;
-    if (provisioned) provision(cstore, 0);
-    coord = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, clock, bus.coordinator(), serial, cstore);
-    REQUIRE(coord->begin() == Status::ok);
-    for (int i = 0; i < n_modules; ++i) {
-      auto md = std::make_unique<Mod>();
-      provision(md->store, static_cast<uint8_t>(i));
-      md->m = std::make_unique<sg::Module>(sg::ModuleConfig{}, clock, md->pwm, md->enc, bus.module(static_cast<size_t>(i)),
-                                           md->store);
-      REQUIRE(md->m->begin() == Status::ok);
-      mods.push_back(std::move(md));
-    }
+  explicit World(int n_modules, bool provisioned = true) : world(rig_options(n_modules, provisioned), serial, nullptr) {
+    REQUIRE(world.begin() == Status::ok);
+    world.radio().observer = &coord_sent;
   }
-  void reboot_module(int i) {
-    Mod& md = *mods[i];
-    bus.clear_inbox_of_module(static_cast<size_t>(i));
-    md.m = std::make_unique<sg::Module>(sg::ModuleConfig{}, clock, md.pwm, md.enc, bus.module(static_cast<size_t>(i)),
-                                        md.store);
-    REQUIRE(md.m->begin() == Status::ok);
-  }
-  /// Advances device time in 1 ms steps, running everything like the emulator would.
+  sg::Coordinator& coord() { return world.coordinator(); }
+  sg::Module& module(size_t m) { return world.module(m); }
+  const SimPwm& pwm(size_t m) { return world.pwm(m); }
+  void reboot_module(size_t m) { REQUIRE(world.power_on_module(m) == Status::ok); }
+  /// Advances world time, running everything as the emulator does.
   void run_us(uint64_t us) {
-    for (uint64_t t = 0; t < us; t += 1000) {
-      now_us += 1000;
-      for (auto& md : mods) {
-        md->m->poll();
-        md->m->update();
-      }
-      coord->poll();
-      if (now_us >= coord->next_tick_us()) coord->tick();
-    }
+    const uint64_t until = world.now_us() + us;
+    while (world.now_us() < until) world.step();
   }
   template <class M>
   std::vector<OutFrame> request(const M& m) {
     drain_frames(serial);
     send_request(serial, m, seq++);
-    coord->poll();
+    coord().poll();
     return drain_frames(serial);
   }
   /// The single reply to a request (events such as telemetry are skipped).
@@ -160,7 +144,7 @@ TEST_CASE("hello answers info; a mismatching fingerprint locks every other reque
   CHECK(info.tick_period_us == proto::kTickDefaultUs);
   h.fingerprint ^= 1;
   info = decode_as<proto::Info>(w.ask(h));  // still readable by a mismatched peer
-  CHECK(w.coord->fingerprint_locked());
+  CHECK(w.coord().fingerprint_locked());
   CHECK(w.expect_nack(proto::GetStats{}).status == Status::fingerprint_mismatch);
   h.fingerprint ^= 1;
   w.ask(h);
@@ -178,7 +162,7 @@ TEST_CASE("malformed and unknown requests are refused by name") {
   const uint8_t short_tick[2] = {1, 2};
   REQUIRE(sg::serial_encode(proto::SetTick::kId, 10, short_tick, 2, buf, sizeof buf, &len) == Status::ok);
   w.serial.in.insert(w.serial.in.end(), buf, buf + len);
-  w.coord->poll();
+  w.coord().poll();
   auto frames = drain_frames(w.serial);
   REQUIRE(frames.size() == 2);
   CHECK(decode_as<proto::Nack>(frames[0]).status == Status::unknown_message);
@@ -189,7 +173,7 @@ TEST_CASE("malformed and unknown requests are refused by name") {
   CHECK(w.expect_nack(st).status == Status::bad_tick_period);
   st.period_us = 5000;
   w.expect_ack(st);
-  CHECK(w.coord->tick_period_us() == 5000);
+  CHECK(w.coord().tick_period_us() == 5000);
   CHECK(w.expect_nack(proto::SimStep{}).status == Status::unsupported);
   CHECK(w.expect_nack(proto::SimRadio{}).status == Status::unsupported);
 }
@@ -198,15 +182,15 @@ TEST_CASE("table upload: swapped in only at the tick boundary, read back byte fo
   World w(2);
   const Bytes blob = make_table(2, 0, {1000, 1100, 1200, 1300}, {{0, 2, 50.0f}, {2, 0, 50.0f}});
   w.upload(blob);
-  CHECK(w.coord->table_pending());
-  CHECK(w.coord->table_hash() == 0);
-  CHECK((w.coord->state_flags() & proto::StateFlag::table_pending) != 0);
+  CHECK(w.coord().table_pending());
+  CHECK(w.coord().table_hash() == 0);
+  CHECK((w.coord().state_flags() & proto::StateFlag::table_pending) != 0);
   proto::TableBegin again;  // a second table must wait for the swap
   again.total_len = 10;
   CHECK(w.expect_nack(again).status == Status::busy);
-  w.coord->tick();
-  CHECK(w.coord->table_hash() == sg::crc32c(blob.data(), blob.size()));
-  CHECK(w.coord->module_count() == 2);
+  w.coord().tick();
+  CHECK(w.coord().table_hash() == sg::crc32c(blob.data(), blob.size()));
+  CHECK(w.coord().module_count() == 2);
   proto::TableRead rd;
   rd.offset = 4;
   rd.max_len = 100;
@@ -214,15 +198,15 @@ TEST_CASE("table upload: swapped in only at the tick boundary, read back byte fo
   CHECK(data.total_len == blob.size());
   REQUIRE(data.data.size == blob.size() - 4);
   CHECK(Bytes(data.data.data, data.data.data + data.data.size) == Bytes(blob.begin() + 4, blob.end()));
-  CHECK(w.coord->stat(proto::Stat::tables_applied) == 1);
+  CHECK(w.coord().stat(proto::Stat::tables_applied) == 1);
 }
 
 TEST_CASE("a rejected table names the problem and leaves the running table untouched") {
   World w(2);
   const Bytes good = make_table(2, 0, {1000, 1000, 1000, 1000}, {{0, 2, 50.0f}});
   w.upload(good);
-  w.coord->tick();
-  const uint32_t hash = w.coord->table_hash();
+  w.coord().tick();
+  const uint32_t hash = w.coord().table_hash();
   const Bytes dup = make_table(2, 0, {1000, 1000, 1000, 1000}, {{0, 2, 50.0f}, {1, 3, 1.0f}, {0, 2, 5.0f}});
   w.upload(dup, 0, false);
   proto::TableCommit cm;
@@ -230,9 +214,9 @@ TEST_CASE("a rejected table names the problem and leaves the running table untou
   const proto::Nack n = w.expect_nack(cm);
   CHECK(n.status == Status::table_duplicate_edge);
   CHECK(n.detail == 2);
-  w.coord->tick();
-  CHECK(w.coord->table_hash() == hash);
-  CHECK(w.coord->stat(proto::Stat::tables_rejected) == 1);
+  w.coord().tick();
+  CHECK(w.coord().table_hash() == hash);
+  CHECK(w.coord().stat(proto::Stat::tables_rejected) == 1);
   // announced hash that does not match the bytes
   w.upload(good, 0x12345678, false);
   cm.hash = 0x12345678;
@@ -252,32 +236,32 @@ TEST_CASE("a rejected table names the problem and leaves the running table untou
   b.total_len = static_cast<uint32_t>(sg::kMaxTableBlob + 1);
   CHECK(w.expect_nack(b).status == Status::table_capacity);
   w.expect_ack(proto::TableAbort{});
-  CHECK(w.coord->table_hash() == hash);
+  CHECK(w.coord().table_hash() == hash);
 }
 
 TEST_CASE("atomic swap: the tick after a commit uses every part of the new table, the one before none") {
   World w(2);
   w.upload(make_table(2, 0, {100, 200, 300, 400}, {}));
-  w.coord->tick();
+  w.coord().tick();
   w.run_op(proto::RunOp::start);
   w.run_us(200000);
-  for (int i = 0; i < 4; ++i) REQUIRE(w.coord->comparator(i) == 100 * (i + 1));
+  for (int i = 0; i < 4; ++i) REQUIRE(w.coord().comparator(i) == 100 * (i + 1));
   const Bytes next = make_table(2, 10000, {1500, 1600, 1700, 1800}, {});
   w.upload(next);
   // committed, but until the tick boundary nothing of it is used
-  CHECK(w.coord->comparator(0) == 100);
-  CHECK(w.coord->tick_period_us() == proto::kTickDefaultUs);
-  w.coord->tick();
-  for (int i = 0; i < 4; ++i) CHECK(w.coord->comparator(i) == 1500 + 100 * i);
-  CHECK(w.coord->tick_period_us() == 10000);
-  CHECK(w.coord->table_hash() == sg::crc32c(next.data(), next.size()));
+  CHECK(w.coord().comparator(0) == 100);
+  CHECK(w.coord().tick_period_us() == proto::kTickDefaultUs);
+  w.coord().tick();
+  for (int i = 0; i < 4; ++i) CHECK(w.coord().comparator(i) == 1500 + 100 * i);
+  CHECK(w.coord().tick_period_us() == 10000);
+  CHECK(w.coord().table_hash() == sg::crc32c(next.data(), next.size()));
 }
 
 TEST_CASE("set_bases makes a new table at the next tick; bad values are refused") {
   World w(2);
   w.upload(make_table(2, 0, {100, 200, 300, 400}, {}));
-  w.coord->tick();
-  const uint32_t h0 = w.coord->table_hash();
+  w.coord().tick();
+  const uint32_t h0 = w.coord().table_hash();
   proto::SetBases sb;
   sb.first = 1;
   sb.bases.size = 2;
@@ -291,32 +275,32 @@ TEST_CASE("set_bases makes a new table at the next tick; bad values are refused"
   CHECK(w.expect_nack(sb).status == Status::bad_field);
   sb.first = 1;
   w.expect_ack(sb);
-  CHECK(w.coord->table().base(1) == 200);
-  w.coord->tick();
-  CHECK(w.coord->table().base(1) == 777);
-  CHECK(w.coord->table().base(2) == 5);
-  CHECK(w.coord->table_hash() != h0);
+  CHECK(w.coord().table().base(1) == 200);
+  w.coord().tick();
+  CHECK(w.coord().table().base(1) == 777);
+  CHECK(w.coord().table().base(2) == 5);
+  CHECK(w.coord().table_hash() != h0);
 }
 
 TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tracked") {
   World w(2);
   // module 0 left and module 1 left pull on each other
   w.upload(make_table(2, 0, {1000, 1000, 1000, 1000}, {{2, 0, 200.0f}, {0, 2, 150.0f}}));
-  w.mods[0]->enc.set(sg::Side::left, 0.0f);
-  w.mods[1]->enc.set(sg::Side::left, static_cast<float>(M_PI / 2));
+  w.world.leg(0).set_angle_rad(0.0f);
+  w.world.leg(2).set_angle_rad(static_cast<float>(M_PI / 2));
   proto::RunControl rc;
   rc.op = proto::RunOp::start;
   w.expect_ack(rc);
   w.run_us(400000);
-  CHECK(w.mods[0]->m->armed());
-  CHECK(w.mods[1]->m->armed());
-  CHECK(w.coord->comparator(0) == 1200);  // 1000 + 200 sin(pi/2 - 0)
-  CHECK(w.mods[0]->pwm.comparator(sg::Side::left) == 1200);
-  CHECK(w.mods[0]->pwm.comparator(sg::Side::right) == 1000);
-  CHECK(w.coord->comparator(2) == 850);  // 1000 + 150 sin(0 - pi/2)
-  CHECK(w.mods[1]->pwm.comparator(sg::Side::left) == 850);
-  CHECK((w.coord->node_flags(0) & proto::NodeFlag::active) != 0);
-  CHECK((w.coord->node_flags(0) & proto::NodeFlag::missing) == 0);
+  CHECK(w.module(0).armed());
+  CHECK(w.module(1).armed());
+  CHECK(w.coord().comparator(0) == 1200);  // 1000 + 200 sin(pi/2 - 0)
+  CHECK(w.pwm(0).comparator(sg::Side::left) == 1200);
+  CHECK(w.pwm(0).comparator(sg::Side::right) == 1000);
+  CHECK(w.coord().comparator(2) == 850);  // 1000 + 150 sin(0 - pi/2)
+  CHECK(w.pwm(1).comparator(sg::Side::left) == 850);
+  CHECK((w.coord().node_flags(0) & proto::NodeFlag::active) != 0);
+  CHECK((w.coord().node_flags(0) & proto::NodeFlag::missing) == 0);
   auto frames = drain_frames(w.serial);
   int telemetry = 0;
   proto::Telemetry last;
@@ -337,40 +321,39 @@ TEST_CASE("closed loop: modules are armed, commanded by the law, reported and tr
     mc.op = proto::ModuleOp::deactivate;
     w.expect_ack(mc);
     w.run_us(300000);
-    CHECK(w.mods[1]->m->deactivated());
-    const uint16_t frozen = w.coord->angle_counts(2);
-    w.mods[1]->enc.set(sg::Side::left, 3.0f);  // it moves, but it no longer tells anyone
+    CHECK(w.module(1).deactivated());
+    const uint16_t frozen = w.coord().angle_counts(2);
+    w.world.leg(2).set_angle_rad(3.0f);  // it moves, but it no longer tells anyone
     w.run_us(300000);
-    CHECK(w.coord->angle_counts(2) == frozen);
-    CHECK(w.coord->comparator(0) == 1200);  // still pulled by the last known angle
-    CHECK(w.coord->comparator(2) == 1000);
-    CHECK(w.mods[1]->pwm.comparator(sg::Side::left) == 1000);   // base from the control frame
-    CHECK((w.coord->node_flags(2) & proto::NodeFlag::active) == 0);
-    CHECK((w.coord->node_flags(2) & proto::NodeFlag::stale) != 0);
+    CHECK(w.coord().angle_counts(2) == frozen);
+    CHECK(w.coord().comparator(0) == 1200);  // still pulled by the last known angle
+    CHECK(w.coord().comparator(2) == 1000);
+    CHECK(w.pwm(1).comparator(sg::Side::left) == 1000);   // base from the control frame
+    CHECK((w.coord().node_flags(2) & proto::NodeFlag::active) == 0);
+    CHECK((w.coord().node_flags(2) & proto::NodeFlag::stale) != 0);
     mc.op = proto::ModuleOp::reactivate;
     w.expect_ack(mc);
     w.run_us(300000);
-    CHECK_FALSE(w.mods[1]->m->deactivated());
-    CHECK(w.coord->angle_counts(2) == sg::rad_to_counts(3.0f));
+    CHECK_FALSE(w.module(1).deactivated());
+    CHECK(w.coord().angle_counts(2) == sg::rad_to_counts(3.0f));
   }
   SUBCASE("a silent module becomes missing: its legs get their base and its frozen angle pulls nobody") {
-    w.bus.set_cut(1, sg::sim::Direction::down, true);  // module 1 hears nothing: it fails safe and its reports still arrive
-    w.mods.pop_back();           // module 1 powered off
+    w.world.power_off_module(1);  // module 1 powered off: it neither hears nor reports
     w.run_us(75000 * 3);
-    CHECK((w.coord->node_flags(2) & proto::NodeFlag::missing) == 0);
-    CHECK(w.coord->comparator(0) == 1200);  // not missing yet: the last angle is used
+    CHECK((w.coord().node_flags(2) & proto::NodeFlag::missing) == 0);
+    CHECK(w.coord().comparator(0) == 1200);  // not missing yet: the last angle is used
     w.run_us(75000 * 3);
-    CHECK((w.coord->node_flags(2) & proto::NodeFlag::missing) != 0);
-    CHECK(w.coord->comparator(0) == 1000);  // missing: its stopped legs no longer pull module 0
-    CHECK(w.coord->comparator(2) == 1000);  // missing: base, no law
+    CHECK((w.coord().node_flags(2) & proto::NodeFlag::missing) != 0);
+    CHECK(w.coord().comparator(0) == 1000);  // missing: its stopped legs no longer pull module 0
+    CHECK(w.coord().comparator(2) == 1000);  // missing: base, no law
   }
   SUBCASE("a rebooted module is brought back with a new coordinator epoch") {
-    const uint32_t e0 = w.coord->epoch();
+    const uint32_t e0 = w.coord().epoch();
     w.reboot_module(0);
     w.run_us(600000);
-    CHECK(w.coord->epoch() > e0);
-    CHECK(w.mods[0]->m->armed());
-    CHECK(w.mods[0]->pwm.comparator(sg::Side::left) == 1200);
+    CHECK(w.coord().epoch() > e0);
+    CHECK(w.module(0).armed());
+    CHECK(w.pwm(0).comparator(sg::Side::left) == 1200);
   }
 }
 
@@ -379,48 +362,47 @@ TEST_CASE("emergency stop: latched, persisted, repeated from poll, reaches every
   w.upload(make_table(3, 0, {1000, 1000, 1000, 1000, 1000, 1000}, {}));
   w.run_op(proto::RunOp::start);
   w.run_us(300000);
-  REQUIRE(w.mods[2]->pwm.comparator(sg::Side::left) == 1000);
+  REQUIRE(w.pwm(2).comparator(sg::Side::left) == 1000);
   const uint64_t before = w.coord_sent.sent;
   w.run_op(proto::RunOp::estop);
   w.run_us(200000);
   // count control frames sent during the first 200 ms (besides 2-3 ticks of commands)
   const uint64_t sent = w.coord_sent.sent - before;
   CHECK(sent >= 15);
-  for (auto& md : w.mods) {
-    CHECK(md->m->estopped());
-    CHECK(md->pwm.comparator(sg::Side::left) == 0);
-    CHECK(md->pwm.comparator(sg::Side::right) == 0);
+  for (size_t m = 0; m < w.world.modules(); ++m) {
+    CHECK(w.module(m).estopped());
+    CHECK(w.pwm(m).comparator(sg::Side::left) == 0);
+    CHECK(w.pwm(m).comparator(sg::Side::right) == 0);
   }
-  CHECK(w.coord->estopped());
-  CHECK_FALSE(w.coord->running());
-  CHECK(stored_u32(w.cstore, sg::StoreKey::estop) == 1);
+  CHECK(w.coord().estopped());
+  CHECK_FALSE(w.coord().running());
+  CHECK(stored_u32(w.world.coordinator_store(), sg::StoreKey::estop) == 1);
   CHECK(w.expect_nack(proto::RunControl{proto::RunOp::start}).status == Status::estop_latched);
   // survives a coordinator reboot
-  w.coord = std::make_unique<sg::Coordinator>(sg::CoordinatorConfig{}, w.clock, w.bus.coordinator(), w.serial, w.cstore);
-  REQUIRE(w.coord->begin() == Status::ok);
-  CHECK(w.coord->estopped());
+  REQUIRE(w.world.power_on_coordinator() == Status::ok);
+  CHECK(w.coord().estopped());
   w.run_op(proto::RunOp::arm);
-  CHECK_FALSE(w.coord->estopped());
+  CHECK_FALSE(w.coord().estopped());
   w.upload(make_table(3, 0, {1000, 1000, 1000, 1000, 1000, 1000}, {}));
   w.run_op(proto::RunOp::start);
   w.run_us(400000);
-  for (auto& md : w.mods) {
-    CHECK_FALSE(md->m->estopped());
-    CHECK(md->pwm.comparator(sg::Side::left) == 1000);
+  for (size_t m = 0; m < w.world.modules(); ++m) {
+    CHECK_FALSE(w.module(m).estopped());
+    CHECK(w.pwm(m).comparator(sg::Side::left) == 1000);
   }
 }
 
 TEST_CASE("start needs a provisioned coordinator; provision stores the identity") {
   World w(0, false);
-  CHECK_FALSE(w.coord->provisioned());
+  CHECK_FALSE(w.coord().provisioned());
   CHECK(w.expect_nack(proto::RunControl{proto::RunOp::start}).status == Status::not_provisioned);
   proto::Provision p;
   p.network_id = 77;
   for (int i = 0; i < 16; ++i) p.key[i] = static_cast<uint8_t>(i);
   w.expect_ack(p);
-  CHECK(w.coord->provisioned());
+  CHECK(w.coord().provisioned());
   sg::Identity id;
-  REQUIRE(sg::load_identity(w.cstore, &id) == Status::ok);
+  REQUIRE(sg::load_identity(w.world.coordinator_store(), &id) == Status::ok);
   CHECK(id.network_id == 77);
   w.run_op(proto::RunOp::start);
 }
@@ -428,7 +410,7 @@ TEST_CASE("start needs a provisioned coordinator; provision stores the identity"
 TEST_CASE("calibration and learner requests") {
   World w(2);
   w.upload(make_table(2, 0, {1000, 1000, 1000, 1000}, {}));
-  w.coord->tick();
+  w.coord().tick();
   proto::CalibSet cs;
   cs.node = 3;
   cs.c0 = 0.5f;
