@@ -21,7 +21,7 @@ struct Taken {
 
 class AcceptLog final : public sg::sim::RadioObserver {
  public:
-  explicit AcceptLog(Rig& r) : r_(r), pending_(r.mods.size() + 1) {}
+  explicit AcceptLog(Rig& r) : r_(r), pending_(r.modules() + 1) {}
 
   void on_take(uint32_t ep, const RadioFrame& f) override {
     close(ep);
@@ -47,7 +47,7 @@ class AcceptLog final : public sg::sim::RadioObserver {
     Bytes frame;
   };
   uint32_t rx(size_t ep) const {
-    return ep == 0 ? r_.coord->stat(proto::Stat::radio_rx) : r_.mods[ep - 1]->m->stat(proto::Stat::radio_rx);
+    return ep == 0 ? r_.coord().stat(proto::Stat::radio_rx) : r_.module(ep - 1).stat(proto::Stat::radio_rx);
   }
   void close(size_t ep) {
     Pending& p = pending_[ep];

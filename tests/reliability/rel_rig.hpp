@@ -1,16 +1,18 @@
-// A coordinator and N real modules on the emulator's radio channel (with no
-// latency, so a frame sent in one step is heard in the next) and devices: one
-// world clock, ideal legs (angle speed proportional to the comparator: enough
-// for the reports to move; check 4 uses the emulator's whole world instead),
-// PWMs that count refused values and stores that can lose power in the middle
-// of a write.
+// The reliability checks' view of the emulator's World: a coordinator and N
+// real modules on the emulator's radio channel (lossless and without latency
+// until a check adds impairments) and devices: one clock for every device,
+// ideal legs (angle speed proportional to the comparator: enough for the
+// reports to move; check 4 uses the realistic plant), PWMs that count refused
+// values and stores that can lose power in the middle of a write. The
+// firmware runs without sim hooks, as on hardware.
 #pragma once
 
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <functional>
+#include <optional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,6 +23,7 @@
 #include "sg/crc32c.hpp"
 #include "sg/module.hpp"
 #include "sg/sim/radio_channel.hpp"
+#include "sg/sim/world.hpp"
 #include "table_builder.hpp"
 
 namespace rel {
@@ -45,13 +48,13 @@ inline RadioParams clean_channel() {
 using sg::sim::PowerCutPlan;
 using sg::sim::SimPwm;
 using sg::sim::SimStore;
-using sgtest::Legs;
 
 struct RigOptions {
   size_t modules = 9;
   uint64_t seed = 1;
   uint32_t tick_us = 75000;
-  uint32_t first_counter = 0;
+  uint32_t first_counter = 0;         ///< coordinator's (and the modules' unless set below)
+  std::optional<uint32_t> module_first_counter;
   double ideal_hz = 4.0;  ///< leg revolutions per second at cmp = TOP
   bool telemetry = true;
 };
@@ -67,118 +70,59 @@ inline Bytes complete_two_subgraph_table(size_t modules, float k, uint16_t base,
   return sgtest::make_table(static_cast<uint8_t>(modules), tick_us, bases, edges);
 }
 
+inline sg::sim::WorldOptions rig_world_options(const RigOptions& o, PowerCutPlan* saves) {
+  sg::sim::WorldOptions w;
+  w.modules = o.modules;
+  w.seed = o.seed;
+  w.plant = sg::sim::PlantKind::ideal;
+  w.ideal_hz = o.ideal_hz;
+  w.radio = clean_channel();
+  w.tick_us = o.tick_us;
+  sg::CoordinatorConfig c;
+  c.tick_period_us = o.tick_us;
+  c.first_counter = o.first_counter;
+  c.telemetry = o.telemetry;
+  w.coordinator_config = c;
+  sg::ModuleConfig m;
+  m.default_period_us = o.tick_us;
+  m.first_counter = o.module_first_counter.value_or(o.first_counter);
+  w.module_config = m;
+  w.identity = sgtest::test_identity(0);
+  w.sim_hooks = false;
+  w.device_time_is_world_time = true;
+  w.start_us = 1000000 + (o.seed * 7919) % 50000;  // random phase between runs
+  w.power_cuts = saves;
+  return w;
+}
+
 class Rig {
  public:
-  struct Mod {
-    explicit Mod(double ideal_hz) : enc(ideal_hz) {}
-    SimPwm pwm;
-    Legs enc;
-    std::unique_ptr<SimStore> store;
-    std::unique_ptr<sg::Module> m;
-  };
-
+  /// With `saves`, every store of the rig shares that power-cut plan.
   explicit Rig(const RigOptions& o, PowerCutPlan* saves = nullptr)
-      : opt(o), now_us(1000000 + (o.seed * 7919) % 50000),  // random phase between runs
-        bus(o.modules, clean_channel(), o.seed, &now_us), cstore(saves, -1), saves_(saves) {
-    const uint64_t cut_at = saves_ != nullptr ? saves_->cut_at : 0;
-    if (saves_ != nullptr) saves_->cut_at = UINT64_MAX;  // provisioning is not part of the sweep
-    REQUIRE(sg::save_identity(cstore, sgtest::test_identity(0)) == Status::ok);
-    for (size_t i = 0; i < o.modules; ++i) {
-      auto md = std::make_unique<Mod>(o.ideal_hz);
-      md->store = std::make_unique<SimStore>(saves, static_cast<int>(i));
-      REQUIRE(sg::save_identity(*md->store, sgtest::test_identity(static_cast<uint8_t>(i))) == Status::ok);
-      Rng r(o.seed * 31 + i);
-      md->enc.set(sg::Side::left, r.uniform() * 6.283185307179586);
-      md->enc.set(sg::Side::right, r.uniform() * 6.283185307179586);
-      mods.push_back(std::move(md));
-    }
-    if (saves_ != nullptr) {
-      saves_->saves = 0;
-      saves_->cut_at = cut_at;
-    }
-    (void)boot_coordinator();
-    reboot_cut_devices();
-    for (size_t i = 0; i < o.modules; ++i) {
-      (void)boot_module(i);
-      reboot_cut_devices();
-    }
+      : opt(o), world(rig_world_options(o, saves), serial, nullptr) {
+    REQUIRE(world.begin() == Status::ok);
   }
 
-  sg::CoordinatorConfig coordinator_config() const {
-    sg::CoordinatorConfig c;
-    c.tick_period_us = opt.tick_us;
-    c.first_counter = opt.first_counter;
-    c.telemetry = opt.telemetry;
-    return c;
-  }
-  sg::ModuleConfig module_config() const {
-    sg::ModuleConfig c;
-    c.default_period_us = opt.tick_us;
-    c.first_counter = opt.first_counter;
-    return c;
-  }
+  sg::Coordinator& coord() { return world.coordinator(); }
+  sg::Module& module(size_t m) { return world.module(m); }
+  const SimPwm& pwm(size_t m) { return world.pwm(m); }
+  size_t modules() const { return world.modules(); }
+  sg::sim::RadioChannel& bus() { return world.radio(); }
+  uint64_t now_us() const { return world.now_us(); }
+  uint64_t ticks_run() const { return world.ticks_run(); }
+  uint32_t coordinator_boots() const { return world.coordinator_boots(); }
 
-  Status boot_coordinator() {
-    coord.reset();
-    bus.clear_inbox(0);
-    bus.set_silent(0, false);
-    cstore.set_powered(true);
-    decoder_.reset();
-    coord = std::make_unique<sg::Coordinator>(coordinator_config(), clock, bus.coordinator(), serial, cstore);
-    const Status s = coord->begin();
-    ++coordinator_boots;
-    return s;
-  }
-  Status boot_module(size_t i) {
-    Mod& md = *mods[i];
-    md.m.reset();
-    bus.clear_inbox(static_cast<uint32_t>(i + 1));
-    bus.set_silent(static_cast<uint32_t>(i + 1), false);
-    md.store->set_powered(true);
-    md.m = std::make_unique<sg::Module>(module_config(), clock, md.pwm, md.enc, bus.module(i), *md.store);
-    return md.m->begin();
-  }
+  Status boot_coordinator() { return world.power_on_coordinator(); }
+  Status boot_module(size_t i) { return world.power_on_module(i); }
+  /// Powers on whichever device lost power in a save during the last direct call.
+  void reboot_cut_devices() { world.restart_cut_device(); }
 
-  /// Reboots whichever device lost power in a save during the last call.
-  void reboot_cut_devices() {
-    if (saves_ == nullptr || saves_->cut_device == PowerCutPlan::kNoDevice) return;
-    const int d = saves_->cut_device;
-    saves_->cut_device = PowerCutPlan::kNoDevice;
-    saves_->cut_at = UINT64_MAX;  // one power cut per run
-    if (d == -1) {
-      (void)boot_coordinator();
-    } else {
-      (void)boot_module(static_cast<size_t>(d));
-    }
-  }
-  void mark_dead_if_cut() {
-    if (saves_ != nullptr && saves_->cut_device != PowerCutPlan::kNoDevice) bus.set_silent(saves_->cut_device == -1 ? 0u : static_cast<uint32_t>(saves_->cut_device + 1), true);
-  }
-
-  /// Advances device time, running every device the way the emulator does.
+  /// Advances world time in steps of step_us (and to every tick instant).
   void run_us(uint64_t us, uint32_t step_us = 1000) {
-    const double dt = step_us * 1e-6;
-    for (uint64_t t = 0; t < us; t += step_us) {
-      now_us += step_us;
-      for (auto& md : mods) md->enc.turn(md->pwm, dt);
-      bus.deliver_due();
-      for (size_t i = 0; i < mods.size(); ++i) {
-        mods[i]->m->poll();
-        mark_dead_if_cut();
-        mods[i]->m->update();
-        mark_dead_if_cut();
-        reboot_cut_devices();
-      }
-      bus.deliver_due();  // the reports sent in this step reach the coordinator in this step
-      coord->poll();
-      mark_dead_if_cut();
-      if (now_us >= coord->next_tick_us()) {
-        coord->tick();
-        mark_dead_if_cut();
-        ++ticks_run;
-        if (on_tick) on_tick();
-      }
-      reboot_cut_devices();
+    world.set_physics_step_us(step_us);
+    const uint64_t until = world.now_us() + us;
+    while (world.now_us() < until) {
+      world.step();
       if (on_step) on_step();
     }
   }
@@ -194,7 +138,7 @@ class Rig {
     const uint16_t s = seq;
     serial.out.clear();
     send(m);
-    do coord->poll();  // one poll() reads a bounded number of bytes
+    do coord().poll();  // one poll() reads a bounded number of bytes
     while (!serial.in.empty());
     Status result = Status::timeout;
     for (const sgtest::OutFrame& f : sgtest::drain_frames(serial)) {
@@ -240,29 +184,18 @@ class Rig {
     REQUIRE(push_table(complete_two_subgraph_table(opt.modules, k, base, opt.tick_us)) == Status::ok);
     REQUIRE(run_op(proto::RunOp::start) == Status::ok);
   }
-  bool all_armed() const {
-    for (auto& md : mods)
-      if (!md->m->armed()) return false;
+  bool all_armed() {
+    for (size_t m = 0; m < modules(); ++m)
+      if (!module(m).armed()) return false;
     return true;
   }
 
   RigOptions opt;
-  uint64_t now_us;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  sg::sim::RadioChannel bus;
   sgtest::MemorySerial serial;
-  SimStore cstore;
-  std::unique_ptr<sg::Coordinator> coord;
-  std::vector<std::unique_ptr<Mod>> mods;
+  sg::sim::World world;
   uint16_t seq = 1;
-  uint64_t ticks_run = 0;
-  int coordinator_boots = 0;
-  std::function<void()> on_tick;
+  /// Called after every step run_us takes.
   std::function<void()> on_step;
-
- private:
-  PowerCutPlan* saves_;
-  sg::SerialDecoder decoder_;
 };
 
 /// Reads the radio header of a frame (no verification): for bookkeeping in tests.

@@ -8,7 +8,7 @@ using namespace rel;
 
 namespace {
 
-bool legs_at_zero(const Rig::Mod& md) { return md.pwm.comparator(sg::Side::left) == 0 && md.pwm.comparator(sg::Side::right) == 0; }
+bool legs_at_zero(const SimPwm& pwm) { return pwm.comparator(sg::Side::left) == 0 && pwm.comparator(sg::Side::right) == 0; }
 
 bool is_control(const RadioFrame& f) { return f.len > 1 && f.data[1] == static_cast<uint8_t>(proto::RadioKind::control); }
 
@@ -28,7 +28,7 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     o.seed = seed_base() * 1000 + trial;
     Rig r(o);
     std::vector<Bytes> recorded_arms;
-    r.bus.filter = [&](uint32_t, const RadioFrame& f) {
+    r.bus().filter = [&](uint32_t, const RadioFrame& f) {
       if (is_control(f) && recorded_arms.size() < 64) recorded_arms.emplace_back(f.data, f.data + f.len);
       return false;
     };
@@ -36,29 +36,29 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     r.run_us(1500000);
     REQUIRE(r.all_armed());
     r.run_us(100 * (1 + rng.below(750)), 100);  // a random phase within a tick
-    const size_t m_count = r.mods.size();
+    const size_t m_count = r.modules();
     std::vector<uint16_t> held(2 * m_count);
-    for (size_t m = 0; m < m_count; ++m) REQUIRE((r.mods[m]->pwm.comparator(sg::Side::left) != 0 || r.mods[m]->pwm.comparator(sg::Side::right) != 0));
+    for (size_t m = 0; m < m_count; ++m) REQUIRE((r.pwm(m).comparator(sg::Side::left) != 0 || r.pwm(m).comparator(sg::Side::right) != 0));
     for (size_t m = 0; m < m_count; ++m) {
-      r.bus.set_cut(m, Direction::down, true);
-      r.mods[m]->m->poll();  // frames already in flight when the link died still land, at this instant
-      held[2 * m] = r.mods[m]->pwm.comparator(sg::Side::left);
-      held[2 * m + 1] = r.mods[m]->pwm.comparator(sg::Side::right);
+      r.bus().set_cut(m, Direction::down, true);
+      r.module(m).poll();  // frames already in flight when the link died still land, at this instant
+      held[2 * m] = r.pwm(m).comparator(sg::Side::left);
+      held[2 * m + 1] = r.pwm(m).comparator(sg::Side::right);
     }
-    const uint64_t cut_us = r.now_us;
-    const uint64_t ticks_at_cut = r.ticks_run;
+    const uint64_t cut_us = r.now_us();
+    const uint64_t ticks_at_cut = r.ticks_run();
     std::vector<int64_t> zero_at(m_count, -1);
     std::vector<uint64_t> missed(m_count, 0);
-    r.on_tick = [&] {
+    r.world.on_tick = [&] {
       for (size_t m = 0; m < m_count; ++m)
-        if (zero_at[m] < 0) missed[m] = r.ticks_run - ticks_at_cut;  // commands sent while this module still held
+        if (zero_at[m] < 0) missed[m] = r.ticks_run() - ticks_at_cut;  // commands sent while this module still held
     };
     r.on_step = [&] {
       for (size_t m = 0; m < m_count; ++m) {
-        const Rig::Mod& md = *r.mods[m];
+        const SimPwm& pwm = r.pwm(m);
         for (int s = 0; s < 2; ++s)
-          if (md.pwm.comparator(s == 0 ? sg::Side::left : sg::Side::right) != 0 && md.pwm.comparator(s == 0 ? sg::Side::left : sg::Side::right) != held[2 * m + s]) ++held_other_value;
-        if (zero_at[m] < 0 && legs_at_zero(md)) zero_at[m] = static_cast<int64_t>(r.now_us - cut_us);
+          if (pwm.comparator(s == 0 ? sg::Side::left : sg::Side::right) != 0 && pwm.comparator(s == 0 ? sg::Side::left : sg::Side::right) != held[2 * m + s]) ++held_other_value;
+        if (zero_at[m] < 0 && legs_at_zero(pwm)) zero_at[m] = static_cast<int64_t>(r.now_us() - cut_us);
       }
     };
     r.run_us(600000, 500);
@@ -69,26 +69,26 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
     }
     // Frames return, but fresh control frames are held back and only old
     // recorded arms are replayed: the legs must stay at 0.
-    r.on_tick = nullptr;
+    r.world.on_tick = nullptr;
     r.on_step = nullptr;
-    for (size_t m = 0; m < m_count; ++m) r.bus.set_cut(m, Direction::down, false);
-    r.bus.filter = [](uint32_t dst, const RadioFrame& f) { return dst != 0 && is_control(f); };
+    for (size_t m = 0; m < m_count; ++m) r.bus().set_cut(m, Direction::down, false);
+    r.bus().filter = [](uint32_t dst, const RadioFrame& f) { return dst != 0 && is_control(f); };
     std::vector<uint32_t> replayed_before(m_count);
-    for (size_t m = 0; m < m_count; ++m) replayed_before[m] = r.mods[m]->m->stat(proto::Stat::radio_replayed);
+    for (size_t m = 0; m < m_count; ++m) replayed_before[m] = r.module(m).stat(proto::Stat::radio_replayed);
     for (int k = 0; k < 10; ++k) {
       for (const Bytes& f : recorded_arms)
-        for (size_t m = 0; m < m_count; ++m) r.bus.inject(m + 1, f.data(), f.size());
+        for (size_t m = 0; m < m_count; ++m) r.bus().inject(m + 1, f.data(), f.size());
       r.run_us(100000);
       for (size_t m = 0; m < m_count; ++m)
-        if (!legs_at_zero(*r.mods[m]) || r.mods[m]->m->armed()) ++woke_without_fresh_arm;
+        if (!legs_at_zero(r.pwm(m)) || r.module(m).armed()) ++woke_without_fresh_arm;
     }
     for (size_t m = 0; m < m_count; ++m)
-      replayed_arms += r.mods[m]->m->stat(proto::Stat::radio_replayed) - replayed_before[m];
+      replayed_arms += r.module(m).stat(proto::Stat::radio_replayed) - replayed_before[m];
     // Now the coordinator's own (fresh) arm frames get through: legs run again.
-    r.bus.filter = nullptr;
+    r.bus().filter = nullptr;
     r.run_us(500000);
     for (size_t m = 0; m < m_count; ++m)
-      if (!r.mods[m]->m->armed() || legs_at_zero(*r.mods[m])) ++not_rearmed;
+      if (!r.module(m).armed() || legs_at_zero(r.pwm(m))) ++not_rearmed;
   }
   const double tick_ms = 75.0;
   figure(1, "most coordinator ticks a module kept its last comparator after the cut", static_cast<double>(worst_missed_ticks),
@@ -124,21 +124,21 @@ TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched th
     Rig r(o);
     RadioParams lossy = clean_channel();
     lossy.loss = 0.3;
-    r.bus.set_params(lossy);
+    r.bus().set_params(lossy);
     r.start_default();
     for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
     REQUIRE(r.all_armed());
     r.run_us(100 * (1 + rng.below(750)), 100);
-    const size_t m_count = r.mods.size();
-    const uint64_t t0 = r.now_us;
+    const size_t m_count = r.modules();
+    const uint64_t t0 = r.now_us();
     REQUIRE(r.run_op(proto::RunOp::estop) == Status::ok);
     std::vector<int64_t> at(m_count, -1);
     r.on_step = [&] {
       for (size_t m = 0; m < m_count; ++m)
-        if (at[m] < 0 && legs_at_zero(*r.mods[m]) && r.mods[m]->m->estopped()) at[m] = static_cast<int64_t>(r.now_us - t0);
+        if (at[m] < 0 && legs_at_zero(r.pwm(m)) && r.module(m).estopped()) at[m] = static_cast<int64_t>(r.now_us() - t0);
     };
     for (size_t m = 0; m < m_count; ++m)  // the request itself may already have reached them
-      if (legs_at_zero(*r.mods[m]) && r.mods[m]->m->estopped()) at[m] = 0;
+      if (legs_at_zero(r.pwm(m)) && r.module(m).estopped()) at[m] = 0;
     r.run_us(600000);
     r.on_step = nullptr;
     for (size_t m = 0; m < m_count; ++m) {
@@ -155,16 +155,16 @@ TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched th
     REQUIRE(r.push_table(complete_two_subgraph_table(m_count, 300.0f, 1000, o.tick_us)) == Status::ok);
     if (r.run_op(proto::RunOp::start) == Status::ok) ++start_accepted_while_latched;
     r.run_us(1000000);
-    if (!r.coord->estopped()) ++unlatched_after_reboot;
+    if (!r.coord().estopped()) ++unlatched_after_reboot;
     for (size_t m = 0; m < m_count; ++m)
-      if (!legs_at_zero(*r.mods[m]) || !r.mods[m]->m->estopped()) ++unlatched_after_reboot;
+      if (!legs_at_zero(r.pwm(m)) || !r.module(m).estopped()) ++unlatched_after_reboot;
     // The host clears it: arm, start, and the modules run again.
     REQUIRE(r.run_op(proto::RunOp::arm) == Status::ok);
     REQUIRE(r.run_op(proto::RunOp::start) == Status::ok);
     for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
     r.run_us(1000000);  // an armed module waits at 0 for its first fresh command: give lossy ticks time
     for (size_t m = 0; m < m_count; ++m)
-      if (!r.mods[m]->m->armed() || legs_at_zero(*r.mods[m])) ++not_running_after_arm;
+      if (!r.module(m).armed() || legs_at_zero(r.pwm(m))) ++not_running_after_arm;
   }
   std::sort(stop_ms.begin(), stop_ms.end());
   const double within150 =

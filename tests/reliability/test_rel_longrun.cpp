@@ -39,22 +39,17 @@ TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no fals
   const uint64_t ticks = seconds * 1000000 / 75000;
   RigOptions o;
   o.seed = seed_base() * 88;
-  o.telemetry = false;  // the fake serial would grow without a host reading it
+  o.telemetry = false;  // the memory serial would grow without a host reading it
   o.first_counter = static_cast<uint32_t>(0xFFFFFFFFull - ticks / 2);  // coordinator: ~1 frame per tick
-  Rig r(o);
   // Modules send 1 report per 15 ms (5 per tick): start them so they wrap at ~1/4 of the run.
-  for (size_t m = 0; m < r.mods.size(); ++m) {
-    sg::ModuleConfig mc = r.module_config();
-    mc.first_counter = static_cast<uint32_t>(0xFFFFFFFFull - (5 * ticks) / 4);
-    r.mods[m]->m = std::make_unique<sg::Module>(mc, r.clock, r.mods[m]->pwm, r.mods[m]->enc, r.bus.module(m), *r.mods[m]->store);
-    REQUIRE(r.mods[m]->m->begin() == Status::ok);
-  }
+  o.module_first_counter = static_cast<uint32_t>(0xFFFFFFFFull - (5 * ticks) / 4);
+  Rig r(o);
   r.start_default();
   r.run_us(1000000);
   REQUIRE(r.all_armed());
-  const uint32_t coord_epoch0 = r.coord->epoch();
+  const uint32_t coord_epoch0 = r.coord().epoch();
   std::vector<uint32_t> mod_epoch0;
-  for (auto& md : r.mods) mod_epoch0.push_back(md->m->epoch());
+  for (size_t md = 0; md < r.modules(); ++md) mod_epoch0.push_back(r.module(md).epoch());
 
   // Every simulated minute: replay a frame recorded a minute earlier and a
   // forged one to every receiver; around the wraps this includes frames of
@@ -64,22 +59,22 @@ TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no fals
   uint64_t injected = 0;
   uint64_t rejects_before = 0;
   auto rejects = [&] {
-    uint64_t n = r.coord->stat(proto::Stat::radio_replayed) + r.coord->stat(proto::Stat::radio_bad_tag) +
-                 r.coord->stat(proto::Stat::radio_malformed);
-    for (auto& md : r.mods)
-      n += md->m->stat(proto::Stat::radio_replayed) + md->m->stat(proto::Stat::radio_bad_tag) +
-           md->m->stat(proto::Stat::radio_malformed);
+    uint64_t n = r.coord().stat(proto::Stat::radio_replayed) + r.coord().stat(proto::Stat::radio_bad_tag) +
+                 r.coord().stat(proto::Stat::radio_malformed);
+    for (size_t md = 0; md < r.modules(); ++md)
+      n += r.module(md).stat(proto::Stat::radio_replayed) + r.module(md).stat(proto::Stat::radio_bad_tag) +
+           r.module(md).stat(proto::Stat::radio_malformed);
     return n;
   };
   rejects_before = rejects();
-  r.bus.filter = [&](uint32_t dst, const RadioFrame& f) {
+  r.bus().filter = [&](uint32_t dst, const RadioFrame& f) {
     if (dst == 0 && n_up < old_up.size()) old_up[n_up++] = f;
     if (dst == 1 && n_down < old_down.size()) old_down[n_down++] = f;
     return false;
   };
   AcceptLog acc(r);
-  const uint64_t ticks_start = r.ticks_run;
-  const uint32_t overruns0 = r.coord->stat(proto::Stat::tick_overruns);
+  const uint64_t ticks_start = r.ticks_run();
+  const uint32_t overruns0 = r.coord().stat(proto::Stat::tick_overruns);
   uint64_t false_accepts = 0;
   g_allocs = 0;
   for (uint64_t minute = 0; minute < seconds / 60; ++minute) {
@@ -87,66 +82,66 @@ TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no fals
     r.run_us(60000000, 5000);  // 5 ms steps: modules still report every 15 ms
     g_count_allocs = false;
     // replay last minute's recordings and one forgery each, attributing acceptance frame by frame
-    r.bus.observer = &acc;
+    r.bus().observer = &acc;
     const size_t before = acc.log.size();
     for (size_t k = 0; k < n_up; ++k) {
       Bytes f(old_up[k].data, old_up[k].data + old_up[k].len);
       acc.mark_injected(f);
-      r.bus.inject(0, f.data(), f.size());
-      r.coord->poll();
+      r.bus().inject(0, f.data(), f.size());
+      r.coord().poll();
       f[f.size() / 2] ^= 0x10;
       acc.mark_injected(f);
-      r.bus.inject(0, f.data(), f.size());
-      r.coord->poll();
+      r.bus().inject(0, f.data(), f.size());
+      r.coord().poll();
       injected += 2;
     }
     for (size_t k = 0; k < n_down; ++k) {
       Bytes f(old_down[k].data, old_down[k].data + old_down[k].len);
       acc.mark_injected(f);
-      r.bus.inject(1, f.data(), f.size());
-      r.mods[0]->m->poll();
+      r.bus().inject(1, f.data(), f.size());
+      r.module(0).poll();
       f[f.size() / 2] ^= 0x10;
       acc.mark_injected(f);
-      r.bus.inject(1, f.data(), f.size());
-      r.mods[0]->m->poll();
+      r.bus().inject(1, f.data(), f.size());
+      r.module(0).poll();
       injected += 2;
     }
     acc.close_all();
-    r.bus.observer = nullptr;
+    r.bus().observer = nullptr;
     for (size_t i = before; i < acc.log.size(); ++i)
       if (acc.log[i].injected && acc.log[i].accepted) ++false_accepts;
     n_up = n_down = 0;
   }
-  const uint64_t ticks_done = r.ticks_run - ticks_start;
+  const uint64_t ticks_done = r.ticks_run() - ticks_start;
   const uint64_t expected_ticks = (seconds / 60) * 60 * 1000000 / 75000;
   const uint64_t live_rejects = rejects() - rejects_before - injected;  // everything else that was refused
   uint64_t modules_wrapped = 0, modules_running = 0;
-  for (size_t m = 0; m < r.mods.size(); ++m) {
-    if (r.mods[m]->m->epoch() > mod_epoch0[m]) ++modules_wrapped;
-    if (r.mods[m]->m->armed() && (r.mods[m]->pwm.comparator(sg::Side::left) != 0 || r.mods[m]->pwm.comparator(sg::Side::right) != 0)) ++modules_running;
+  for (size_t m = 0; m < r.modules(); ++m) {
+    if (r.module(m).epoch() > mod_epoch0[m]) ++modules_wrapped;
+    if (r.module(m).armed() && (r.pwm(m).comparator(sg::Side::left) != 0 || r.pwm(m).comparator(sg::Side::right) != 0)) ++modules_running;
   }
-  const bool coord_wrapped = r.coord->epoch() > coord_epoch0;
-  const uint32_t overruns = r.coord->stat(proto::Stat::tick_overruns) - overruns0;
+  const bool coord_wrapped = r.coord().epoch() > coord_epoch0;
+  const uint32_t overruns = r.coord().stat(proto::Stat::tick_overruns) - overruns0;
   figure(8, "simulated time", static_cast<double>(seconds) / 3600.0, "h", "24 h (full)", true, ticks_done);
   figure(8, "coordinator ticks run / due", static_cast<double>(ticks_done) / static_cast<double>(expected_ticks), "ratio", "1",
          ticks_done == expected_ticks, ticks_done);
   figure(8, "tick deadlines missed (tick_overruns)", overruns, "ticks", "0", overruns == 0, ticks_done);
   figure(8, "senders that wrapped their counter into a new epoch", static_cast<double>(modules_wrapped + (coord_wrapped ? 1 : 0)),
-         "senders", "10 (all)", modules_wrapped == r.mods.size() && coord_wrapped, ticks_done);
+         "senders", "10 (all)", modules_wrapped == r.modules() && coord_wrapped, ticks_done);
   figure(8, "live frames refused over the whole run (lossless medium: a reject storm shows here)", static_cast<double>(live_rejects),
          "frames", "0", live_rejects == 0, ticks_done);
   figure(8, "injected replays and forgeries accepted", static_cast<double>(false_accepts), "frames", "0", false_accepts == 0, injected);
   figure(8, "heap allocations during the run (core after start-up)", static_cast<double>(g_allocs.load()), "allocations", "0",
          g_allocs.load() == 0, ticks_done);
   figure(8, "modules still armed and driving at the end", static_cast<double>(modules_running), "modules", "9",
-         modules_running == r.mods.size(), ticks_done);
+         modules_running == r.modules(), ticks_done);
   CHECK(ticks_done == expected_ticks);
   CHECK(overruns == 0);
-  CHECK(modules_wrapped == r.mods.size());
+  CHECK(modules_wrapped == r.modules());
   CHECK(coord_wrapped);
   CHECK(live_rejects == 0);
   CHECK(injected > 0);
   CHECK(false_accepts == 0);
   CHECK(g_allocs.load() == 0);
-  CHECK(modules_running == r.mods.size());
+  CHECK(modules_running == r.modules());
 }

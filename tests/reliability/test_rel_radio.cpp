@@ -26,12 +26,12 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
   noisy.duplicate = 0.10;
   noisy.reorder = 0.10;
   noisy.hold_timeout_us = 30000;
-  r.bus.set_params(noisy);
+  r.bus().set_params(noisy);
   AcceptLog acc(r);
   const sg::Identity id = sgtest::test_identity(0);
   // newest accepted command comparators per module, newest accepted report angles per module
-  std::vector<int> cmd_left(r.mods.size(), -1), cmd_right(r.mods.size(), -1);
-  std::vector<int> rep_left(r.mods.size(), -1), rep_right(r.mods.size(), -1);
+  std::vector<int> cmd_left(r.modules(), -1), cmd_right(r.modules(), -1);
+  std::vector<int> rep_left(r.modules(), -1), rep_right(r.modules(), -1);
   uint64_t stale_output = 0, stale_angle = 0, checked = 0;
   size_t seen = 0;
   r.on_step = [&] {
@@ -58,24 +58,24 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
         }
       }
     }
-    for (size_t m = 0; m < r.mods.size(); ++m) {
-      const sg::Module& mod = *r.mods[m]->m;
+    for (size_t m = 0; m < r.modules(); ++m) {
+      const sg::Module& mod = r.module(m);
       if (mod.armed() && !mod.failsafe() && !mod.estopped() && cmd_left[m] >= 0) {
         ++checked;
-        if (r.mods[m]->pwm.comparator(sg::Side::left) != cmd_left[m] || r.mods[m]->pwm.comparator(sg::Side::right) != cmd_right[m]) ++stale_output;
+        if (r.pwm(m).comparator(sg::Side::left) != cmd_left[m] || r.pwm(m).comparator(sg::Side::right) != cmd_right[m]) ++stale_output;
       }
-      if (rep_left[m] >= 0 && (r.coord->angle_counts(2 * m) != rep_left[m] || r.coord->angle_counts(2 * m + 1) != rep_right[m]))
+      if (rep_left[m] >= 0 && (r.coord().angle_counts(2 * m) != rep_left[m] || r.coord().angle_counts(2 * m + 1) != rep_right[m]))
         ++stale_angle;
     }
   };
   r.start_default();
   r.run_us(100000);  // the table is in: from here a refused report is a replay or was overtaken
   const uint32_t counted_before = [&] {
-    uint32_t c = r.coord->stat(proto::Stat::radio_replayed);
-    for (auto& md : r.mods) c += md->m->stat(proto::Stat::radio_replayed);
+    uint32_t c = r.coord().stat(proto::Stat::radio_replayed);
+    for (size_t md = 0; md < r.modules(); ++md) c += r.module(md).stat(proto::Stat::radio_replayed);
     return c;
   }();
-  r.bus.observer = &acc;
+  r.bus().observer = &acc;
   r.run_us(seconds * 1000000);
   acc.close_all();
   // Per receiver and sender: accepted pairs strictly increase; every refused frame was not newer.
@@ -102,8 +102,8 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
       }
     }
   }
-  uint64_t counted = r.coord->stat(proto::Stat::radio_replayed);
-  for (auto& md : r.mods) counted += md->m->stat(proto::Stat::radio_replayed);
+  uint64_t counted = r.coord().stat(proto::Stat::radio_replayed);
+  for (size_t md = 0; md < r.modules(); ++md) counted += r.module(md).stat(proto::Stat::radio_replayed);
   counted -= counted_before;
   figure(5, "frames accepted whose (epoch, counter) was not newer than the last accepted", static_cast<double>(out_of_order_accepts),
          "frames", "0", out_of_order_accepts == 0, seconds);
@@ -113,12 +113,12 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
          "= refused deliveries", counted == refused, seconds);
   figure(5, "copies of an already delivered frame", static_cast<double>(repeats_delivered), "frames", "<= counted",
          repeats_delivered <= counted, seconds);
-  figure(5, "duplicates made by the medium", static_cast<double>(r.bus.stats().duplicated), "frames", "(info)", true, seconds);
-  figure(5, "frames reordered by the medium", static_cast<double>(r.bus.stats().reordered), "frames", "(info)", true, seconds);
+  figure(5, "duplicates made by the medium", static_cast<double>(r.bus().stats().duplicated), "frames", "(info)", true, seconds);
+  figure(5, "frames reordered by the medium", static_cast<double>(r.bus().stats().reordered), "frames", "(info)", true, seconds);
   CHECK(accepted > 1000);
   CHECK(checked > 1000);
-  CHECK(r.bus.stats().duplicated > 100);
-  CHECK(r.bus.stats().reordered > 100);
+  CHECK(r.bus().stats().duplicated > 100);
+  CHECK(r.bus().stats().reordered > 100);
   CHECK(out_of_order_accepts == 0);
   CHECK(newer_refused == 0);
   CHECK(stale_output == 0);

@@ -4,6 +4,7 @@
 // serial link.
 #include <doctest/doctest.h>
 
+#include <map>
 #include <set>
 
 #include "accept_log.hpp"
@@ -17,7 +18,7 @@ struct Recorder {
   std::set<Bytes> down, up;
   std::map<uint8_t, std::vector<uint32_t>> epochs;  // sender -> epoch of every frame, in send order
   void attach(Rig& r) {
-    r.bus.filter = [this](uint32_t dst, const RadioFrame& f) {
+    r.bus().filter = [this](uint32_t dst, const RadioFrame& f) {
       Bytes b(f.data, f.data + f.len);
       const proto::RadioHeader h = peek_header(f.data, f.len);
       const bool fresh = dst == 0 ? up.insert(b).second : down.insert(b).second;
@@ -43,14 +44,14 @@ uint64_t replay_all(Rig& r, AcceptLog& acc, const Recorder& rec, uint64_t* late 
   }
   for (const Bytes& f : rec.up) {
     acc.mark_injected(f);
-    r.bus.inject(0, f.data(), f.size());
-    r.coord->poll();  // drained one by one: the inbox is bounded
+    r.bus().inject(0, f.data(), f.size());
+    r.coord().poll();  // drained one by one: the inbox is bounded
   }
   for (const Bytes& f : rec.down) {
     acc.mark_injected(f);
-    for (size_t m = 0; m < r.mods.size(); ++m) {
-      r.bus.inject(m + 1, f.data(), f.size());
-      r.mods[m]->m->poll();
+    for (size_t m = 0; m < r.modules(); ++m) {
+      r.bus().inject(m + 1, f.data(), f.size());
+      r.module(m).poll();
     }
   }
   acc.close_all();
@@ -69,14 +70,14 @@ uint64_t replay_all(Rig& r, AcceptLog& acc, const Recorder& rec, uint64_t* late 
 }
 
 void restart_host_side(Rig& r) {
-  REQUIRE(r.push_table(complete_two_subgraph_table(r.mods.size(), 300.0f, 1000, r.opt.tick_us)) == Status::ok);
+  REQUIRE(r.push_table(complete_two_subgraph_table(r.modules(), 300.0f, 1000, r.opt.tick_us)) == Status::ok);
   REQUIRE(r.run_op(proto::RunOp::start) == Status::ok);
 }
 
 /// The host's restart when a power cut may strike during it: retried once after the reboot.
 void restart_host_side_lenient(Rig& r) {
   for (int attempt = 0; attempt < 2; ++attempt) {
-    const Status t = r.push_table(complete_two_subgraph_table(r.mods.size(), 300.0f, 1000, r.opt.tick_us));
+    const Status t = r.push_table(complete_two_subgraph_table(r.modules(), 300.0f, 1000, r.opt.tick_us));
     const Status s = t == Status::ok || t == Status::busy ? r.run_op(proto::RunOp::start) : t;
     r.reboot_cut_devices();
     if (s == Status::ok) return;
@@ -85,8 +86,8 @@ void restart_host_side_lenient(Rig& r) {
 
 bool everyone_talks(Rig& r) {
   if (!r.all_armed()) return false;
-  for (size_t n = 0; n < 2 * r.mods.size(); ++n)
-    if (r.coord->node_flags(n) & proto::NodeFlag::missing) return false;
+  for (size_t n = 0; n < 2 * r.modules(); ++n)
+    if (r.coord().node_flags(n) & proto::NodeFlag::missing) return false;
   return true;
 }
 
@@ -111,7 +112,7 @@ TEST_CASE("check 7: recordings replayed later, after a coordinator reboot and af
     Recorder rec;
     rec.attach(r);
     AcceptLog acc(r);
-    r.bus.observer = &acc;
+    r.bus().observer = &acc;
     r.on_step = [&] { acc.close_all(); };
     r.start_default();
     r.run_us(2000000);
@@ -121,15 +122,15 @@ TEST_CASE("check 7: recordings replayed later, after a coordinator reboot and af
     REQUIRE(r.boot_coordinator() == Status::ok);
     accepted_after_coord += replay_all(r, acc, rec);  // before any live frame of the new session
     restart_host_side(r);
-    r.bus.clear_inbox(0);
-    r.coord->tick();  // the table is active: the attacker replays before any live report arrives
+    r.bus().clear_inbox(0);
+    r.coord().tick();  // the table is active: the attacker replays before any live report arrives
     accepted_after_coord += replay_all(r, acc, rec);
     r.run_us(100000);
     accepted_after_coord += replay_all(r, acc, rec);
     r.run_us(2000000);
     if (!everyone_talks(r)) ++not_recovered;
 
-    const size_t k = static_cast<size_t>(trial % r.mods.size());
+    const size_t k = static_cast<size_t>(trial % r.modules());
     REQUIRE(r.boot_module(k) == Status::ok);
     accepted_after_module += replay_all(r, acc, rec);
     r.run_us(2000000);
@@ -137,7 +138,7 @@ TEST_CASE("check 7: recordings replayed later, after a coordinator reboot and af
     accepted_after_module += replay_all(r, acc, rec);
 
     REQUIRE(r.boot_coordinator() == Status::ok);
-    for (size_t m = 0; m < r.mods.size(); ++m) REQUIRE(r.boot_module(m) == Status::ok);
+    for (size_t m = 0; m < r.modules(); ++m) REQUIRE(r.boot_module(m) == Status::ok);
     accepted_after_both += replay_all(r, acc, rec);
     restart_host_side(r);
     r.run_us(2500000);
@@ -178,7 +179,7 @@ TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat 
     Recorder rec;
     rec.attach(r);
     AcceptLog acc(r);
-    r.bus.observer = &acc;
+    r.bus().observer = &acc;
     r.on_step = [&] { acc.close_all(); };
     restart_host_side_lenient(r);
     r.run_us(1500000);
@@ -194,7 +195,7 @@ TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat 
     r.run_us(1500000);
     (void)r.boot_coordinator();
     r.reboot_cut_devices();
-    for (size_t m = 0; m < r.mods.size(); ++m) {
+    for (size_t m = 0; m < r.modules(); ++m) {
       (void)r.boot_module(m);
       r.reboot_cut_devices();
     }
@@ -203,9 +204,9 @@ TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat 
     r.run_us(2000000);
     *accepted += replay_all(r, acc, rec, first);
     *regressions += epoch_regressions(rec);
-    if (!r.coord->provisioned() || !r.coord->epoch_persisted()) ++*dead_devices;
-    for (auto& md : r.mods)
-      if (!md->m->provisioned()) ++*dead_devices;
+    if (!r.coord().provisioned() || !r.coord().epoch_persisted()) ++*dead_devices;
+    for (size_t md = 0; md < r.modules(); ++md)
+      if (!r.module(md).provisioned()) ++*dead_devices;
   };
   PowerCutPlan probe;
   uint64_t a = 0, g = 0, d = 0, fc = 0;

@@ -54,7 +54,7 @@ Stream device_stream(Rng& rng) {
   r.serial.out.clear();
   Stream s;
   for (int i = 0; i < 6; ++i) {
-    r.coord->tick();
+    r.coord().tick();
     s.frame_end.push_back(r.serial.out.size());
   }
   s.bytes = r.serial.out;
@@ -147,7 +147,7 @@ TEST_CASE("check 11: a peer with another schema fingerprint gets info, then a di
   h.fingerprint = proto::kFingerprint ^ 0x5A5A5A5Au;
   r.serial.out.clear();
   r.send(h);
-  r.coord->poll();
+  r.coord().poll();
   bool info_with_ours = false;
   for (const auto& f : sgtest::drain_frames(r.serial))
     if (f.msg_id == proto::Info::kId) {
@@ -220,20 +220,20 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
     // ends whatever half frame the cut left in the device's decoder
     r.serial.in.push_back(0);
     REQUIRE(r.request(proto::TableAbort{}) == Status::ok);
-    r.coord->tick();  // a pending table of the previous round goes in now
+    r.coord().tick();  // a pending table of the previous round goes in now
     REQUIRE(r.push_table(old_blob) == Status::ok);
-    r.coord->tick();
-    REQUIRE(r.coord->table_hash() == old_hash);
+    r.coord().tick();
+    REQUIRE(r.coord().table_hash() == old_hash);
     // the link dies after `cut` bytes; the device keeps ticking
     r.serial.in.insert(r.serial.in.end(), wire.begin(), wire.begin() + static_cast<long>(cut));
-    while (!r.serial.in.empty()) r.coord->poll();
-    r.coord->tick();
-    r.coord->tick();
-    const uint32_t h = r.coord->table_hash();
-    const uint16_t cmp0 = r.coord->table().base(0);
+    while (!r.serial.in.empty()) r.coord().poll();
+    r.coord().tick();
+    r.coord().tick();
+    const uint32_t h = r.coord().table_hash();
+    const uint16_t cmp0 = r.coord().table().base(0);
     if (h == old_hash && cmp0 == 900) {
       ++old_kept;
-    } else if (h == new_hash && cmp0 == 1100 && r.coord->tick_period_us() == 60000) {
+    } else if (h == new_hash && cmp0 == 1100 && r.coord().tick_period_us() == 60000) {
       ++new_taken;
     } else {
       ++mixed;
@@ -243,11 +243,11 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
     r.serial.in.push_back(0);
     if (r.push_table(new_blob) != Status::ok) {
       // a committed table may still wait for its tick: one tick, then retry
-      r.coord->tick();
+      r.coord().tick();
       if (r.push_table(new_blob) != Status::ok) ++retry_failed;
     }
-    r.coord->tick();
-    if (r.coord->table_hash() != new_hash) ++retry_failed;
+    r.coord().tick();
+    if (r.coord().table_hash() != new_hash) ++retry_failed;
     ++cuts;
   }
   figure(13, "cut points swept (every byte in the full run)", static_cast<double>(cuts), "cuts", "(info)", true, cuts);

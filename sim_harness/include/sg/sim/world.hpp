@@ -116,6 +116,13 @@ class World final : public SimHooks {
   bool module_powered(size_t m) const { return slots_[m]->module != nullptr; }
   [[nodiscard]] Status power_on_coordinator();
   uint32_t coordinator_boots() const { return coordinator_boots_; }
+  /// Powers on the device a planned power cut killed (the world does this at
+  /// the end of every step; tests that call the firmware directly call it).
+  void restart_cut_device();
+  /// Physics step of the following steps (ticks are still run at their instant).
+  void set_physics_step_us(uint32_t us) {
+    if (us > 0) opt_.physics_step_us = us;
+  }
   /// Called after every coordinator tick the world runs.
   std::function<void()> on_tick;
 
@@ -151,7 +158,6 @@ class World final : public SimHooks {
   uint64_t power_on_offset(uint32_t device);
   std::unique_ptr<SimClock> device_clock(uint32_t device);
   void silence_cut_device();
-  void restart_cut_device();
 
   WorldOptions opt_;
   SerialLink& serial_;
