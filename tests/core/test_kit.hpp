@@ -6,9 +6,11 @@
 
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
+#include "sg/crc32c.hpp"
 #include "sg/hal.hpp"
 #include "sg/identity.hpp"
 #include "sg/radio_frame.hpp"
@@ -76,6 +78,27 @@ class Alone final : public sg::sim::RadioObserver {
   uint64_t time_ = 0;  // an ideal channel never waits
   sg::sim::RadioChannel channel_;
   uint32_t endpoint_;
+};
+
+/// One module's devices, the module alone on an ideal channel: the test plays
+/// the coordinator. All device clocks show one time, `now_us`.
+struct LoneModule {
+  uint64_t now_us = 1000000;
+  SimClock clock{&now_us, 0, 0};
+  SimPwm pwm;
+  Legs enc;
+  Alone radio{Alone::As::module};
+  SimStore store;
+};
+
+/// A coordinator's devices, the coordinator alone on an ideal channel: the
+/// test plays the host and the modules.
+struct LoneCoordinator {
+  uint64_t now_us = 1000000;
+  SimClock clock{&now_us, 0, 0};
+  MemorySerial serial;
+  SimStore store;
+  Alone radio{Alone::As::coordinator};
 };
 
 /// Counts the frames one endpoint of a channel sent.
@@ -153,6 +176,30 @@ void send_request(MemorySerial& s, const M& m, uint16_t seq) {
   size_t len = 0;
   REQUIRE(sg::serial_encode_msg(m, seq, buf, sizeof buf, &len) == sg::Status::ok);
   s.in.insert(s.in.end(), buf, buf + len);
+}
+
+/// Uploads a table the way the host does: table_begin, table_chunks of at
+/// most kMaxChunk bytes, table_commit. `send(message)` carries each request
+/// and returns its status; the upload stops at the first that is not ok.
+template <class Send>
+sg::Status upload_table(const Bytes& blob, Send&& send) {
+  sg::proto::TableBegin b;
+  b.total_len = static_cast<uint32_t>(blob.size());
+  b.hash = sg::crc32c(blob.data(), blob.size());
+  sg::Status st = send(b);
+  for (size_t off = 0; st == sg::Status::ok && off < blob.size(); off += sg::proto::kMaxChunk) {
+    sg::proto::TableChunk c;
+    c.offset = static_cast<uint32_t>(off);
+    const size_t n = std::min<size_t>(sg::proto::kMaxChunk, blob.size() - off);
+    c.data.size = static_cast<uint16_t>(n);
+    std::copy(blob.begin() + static_cast<std::ptrdiff_t>(off), blob.begin() + static_cast<std::ptrdiff_t>(off + n),
+              c.data.data);
+    st = send(c);
+  }
+  if (st != sg::Status::ok) return st;
+  sg::proto::TableCommit cm;
+  cm.hash = b.hash;
+  return send(cm);
 }
 
 }  // namespace sgtest

@@ -13,13 +13,7 @@ using sg::proto::RadioOp;
 
 namespace {
 
-struct Rig {
-  uint64_t now_us = 1000000;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  SimPwm pwm;
-  sgtest::Legs enc;
-  sgtest::Alone radio;
-  SimStore store;
+struct Rig : LoneModule {
   sg::ModuleConfig cfg;
   std::unique_ptr<sg::Module> mod;
   uint32_t epoch = 7;

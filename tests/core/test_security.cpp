@@ -13,13 +13,7 @@ using sg::proto::Stat;
 
 namespace {
 
-struct Rig {
-  uint64_t now_us = 1000000;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  SimPwm pwm;
-  sgtest::Legs enc;
-  sgtest::Alone radio;
-  SimStore store;
+struct Rig : LoneModule {
   std::unique_ptr<sg::Module> mod;
   Rig() {
     provision(store, 0);
@@ -118,12 +112,8 @@ TEST_CASE("reports from other modules are ignored quietly") {
 }
 
 TEST_CASE("an unprovisioned module stays silent and disarmed") {
-  uint64_t now_us = 1000000;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  SimPwm pwm;
-  sgtest::Legs enc;
-  sgtest::Alone radio;
-  SimStore store;
+  LoneModule dev;
+  auto& [now_us, clock, pwm, enc, radio, store] = dev;
   sg::Module m(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
   REQUIRE(m.begin() == sg::Status::ok);
   CHECK_FALSE(m.provisioned());

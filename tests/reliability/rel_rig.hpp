@@ -12,12 +12,11 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
-#include <optional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "test_kit.hpp"
 #include "rel_campaign.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/crc32c.hpp"
@@ -25,15 +24,19 @@
 #include "sg/sim/radio_channel.hpp"
 #include "sg/sim/world.hpp"
 #include "table_builder.hpp"
+#include "test_kit.hpp"
 
 namespace rel {
 
 namespace proto = sg::proto;
 using sg::Status;
-using sgtest::Bytes;
 using sg::sim::Direction;
+using sg::sim::PowerCutPlan;
 using sg::sim::RadioFrame;
 using sg::sim::RadioParams;
+using sg::sim::SimPwm;
+using sg::sim::SimStore;
+using sgtest::Bytes;
 
 /// The channel the checks start from: lossless and instant; each check adds its impairments.
 inline RadioParams clean_channel() {
@@ -44,10 +47,6 @@ inline RadioParams clean_channel() {
   p.inbox_frames = 128;
   return p;
 }
-
-using sg::sim::PowerCutPlan;
-using sg::sim::SimPwm;
-using sg::sim::SimStore;
 
 struct RigOptions {
   size_t modules = 9;
@@ -156,23 +155,7 @@ class Rig {
     return result;
   }
   Status push_table(const Bytes& blob) {
-    proto::TableBegin b;
-    b.total_len = static_cast<uint32_t>(blob.size());
-    b.hash = sg::crc32c(blob.data(), blob.size());
-    Status s = request(b);
-    if (s != Status::ok) return s;
-    for (size_t off = 0; off < blob.size(); off += proto::kMaxChunk) {
-      proto::TableChunk c;
-      c.offset = static_cast<uint32_t>(off);
-      const size_t n = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
-      c.data.size = static_cast<uint16_t>(n);
-      std::copy(blob.begin() + off, blob.begin() + off + n, c.data.data);
-      s = request(c);
-      if (s != Status::ok) return s;
-    }
-    proto::TableCommit cm;
-    cm.hash = b.hash;
-    return request(cm);
+    return sgtest::upload_table(blob, [this](const auto& m) { return request(m); });
   }
   Status run_op(proto::RunOp op) {
     proto::RunControl rc;

@@ -190,12 +190,8 @@ TEST_CASE("check 14: blank or corrupt records boot to safe defaults, motors disa
       if (logs.empty()) ++unlogged;
     }
     // the module with one corrupt record
-    uint64_t now_us = 1000000;
-    sg::sim::SimClock clock{&now_us, 0, 0};
-    SimPwm pwm;
-    sgtest::Legs enc;
-    sgtest::Alone radio;
-    SimStore ms;
+    sgtest::LoneModule dev;
+    auto& [now_us, clock, pwm, enc, radio, ms] = dev;
     sgtest::provision(ms, 1);
     const sg::StoreKey mk = keys[rng.below(5)];  // the module has no module_epochs record
     Bytes junk(1 + rng.below(30));

@@ -26,12 +26,8 @@ uint16_t hostile_cmp(Rng& rng, uint16_t prev) {
 
 TEST_CASE("check 3: no module output outside 0..TOP for random and malformed authenticated commands") {
   const uint64_t n = trials(20000, 1000000);
-  uint64_t now_us = 1000000;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  SimPwm pwm;
-  sgtest::Legs enc;
-  sgtest::Alone radio;
-  SimStore store;
+  sgtest::LoneModule dev;
+  auto& [now_us, clock, pwm, enc, radio, store] = dev;
   sgtest::provision(store, 3);
   sg::Module mod(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
   REQUIRE(mod.begin() == Status::ok);
@@ -128,22 +124,18 @@ Bytes extreme_table(Rng& rng) {
 
 TEST_CASE("check 3: the law never commands outside 0..TOP, and non-finite or oversized weights never reach it") {
   const uint64_t n = trials(3000, 200000);  // ticks
-  uint64_t now_us = 1000000;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  sgtest::MemorySerial serial;
-  SimStore store;
-  sgtest::Alone radio{sgtest::Alone::As::coordinator};
-  sgtest::provision(store, 0);
-  sg::Coordinator c(sg::CoordinatorConfig{}, clock, radio, serial, store);
+  sgtest::LoneCoordinator dev;
+  sgtest::provision(dev.store, 0);
+  sg::Coordinator c(sg::CoordinatorConfig{}, dev.clock, dev.radio, dev.serial, dev.store);
   REQUIRE(c.begin() == Status::ok);
   Rng rng(seed_base() * 444);
   uint16_t seq = 1;
   auto request_status = [&](const auto& m) {
-    serial.out.clear();
-    sgtest::send_request(serial, m, seq++);
+    dev.serial.out.clear();
+    sgtest::send_request(dev.serial, m, seq++);
     c.poll();
     Status st = Status::timeout;
-    for (const auto& f : sgtest::drain_frames(serial)) {
+    for (const auto& f : sgtest::drain_frames(dev.serial)) {
       if (f.msg_id == proto::Ack::kId) st = Status::ok;
       if (f.msg_id == proto::Nack::kId) {
         proto::Nack nk;
@@ -153,24 +145,7 @@ TEST_CASE("check 3: the law never commands outside 0..TOP, and non-finite or ove
     }
     return st;
   };
-  auto push = [&](const Bytes& blob) {
-    proto::TableBegin b;
-    b.total_len = static_cast<uint32_t>(blob.size());
-    b.hash = sg::crc32c(blob.data(), blob.size());
-    Status st = request_status(b);
-    for (size_t off = 0; st == Status::ok && off < blob.size(); off += proto::kMaxChunk) {
-      proto::TableChunk ch;
-      ch.offset = static_cast<uint32_t>(off);
-      const size_t k = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
-      ch.data.size = static_cast<uint16_t>(k);
-      std::copy(blob.begin() + off, blob.begin() + off + k, ch.data.data);
-      st = request_status(ch);
-    }
-    if (st != Status::ok) return st;
-    proto::TableCommit cm;
-    cm.hash = b.hash;
-    return request_status(cm);
-  };
+  auto push = [&](const Bytes& blob) { return sgtest::upload_table(blob, request_status); };
   proto::RunControl start;
   start.op = proto::RunOp::start;
   REQUIRE(request_status(start) == Status::ok);
@@ -203,15 +178,15 @@ TEST_CASE("check 3: the law never commands outside 0..TOP, and non-finite or ove
       rep.angle_left = static_cast<uint16_t>(rng.next());
       rep.angle_right = static_cast<uint16_t>(rng.next());
       rep.status = 1;
-      radio.hear(sgtest::seal(rep, 1, report_counter++, static_cast<uint8_t>(rng.below(64)), id));
+      dev.radio.hear(sgtest::seal(rep, 1, report_counter++, static_cast<uint8_t>(rng.below(64)), id));
     }
-    radio.sent.clear();
+    dev.radio.sent.clear();
     c.poll();
-    now_us += 75000;
+    dev.now_us += 75000;
     c.tick();
     for (size_t i = 0; i < sg::kMaxNodes; ++i)
       if (c.comparator(i) > proto::kTop) ++over_top;
-    for (const Bytes& f : radio.sent) {
+    for (const Bytes& f : dev.radio.sent) {
       proto::RadioHeader h;
       const uint8_t* body = nullptr;
       size_t blen = 0;

@@ -167,12 +167,8 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
   uint64_t forged_accepted = 0, state_changed = 0, valid_refused = 0;
   uint64_t by_kind[4] = {};
   // -- module side: forged coordinator commands
-  uint64_t now_us = 1000000;
-  sg::sim::SimClock clock{&now_us, 0, 0};
-  SimPwm pwm;
-  sgtest::Legs enc;
-  sgtest::Alone radio;
-  SimStore store;
+  sgtest::LoneModule dev;
+  auto& [now_us, clock, pwm, enc, radio, store] = dev;
   sgtest::provision(store, 0);
   sg::Module mod(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
   REQUIRE(mod.begin() == Status::ok);

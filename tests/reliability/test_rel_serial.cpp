@@ -2,6 +2,8 @@
 // the device) and check 13 (table push cut at every byte) of issue 8.
 #include <doctest/doctest.h>
 
+#include <type_traits>
+
 #include "rel_rig.hpp"
 
 using namespace rel;
@@ -181,21 +183,12 @@ Bytes push_bytes(const Bytes& blob, uint16_t seq0) {
     out.push_back(0);  // the host flushes before each request
     out.insert(out.end(), buf, buf + len);
   };
-  proto::TableBegin b;
-  b.total_len = static_cast<uint32_t>(blob.size());
-  b.hash = sg::crc32c(blob.data(), blob.size());
-  add(b, seq0);
-  for (size_t off = 0; off < blob.size(); off += proto::kMaxChunk) {
-    proto::TableChunk c;
-    c.offset = static_cast<uint32_t>(off);
-    const size_t n = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
-    c.data.size = static_cast<uint16_t>(n);
-    std::copy(blob.begin() + off, blob.begin() + off + n, c.data.data);
-    add(c, static_cast<uint16_t>(seq0 + 1 + off / proto::kMaxChunk));
-  }
-  proto::TableCommit cm;
-  cm.hash = b.hash;
-  add(cm, static_cast<uint16_t>(seq0 + 100));
+  uint16_t next = seq0;  // begin, then one seq per chunk; the commit at seq0 + 100
+  (void)sgtest::upload_table(blob, [&](const auto& m) {
+    const bool commit = std::is_same_v<std::decay_t<decltype(m)>, proto::TableCommit>;
+    add(m, commit ? static_cast<uint16_t>(seq0 + 100) : next++);
+    return Status::ok;
+  });
   return out;
 }
 

@@ -38,21 +38,10 @@ struct EmuRun {
   }
   void push_and_start() {
     const Bytes blob = complete_two_subgraph_table(kModules, kK, 1000, 75000);
-    proto::TableBegin b;
-    b.total_len = static_cast<uint32_t>(blob.size());
-    b.hash = sg::crc32c(blob.data(), blob.size());
-    request(b);
-    for (size_t off = 0; off < blob.size(); off += proto::kMaxChunk) {
-      proto::TableChunk c;
-      c.offset = static_cast<uint32_t>(off);
-      const size_t n = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
-      c.data.size = static_cast<uint16_t>(n);
-      std::copy(blob.begin() + off, blob.begin() + off + n, c.data.data);
-      request(c);
-    }
-    proto::TableCommit cm;
-    cm.hash = b.hash;
-    request(cm);
+    (void)sgtest::upload_table(blob, [this](const auto& m) {
+      request(m);
+      return Status::ok;  // the replies are checked below, all at once
+    });
     proto::RunControl rc;
     rc.op = proto::RunOp::start;
     request(rc);
