@@ -2,6 +2,7 @@
 #include <doctest/doctest.h>
 
 #include <cstring>
+#include <vector>
 
 #include "sg/sim/sim_devices.hpp"
 
@@ -56,4 +57,60 @@ TEST_CASE("clock: offset at power-on, restarts near zero when powered on later")
   CHECK(rebooted.now_us() == 510);
   CHECK(rebooted.to_world_us(510) == world);
   CHECK(first.to_world_us(1234) == 0);
+}
+
+TEST_CASE("store: a planned power cut fails that save, keeps the old record or tears it, and unpowers only its device") {
+  for (const bool torn : {false, true}) {
+    PowerCutPlan plan;
+    SimStore a(&plan, -1), b(&plan, 4);
+    const uint8_t old_v[4] = {1, 1, 1, 1}, new_v[4] = {2, 2, 2, 2};
+    REQUIRE(a.save(StoreKey::boot_epoch, old_v, 4) == Status::ok);  // save 0
+    REQUIRE(b.save(StoreKey::boot_epoch, old_v, 4) == Status::ok);  // save 1
+    plan.torn = torn;
+    plan.cut_at = 2;
+    CHECK(b.save(StoreKey::boot_epoch, new_v, 4) == Status::store_error);
+    CHECK(plan.cut_device == 4);
+    CHECK_FALSE(b.powered());
+    CHECK(a.powered());
+    uint8_t buf[8];
+    size_t len = 0;
+    REQUIRE(b.load(StoreKey::boot_epoch, buf, sizeof buf, &len) == Status::ok);
+    CHECK(len == (torn ? 2u : 4u));
+    CHECK(buf[0] == (torn ? 2 : 1));
+    CHECK(b.save(StoreKey::boot_epoch, new_v, 4) == Status::store_error);  // dead until powered on
+    b.set_powered(true);
+    CHECK(b.save(StoreKey::boot_epoch, new_v, 4) == Status::ok);
+    CHECK(plan.saves == 4);
+  }
+}
+
+TEST_CASE("store: every save fails while told to; erase removes a record") {
+  SimStore st;
+  const uint8_t v[1] = {7};
+  st.set_fail_saves(true);
+  CHECK(st.save(StoreKey::estop, v, 1) == Status::store_error);
+  CHECK(st.save(StoreKey::estop, v, 1) == Status::store_error);
+  st.set_fail_saves(false);
+  REQUIRE(st.save(StoreKey::estop, v, 1) == Status::ok);
+  st.erase(StoreKey::estop);
+  uint8_t buf[4];
+  size_t len = 0;
+  CHECK(st.load(StoreKey::estop, buf, sizeof buf, &len) == Status::not_found);
+  CHECK(st.saves() == 1);
+}
+
+TEST_CASE("PWM counts the values it took; memory serial carries bytes both ways") {
+  SimPwm pwm;
+  REQUIRE(pwm.set_comparator(Side::left, 10) == Status::ok);
+  CHECK(pwm.set_comparator(Side::right, 5000) == Status::bad_field);
+  CHECK(pwm.writes() == 1);
+  MemorySerial s;
+  s.in = {1, 2, 3};
+  uint8_t buf[2];
+  CHECK(s.read(buf, sizeof buf) == 2);
+  CHECK(buf[1] == 2);
+  CHECK(s.read(buf, sizeof buf) == 1);
+  const uint8_t out[2] = {9, 8};
+  REQUIRE(s.write(out, 2) == Status::ok);
+  CHECK(s.out == std::vector<uint8_t>{9, 8});
 }

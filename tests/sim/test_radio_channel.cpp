@@ -195,3 +195,125 @@ TEST_CASE("same seed, same channel behaviour; another seed, another one") {
   for (size_t i = 0; !differ && i < a.size(); ++i) differ = a[i].seq != c[i].seq || a[i].at_us != c[i].at_us;
   CHECK(differ);
 }
+
+TEST_CASE("each direction has its own parameters and its own cut") {
+  uint64_t now = 0;
+  RadioParams clean;
+  clean.loss = 0;
+  clean.latency_us = 0;
+  clean.jitter_us = 0;
+  RadioChannel ch(2, clean, 1, &now);
+  RadioParams deaf_up = clean;
+  deaf_up.loss = 1.0;
+  ch.set_params(Direction::up, deaf_up);
+  CHECK(ch.params(Direction::down).loss == 0.0);
+  CHECK(ch.params(Direction::up).loss == 1.0);
+  const uint8_t f[1] = {5};
+  uint8_t buf[250];
+  size_t len = 0;
+  REQUIRE(ch.coordinator().send(f, 1) == Status::ok);
+  REQUIRE(ch.module(0).send(f, 1) == Status::ok);
+  ch.deliver_due();
+  CHECK(ch.module(0).receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.module(1).receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.coordinator().receive(buf, sizeof buf, &len) == Status::not_found);
+  CHECK(ch.stats().lost == 1);
+
+  ch.set_params(clean);
+  ch.set_cut(1, Direction::down, true);  // module 1 no longer hears, but is still heard
+  CHECK(ch.cut(1));
+  REQUIRE(ch.coordinator().send(f, 1) == Status::ok);
+  REQUIRE(ch.module(1).send(f, 1) == Status::ok);
+  ch.deliver_due();
+  CHECK(ch.module(0).receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.module(1).receive(buf, sizeof buf, &len) == Status::not_found);
+  CHECK(ch.coordinator().receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.stats().cut == 1);
+}
+
+namespace {
+struct Seen final : RadioObserver {
+  std::vector<uint32_t> sent_by, taken_by;
+  void on_send(uint32_t endpoint, const uint8_t*, size_t) override { sent_by.push_back(endpoint); }
+  void on_take(uint32_t endpoint, const RadioFrame&) override { taken_by.push_back(endpoint); }
+};
+}  // namespace
+
+TEST_CASE("test hooks: silence, filter, inject and observer") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.ideal = true;
+  RadioChannel ch(2, p, 1, &now);
+  Seen seen;
+  ch.observer = &seen;
+  const uint8_t keep[2] = {1, 0}, drop[2] = {2, 0};
+  uint8_t buf[250];
+  size_t len = 0;
+
+  // A silenced module neither sends nor hears; nothing it tried is counted as sent.
+  ch.set_silent(2, true);
+  REQUIRE(ch.module(1).send(keep, 2) == Status::ok);
+  REQUIRE(ch.coordinator().send(keep, 2) == Status::ok);
+  CHECK(ch.coordinator().receive(buf, sizeof buf, &len) == Status::not_found);
+  CHECK(ch.module(1).receive(buf, sizeof buf, &len) == Status::not_found);
+  CHECK(ch.module(0).receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(ch.stats().sent == 1);
+  CHECK(ch.stats().silenced == 2);
+  ch.set_silent(2, false);
+
+  // The filter drops chosen frames on delivery; an injected frame passes it.
+  ch.filter = [](uint32_t dst, const RadioFrame& f) { return dst == 0 && f.data[0] == 2; };
+  REQUIRE(ch.module(0).send(drop, 2) == Status::ok);
+  REQUIRE(ch.module(0).send(keep, 2) == Status::ok);
+  ch.inject(0, drop, 2);
+  CHECK(ch.stats().filtered == 1);
+  CHECK(ch.inbox_size(0) == 2);
+  REQUIRE(ch.coordinator().receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(buf[0] == 1);
+  REQUIRE(ch.coordinator().receive(buf, sizeof buf, &len) == Status::ok);
+  CHECK(buf[0] == 2);
+
+  CHECK(seen.sent_by == std::vector<uint32_t>{0, 1, 1});
+  CHECK(seen.taken_by == std::vector<uint32_t>{1, 0, 0});
+  ch.clear_inbox(0);
+  CHECK(ch.inbox_size(0) == 0);
+}
+
+TEST_CASE("fixed capacity: frames beyond the in-flight queue are dropped and counted, later frames still flow") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.loss = 0;
+  p.latency_us = 1000000;
+  p.jitter_us = 0;
+  p.inbox_frames = 1000;
+  RadioChannel ch(1, p, 1, &now);  // 2 links: 2 * kInFlightPerLink deliveries at once
+  const size_t cap = 2 * RadioChannel::kInFlightPerLink;
+  const uint8_t f[1] = {3};
+  for (size_t i = 0; i < cap + 44; ++i) REQUIRE(ch.module(0).send(f, 1) == Status::ok);
+  CHECK(ch.stats().overflow == 44);
+  now += 1000000;
+  ch.deliver_due();
+  CHECK(ch.inbox_size(0) == cap);
+  REQUIRE(ch.module(0).send(f, 1) == Status::ok);  // room again once delivered
+  CHECK(ch.stats().overflow == 44);
+}
+
+TEST_CASE("a held frame with no successor is released after its direction's hold timeout") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.loss = 0;
+  p.latency_us = 0;
+  p.jitter_us = 0;
+  p.reorder = 1.0;  // every frame is held
+  p.hold_timeout_us = 30000;
+  RadioChannel ch(1, p, 1, &now);
+  const uint8_t f[1] = {4};
+  REQUIRE(ch.module(0).send(f, 1) == Status::ok);
+  now += 29999;
+  ch.deliver_due();
+  CHECK(ch.inbox_size(0) == 0);
+  CHECK(ch.next_due_us() == 30000);
+  now += 1;
+  ch.deliver_due();
+  CHECK(ch.inbox_size(0) == 1);
+}
