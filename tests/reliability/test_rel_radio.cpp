@@ -28,14 +28,17 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
   noisy.hold_timeout_us = 30000;
   r.bus().set_params(noisy);
   AcceptLog acc(r);
+  r.bus().observer = &acc;
   const sg::Identity id = sgtest::test_identity(0);
   // newest accepted command comparators per module, newest accepted report angles per module
   std::vector<int> cmd_left(r.modules(), -1), cmd_right(r.modules(), -1);
   std::vector<int> rep_left(r.modules(), -1), rep_right(r.modules(), -1);
   uint64_t stale_output = 0, stale_angle = 0, checked = 0;
   size_t seen = 0;
+  bool judging = false;  // from the mark below on
   r.on_step = [&] {
     acc.close_all();
+    if (!judging) return;
     for (; seen < acc.log.size(); ++seen) {
       const Taken& t = acc.log[seen];
       if (!t.accepted) continue;
@@ -75,16 +78,27 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
     for (size_t md = 0; md < r.modules(); ++md) c += r.module(md).stat(proto::Stat::radio_replayed);
     return c;
   }();
-  r.bus().observer = &acc;
+  // Observed from the start, so that a stale copy taken after the mark is
+  // known to be older than what was accepted before it.
+  acc.close_all();
+  const size_t mark = acc.log.size();
+  seen = mark;
+  judging = true;
   r.run_us(seconds * 1000000);
   acc.close_all();
   // Per receiver and sender: accepted pairs strictly increase; every refused frame was not newer.
   std::map<std::pair<size_t, uint8_t>, Pair> last;
   std::map<std::pair<size_t, uint8_t>, std::map<Pair, int>> deliveries;
   uint64_t out_of_order_accepts = 0, newer_refused = 0, accepted = 0, refused = 0, repeats_delivered = 0;
-  for (const Taken& t : acc.log) {
+  for (size_t i = 0; i < acc.log.size(); ++i) {
+    const Taken& t = acc.log[i];
     const auto key = std::make_pair(t.endpoint, t.h.sender);
     const Pair p{t.h.epoch, t.h.counter};
+    if (i < mark) {  // before the table was in: only what was accepted counts, as history
+      ++deliveries[key][p];
+      if (t.accepted && (last.count(key) == 0 || last[key] < p)) last[key] = p;
+      continue;
+    }
     if (++deliveries[key][p] > 1) ++repeats_delivered;
     auto it = last.find(key);
     if (t.accepted) {
