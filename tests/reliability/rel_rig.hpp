@@ -1,103 +1,59 @@
-// A coordinator and N real modules on the lossy bus, with a fake clock,
+// The reliability checks' view of the emulator's World: a coordinator and N
+// real modules on the emulator's radio channel (lossless and without latency
+// until a check adds impairments) and devices: one clock for every device,
 // ideal legs (angle speed proportional to the comparator: enough for the
-// reports to move; check 4 uses the emulator's plant instead), comparator
-// checking PWMs and stores that can lose power in the middle of a write.
+// reports to move; check 4 uses the realistic plant), PWMs that count refused
+// values and stores that can lose power in the middle of a write. The
+// firmware runs without sim hooks, as on hardware.
 #pragma once
 
 #include <doctest/doctest.h>
 
 #include <algorithm>
 #include <cmath>
-#include <map>
+#include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include "fakes.hpp"
-#include "lossy_bus.hpp"
+#include "rel_campaign.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/crc32c.hpp"
 #include "sg/module.hpp"
+#include "sg/sim/radio_channel.hpp"
+#include "sg/sim/world.hpp"
 #include "table_builder.hpp"
+#include "test_kit.hpp"
 
 namespace rel {
 
 namespace proto = sg::proto;
 using sg::Status;
+using sg::sim::Direction;
+using sg::sim::PowerCutPlan;
+using sg::sim::RadioFrame;
+using sg::sim::RadioParams;
+using sg::sim::SimPwm;
+using sg::sim::SimStore;
 using sgtest::Bytes;
 
-/// Records every comparator written; never refuses, so a bad value is seen, not hidden.
-class CheckPwm final : public sg::PwmOutput {
- public:
-  uint16_t cmp[2] = {0, 0};
-  uint64_t writes = 0;
-  uint64_t out_of_range = 0;
-  Status set_comparator(sg::Side side, uint16_t value) override {
-    ++writes;
-    if (value > proto::kTop) ++out_of_range;
-    cmp[static_cast<int>(side)] = value;
-    return Status::ok;
-  }
-};
-
-/// Leg angle integrated by the rig from the comparator.
-class LegEncoder final : public sg::EncoderInput {
- public:
-  float angle[2] = {0, 0};
-  Status read_angle(sg::Side side, float* a) override {
-    *a = angle[static_cast<int>(side)];
-    return Status::ok;
-  }
-};
-
-/// Counts saves across every store of a rig, so a power cut can be placed at
-/// any one of them ("swept over every write").
-struct SaveCounter {
-  uint64_t saves = 0;
-  uint64_t cut_at = UINT64_MAX;  ///< index of the save during which power fails
-  bool torn = false;             ///< true: that record is left corrupt; false: old value kept (atomic store)
-  int cut_device = -2;           ///< -1 coordinator, m module, -2 none yet
-};
-
-/// In-memory store; with a SaveCounter it can lose power during a save.
-class CutStore final : public sg::Store {
- public:
-  CutStore(SaveCounter* counter, int device) : counter_(counter), device_(device) {}
-  std::map<sg::StoreKey, Bytes> rec;
-  bool powered = true;
-  Status load(sg::StoreKey key, uint8_t* buf, size_t cap, size_t* len) override {
-    auto it = rec.find(key);
-    if (it == rec.end()) return Status::not_found;
-    if (it->second.size() > cap) return Status::buffer_too_small;
-    std::copy(it->second.begin(), it->second.end(), buf);
-    *len = it->second.size();
-    return Status::ok;
-  }
-  Status save(sg::StoreKey key, const uint8_t* data, size_t len) override {
-    if (!powered) return Status::store_error;
-    if (counter_ != nullptr && counter_->saves++ == counter_->cut_at) {
-      powered = false;  // the device is dead from here; the rig reboots it after this call
-      counter_->cut_device = device_;
-      if (counter_->torn) {
-        Bytes half(data, data + len / 2);  // a non-atomic store: half a record
-        rec[key] = half;
-      }
-      return Status::store_error;
-    }
-    rec[key].assign(data, data + len);  // reuses the record's buffer: no heap once a key exists
-    return Status::ok;
-  }
-
- private:
-  SaveCounter* counter_;
-  int device_;
-};
+/// The channel the checks start from: lossless and instant; each check adds its impairments.
+inline RadioParams clean_channel() {
+  RadioParams p;
+  p.loss = 0.0;
+  p.latency_us = 0;
+  p.jitter_us = 0;
+  p.inbox_frames = 128;
+  return p;
+}
 
 struct RigOptions {
   size_t modules = 9;
   uint64_t seed = 1;
   uint32_t tick_us = 75000;
-  uint32_t first_counter = 0;
+  uint32_t first_counter = 0;         ///< coordinator's (and the modules' unless set below)
+  std::optional<uint32_t> module_first_counter;
   double ideal_hz = 4.0;  ///< leg revolutions per second at cmp = TOP
   bool telemetry = true;
 };
@@ -113,121 +69,59 @@ inline Bytes complete_two_subgraph_table(size_t modules, float k, uint16_t base,
   return sgtest::make_table(static_cast<uint8_t>(modules), tick_us, bases, edges);
 }
 
+inline sg::sim::WorldOptions rig_world_options(const RigOptions& o, PowerCutPlan* saves) {
+  sg::sim::WorldOptions w;
+  w.modules = o.modules;
+  w.seed = o.seed;
+  w.plant = sg::sim::PlantKind::ideal;
+  w.ideal_hz = o.ideal_hz;
+  w.radio = clean_channel();
+  w.tick_us = o.tick_us;
+  sg::CoordinatorConfig c;
+  c.tick_period_us = o.tick_us;
+  c.first_counter = o.first_counter;
+  c.telemetry = o.telemetry;
+  w.coordinator_config = c;
+  sg::ModuleConfig m;
+  m.default_period_us = o.tick_us;
+  m.first_counter = o.module_first_counter.value_or(o.first_counter);
+  w.module_config = m;
+  w.identity = sgtest::test_identity(0);
+  w.sim_hooks = false;
+  w.device_time_is_world_time = true;
+  w.start_us = 1000000 + (o.seed * 7919) % 50000;  // random phase between runs
+  w.power_cuts = saves;
+  return w;
+}
+
 class Rig {
  public:
-  struct Mod {
-    CheckPwm pwm;
-    LegEncoder enc;
-    std::unique_ptr<CutStore> store;
-    std::unique_ptr<sg::Module> m;
-  };
-
-  explicit Rig(const RigOptions& o, SaveCounter* saves = nullptr)
-      : opt(o), bus(o.modules, o.seed), cstore(saves, -1), saves_(saves) {
-    clock.t = 1000000 + (o.seed * 7919) % 50000;  // random phase between runs
-    const uint64_t cut_at = saves_ != nullptr ? saves_->cut_at : 0;
-    if (saves_ != nullptr) saves_->cut_at = UINT64_MAX;  // provisioning is not part of the sweep
-    REQUIRE(sg::save_identity(cstore, sgtest::test_identity(0)) == Status::ok);
-    for (size_t i = 0; i < o.modules; ++i) {
-      auto md = std::make_unique<Mod>();
-      md->store = std::make_unique<CutStore>(saves, static_cast<int>(i));
-      REQUIRE(sg::save_identity(*md->store, sgtest::test_identity(static_cast<uint8_t>(i))) == Status::ok);
-      Rng r(o.seed * 31 + i);
-      md->enc.angle[0] = static_cast<float>(r.uniform() * 6.283185307179586);
-      md->enc.angle[1] = static_cast<float>(r.uniform() * 6.283185307179586);
-      mods.push_back(std::move(md));
-    }
-    if (saves_ != nullptr) {
-      saves_->saves = 0;
-      saves_->cut_at = cut_at;
-    }
-    (void)boot_coordinator();
-    reboot_cut_devices();
-    for (size_t i = 0; i < o.modules; ++i) {
-      (void)boot_module(i);
-      reboot_cut_devices();
-    }
+  /// With `saves`, every store of the rig shares that power-cut plan.
+  explicit Rig(const RigOptions& o, PowerCutPlan* saves = nullptr)
+      : opt(o), world(rig_world_options(o, saves), serial, nullptr) {
+    REQUIRE(world.begin() == Status::ok);
   }
 
-  sg::CoordinatorConfig coordinator_config() const {
-    sg::CoordinatorConfig c;
-    c.tick_period_us = opt.tick_us;
-    c.first_counter = opt.first_counter;
-    c.telemetry = opt.telemetry;
-    return c;
-  }
-  sg::ModuleConfig module_config() const {
-    sg::ModuleConfig c;
-    c.default_period_us = opt.tick_us;
-    c.first_counter = opt.first_counter;
-    return c;
-  }
+  sg::Coordinator& coord() { return world.coordinator(); }
+  sg::Module& module(size_t m) { return world.module(m); }
+  const SimPwm& pwm(size_t m) { return world.pwm(m); }
+  size_t modules() const { return world.modules(); }
+  sg::sim::RadioChannel& bus() { return world.radio(); }
+  uint64_t now_us() const { return world.now_us(); }
+  uint64_t ticks_run() const { return world.ticks_run(); }
+  uint32_t coordinator_boots() const { return world.coordinator_boots(); }
 
-  Status boot_coordinator() {
-    coord.reset();
-    bus.clear_inbox(0);
-    bus.dead[0] = false;
-    cstore.powered = true;
-    decoder_.reset();
-    coord = std::make_unique<sg::Coordinator>(coordinator_config(), clock, bus.coordinator(), serial, cstore);
-    const Status s = coord->begin();
-    ++coordinator_boots;
-    return s;
-  }
-  Status boot_module(size_t i) {
-    Mod& md = *mods[i];
-    md.m.reset();
-    bus.clear_inbox(i + 1);
-    bus.dead[i + 1] = false;
-    md.store->powered = true;
-    md.m = std::make_unique<sg::Module>(module_config(), clock, md.pwm, md.enc, bus.module(i), *md.store);
-    return md.m->begin();
-  }
+  Status boot_coordinator() { return world.power_on_coordinator(); }
+  Status boot_module(size_t i) { return world.power_on_module(i); }
+  /// Powers on whichever device lost power in a save during the last direct call.
+  void reboot_cut_devices() { world.restart_cut_device(); }
 
-  /// Reboots whichever device lost power in a save during the last call.
-  void reboot_cut_devices() {
-    if (saves_ == nullptr || saves_->cut_device == -2) return;
-    const int d = saves_->cut_device;
-    saves_->cut_device = -2;
-    saves_->cut_at = UINT64_MAX;  // one power cut per run
-    if (d == -1) {
-      (void)boot_coordinator();
-    } else {
-      (void)boot_module(static_cast<size_t>(d));
-    }
-  }
-  void mark_dead_if_cut() {
-    if (saves_ != nullptr && saves_->cut_device != -2) bus.dead[saves_->cut_device == -1 ? 0 : saves_->cut_device + 1] = true;
-  }
-
-  /// Advances device time, running every device the way the emulator does.
+  /// Advances world time in steps of step_us (and to every tick instant).
   void run_us(uint64_t us, uint32_t step_us = 1000) {
-    const double dt = step_us * 1e-6;
-    for (uint64_t t = 0; t < us; t += step_us) {
-      clock.t += step_us;
-      for (auto& md : mods) {
-        for (int s = 0; s < 2; ++s) {
-          const double w = 6.283185307179586 * opt.ideal_hz * md->pwm.cmp[s] / proto::kTop;
-          md->enc.angle[s] = static_cast<float>(std::fmod(md->enc.angle[s] + w * dt, 6.283185307179586));
-        }
-      }
-      bus.step();
-      for (size_t i = 0; i < mods.size(); ++i) {
-        mods[i]->m->poll();
-        mark_dead_if_cut();
-        mods[i]->m->update();
-        mark_dead_if_cut();
-        reboot_cut_devices();
-      }
-      coord->poll();
-      mark_dead_if_cut();
-      if (clock.t >= coord->next_tick_us()) {
-        coord->tick();
-        mark_dead_if_cut();
-        ++ticks_run;
-        if (on_tick) on_tick();
-      }
-      reboot_cut_devices();
+    world.set_physics_step_us(step_us);
+    const uint64_t until = world.now_us() + us;
+    while (world.now_us() < until) {
+      world.step();
       if (on_step) on_step();
     }
   }
@@ -243,7 +137,7 @@ class Rig {
     const uint16_t s = seq;
     serial.out.clear();
     send(m);
-    do coord->poll();  // one poll() reads a bounded number of bytes
+    do coord().poll();  // one poll() reads a bounded number of bytes
     while (!serial.in.empty());
     Status result = Status::timeout;
     for (const sgtest::OutFrame& f : sgtest::drain_frames(serial)) {
@@ -261,23 +155,7 @@ class Rig {
     return result;
   }
   Status push_table(const Bytes& blob) {
-    proto::TableBegin b;
-    b.total_len = static_cast<uint32_t>(blob.size());
-    b.hash = sg::crc32c(blob.data(), blob.size());
-    Status s = request(b);
-    if (s != Status::ok) return s;
-    for (size_t off = 0; off < blob.size(); off += proto::kMaxChunk) {
-      proto::TableChunk c;
-      c.offset = static_cast<uint32_t>(off);
-      const size_t n = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
-      c.data.size = static_cast<uint16_t>(n);
-      std::copy(blob.begin() + off, blob.begin() + off + n, c.data.data);
-      s = request(c);
-      if (s != Status::ok) return s;
-    }
-    proto::TableCommit cm;
-    cm.hash = b.hash;
-    return request(cm);
+    return sgtest::upload_table(blob, [this](const auto& m) { return request(m); });
   }
   Status run_op(proto::RunOp op) {
     proto::RunControl rc;
@@ -289,28 +167,18 @@ class Rig {
     REQUIRE(push_table(complete_two_subgraph_table(opt.modules, k, base, opt.tick_us)) == Status::ok);
     REQUIRE(run_op(proto::RunOp::start) == Status::ok);
   }
-  bool all_armed() const {
-    for (auto& md : mods)
-      if (!md->m->armed()) return false;
+  bool all_armed() {
+    for (size_t m = 0; m < modules(); ++m)
+      if (!module(m).armed()) return false;
     return true;
   }
 
   RigOptions opt;
-  sgtest::FakeClock clock;
-  sgtest::FakeSerial serial;
-  LossyBus bus;
-  CutStore cstore;
-  std::unique_ptr<sg::Coordinator> coord;
-  std::vector<std::unique_ptr<Mod>> mods;
+  sgtest::MemorySerial serial;
+  sg::sim::World world;
   uint16_t seq = 1;
-  uint64_t ticks_run = 0;
-  int coordinator_boots = 0;
-  std::function<void()> on_tick;
+  /// Called after every step run_us takes.
   std::function<void()> on_step;
-
- private:
-  SaveCounter* saves_;
-  sg::SerialDecoder decoder_;
 };
 
 /// Reads the radio header of a frame (no verification): for bookkeeping in tests.

@@ -22,20 +22,23 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
   RigOptions o;
   o.seed = seed_base() * 55;
   Rig r(o);
-  for (ChannelParams* p : {&r.bus.down, &r.bus.up}) {
-    p->duplicate = 0.10;
-    p->reorder = 0.10;
-    p->hold_steps = 30;
-  }
+  RadioParams noisy = clean_channel();
+  noisy.duplicate = 0.10;
+  noisy.reorder = 0.10;
+  noisy.hold_timeout_us = 30000;
+  r.bus().set_params(noisy);
   AcceptLog acc(r);
+  r.bus().observer = &acc;
   const sg::Identity id = sgtest::test_identity(0);
   // newest accepted command comparators per module, newest accepted report angles per module
-  std::vector<int> cmd_left(r.mods.size(), -1), cmd_right(r.mods.size(), -1);
-  std::vector<int> rep_left(r.mods.size(), -1), rep_right(r.mods.size(), -1);
+  std::vector<int> cmd_left(r.modules(), -1), cmd_right(r.modules(), -1);
+  std::vector<int> rep_left(r.modules(), -1), rep_right(r.modules(), -1);
   uint64_t stale_output = 0, stale_angle = 0, checked = 0;
   size_t seen = 0;
+  bool judging = false;  // from the mark below on
   r.on_step = [&] {
     acc.close_all();
+    if (!judging) return;
     for (; seen < acc.log.size(); ++seen) {
       const Taken& t = acc.log[seen];
       if (!t.accepted) continue;
@@ -58,33 +61,44 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
         }
       }
     }
-    for (size_t m = 0; m < r.mods.size(); ++m) {
-      const sg::Module& mod = *r.mods[m]->m;
+    for (size_t m = 0; m < r.modules(); ++m) {
+      const sg::Module& mod = r.module(m);
       if (mod.armed() && !mod.failsafe() && !mod.estopped() && cmd_left[m] >= 0) {
         ++checked;
-        if (r.mods[m]->pwm.cmp[0] != cmd_left[m] || r.mods[m]->pwm.cmp[1] != cmd_right[m]) ++stale_output;
+        if (r.pwm(m).comparator(sg::Side::left) != cmd_left[m] || r.pwm(m).comparator(sg::Side::right) != cmd_right[m]) ++stale_output;
       }
-      if (rep_left[m] >= 0 && (r.coord->angle_counts(2 * m) != rep_left[m] || r.coord->angle_counts(2 * m + 1) != rep_right[m]))
+      if (rep_left[m] >= 0 && (r.coord().angle_counts(2 * m) != rep_left[m] || r.coord().angle_counts(2 * m + 1) != rep_right[m]))
         ++stale_angle;
     }
   };
   r.start_default();
   r.run_us(100000);  // the table is in: from here a refused report is a replay or was overtaken
   const uint32_t counted_before = [&] {
-    uint32_t c = r.coord->stat(proto::Stat::radio_replayed);
-    for (auto& md : r.mods) c += md->m->stat(proto::Stat::radio_replayed);
+    uint32_t c = r.coord().stat(proto::Stat::radio_replayed);
+    for (size_t md = 0; md < r.modules(); ++md) c += r.module(md).stat(proto::Stat::radio_replayed);
     return c;
   }();
-  r.bus.observer = &acc;
+  // Observed from the start, so that a stale copy taken after the mark is
+  // known to be older than what was accepted before it.
+  acc.close_all();
+  const size_t mark = acc.log.size();
+  seen = mark;
+  judging = true;
   r.run_us(seconds * 1000000);
   acc.close_all();
   // Per receiver and sender: accepted pairs strictly increase; every refused frame was not newer.
   std::map<std::pair<size_t, uint8_t>, Pair> last;
   std::map<std::pair<size_t, uint8_t>, std::map<Pair, int>> deliveries;
   uint64_t out_of_order_accepts = 0, newer_refused = 0, accepted = 0, refused = 0, repeats_delivered = 0;
-  for (const Taken& t : acc.log) {
+  for (size_t i = 0; i < acc.log.size(); ++i) {
+    const Taken& t = acc.log[i];
     const auto key = std::make_pair(t.endpoint, t.h.sender);
     const Pair p{t.h.epoch, t.h.counter};
+    if (i < mark) {  // before the table was in: only what was accepted counts, as history
+      ++deliveries[key][p];
+      if (t.accepted && (last.count(key) == 0 || last[key] < p)) last[key] = p;
+      continue;
+    }
     if (++deliveries[key][p] > 1) ++repeats_delivered;
     auto it = last.find(key);
     if (t.accepted) {
@@ -102,8 +116,8 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
       }
     }
   }
-  uint64_t counted = r.coord->stat(proto::Stat::radio_replayed);
-  for (auto& md : r.mods) counted += md->m->stat(proto::Stat::radio_replayed);
+  uint64_t counted = r.coord().stat(proto::Stat::radio_replayed);
+  for (size_t md = 0; md < r.modules(); ++md) counted += r.module(md).stat(proto::Stat::radio_replayed);
   counted -= counted_before;
   figure(5, "frames accepted whose (epoch, counter) was not newer than the last accepted", static_cast<double>(out_of_order_accepts),
          "frames", "0", out_of_order_accepts == 0, seconds);
@@ -113,12 +127,12 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
          "= refused deliveries", counted == refused, seconds);
   figure(5, "copies of an already delivered frame", static_cast<double>(repeats_delivered), "frames", "<= counted",
          repeats_delivered <= counted, seconds);
-  figure(5, "duplicates made by the medium", static_cast<double>(r.bus.duplicated), "frames", "(info)", true, seconds);
-  figure(5, "frames reordered by the medium", static_cast<double>(r.bus.reordered), "frames", "(info)", true, seconds);
+  figure(5, "duplicates made by the medium", static_cast<double>(r.bus().stats().duplicated), "frames", "(info)", true, seconds);
+  figure(5, "frames reordered by the medium", static_cast<double>(r.bus().stats().reordered), "frames", "(info)", true, seconds);
   CHECK(accepted > 1000);
   CHECK(checked > 1000);
-  CHECK(r.bus.duplicated > 100);
-  CHECK(r.bus.reordered > 100);
+  CHECK(r.bus().stats().duplicated > 100);
+  CHECK(r.bus().stats().reordered > 100);
   CHECK(out_of_order_accepts == 0);
   CHECK(newer_refused == 0);
   CHECK(stale_output == 0);
@@ -167,11 +181,8 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
   uint64_t forged_accepted = 0, state_changed = 0, valid_refused = 0;
   uint64_t by_kind[4] = {};
   // -- module side: forged coordinator commands
-  sgtest::FakeClock clock;
-  CheckPwm pwm;
-  sgtest::FakeEncoder enc;
-  sgtest::FakeRadio radio;
-  sgtest::FakeStore store;
+  sgtest::LoneModule dev;
+  auto& [now_us, clock, pwm, enc, radio, store] = dev;
   sgtest::provision(store, 0);
   sg::Module mod(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
   REQUIRE(mod.begin() == Status::ok);
@@ -179,13 +190,13 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
   proto::RadioControl arm;
   arm.op = proto::RadioOp::arm;
   arm.target = 0;
-  radio.inbox.push_back(sgtest::seal(arm, 9, counter++, 254, id));
+  radio.hear(sgtest::seal(arm, 9, counter++, 254, id));
   mod.poll();
   REQUIRE(mod.armed());
   // -- coordinator side: forged module reports
-  sgtest::FakeSerial serial;
-  sgtest::FakeStore cstore;
-  sgtest::FakeRadio cradio;
+  sgtest::MemorySerial serial;
+  SimStore cstore;
+  sgtest::Alone cradio{sgtest::Alone::As::coordinator};
   sgtest::provision(cstore, 0);
   sg::Coordinator coord(sg::CoordinatorConfig{}, clock, cradio, serial, cstore);
   REQUIRE(coord.begin() == Status::ok);
@@ -233,14 +244,14 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
       const Bytes valid = sgtest::seal(c, h.epoch, h.counter, 254, id);
       const Bytes f = forge(valid, kind, rng, h, Bytes(body, body + blen));
       const uint32_t rx = mod.stat(proto::Stat::radio_rx);
-      const uint16_t before[2] = {pwm.cmp[0], pwm.cmp[1]};
-      radio.inbox.push_back(f);
+      const uint16_t before[2] = {pwm.comparator(sg::Side::left), pwm.comparator(sg::Side::right)};
+      radio.hear(f);
       mod.poll();
       if (mod.stat(proto::Stat::radio_rx) != rx) ++forged_accepted;
-      if (pwm.cmp[0] != before[0] || pwm.cmp[1] != before[1] || !mod.armed()) ++state_changed;
-      radio.inbox.push_back(valid);  // the genuine frame with this very counter must still be accepted
+      if (pwm.comparator(sg::Side::left) != before[0] || pwm.comparator(sg::Side::right) != before[1] || !mod.armed()) ++state_changed;
+      radio.hear(valid);  // the genuine frame with this very counter must still be accepted
       mod.poll();
-      if (mod.stat(proto::Stat::radio_rx) != rx + 1 || pwm.cmp[0] != c.cmp.data[0] || pwm.cmp[1] != c.cmp.data[1])
+      if (mod.stat(proto::Stat::radio_rx) != rx + 1 || pwm.comparator(sg::Side::left) != c.cmp.data[0] || pwm.comparator(sg::Side::right) != c.cmp.data[1])
         ++valid_refused;
     } else {
       proto::RadioReport rep;
@@ -257,11 +268,11 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
       const Bytes f = forge(valid, kind, rng, h, Bytes(body, body + blen));
       const uint32_t rx = coord.stat(proto::Stat::radio_rx);
       const uint16_t a0 = coord.angle_counts(2), a1 = coord.angle_counts(3);
-      cradio.inbox.push_back(f);
+      cradio.hear(f);
       coord.poll();
       if (coord.stat(proto::Stat::radio_rx) != rx) ++forged_accepted;
       if (coord.angle_counts(2) != a0 || coord.angle_counts(3) != a1) ++state_changed;
-      cradio.inbox.push_back(valid);
+      cradio.hear(valid);
       coord.poll();
       if (coord.stat(proto::Stat::radio_rx) != rx + 1 || coord.angle_counts(2) != rep.angle_left) ++valid_refused;
     }

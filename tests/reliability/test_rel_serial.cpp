@@ -2,6 +2,8 @@
 // the device) and check 13 (table push cut at every byte) of issue 8.
 #include <doctest/doctest.h>
 
+#include <type_traits>
+
 #include "rel_rig.hpp"
 
 using namespace rel;
@@ -54,7 +56,7 @@ Stream device_stream(Rng& rng) {
   r.serial.out.clear();
   Stream s;
   for (int i = 0; i < 6; ++i) {
-    r.coord->tick();
+    r.coord().tick();
     s.frame_end.push_back(r.serial.out.size());
   }
   s.bytes = r.serial.out;
@@ -147,7 +149,7 @@ TEST_CASE("check 11: a peer with another schema fingerprint gets info, then a di
   h.fingerprint = proto::kFingerprint ^ 0x5A5A5A5Au;
   r.serial.out.clear();
   r.send(h);
-  r.coord->poll();
+  r.coord().poll();
   bool info_with_ours = false;
   for (const auto& f : sgtest::drain_frames(r.serial))
     if (f.msg_id == proto::Info::kId) {
@@ -181,21 +183,12 @@ Bytes push_bytes(const Bytes& blob, uint16_t seq0) {
     out.push_back(0);  // the host flushes before each request
     out.insert(out.end(), buf, buf + len);
   };
-  proto::TableBegin b;
-  b.total_len = static_cast<uint32_t>(blob.size());
-  b.hash = sg::crc32c(blob.data(), blob.size());
-  add(b, seq0);
-  for (size_t off = 0; off < blob.size(); off += proto::kMaxChunk) {
-    proto::TableChunk c;
-    c.offset = static_cast<uint32_t>(off);
-    const size_t n = std::min<size_t>(proto::kMaxChunk, blob.size() - off);
-    c.data.size = static_cast<uint16_t>(n);
-    std::copy(blob.begin() + off, blob.begin() + off + n, c.data.data);
-    add(c, static_cast<uint16_t>(seq0 + 1 + off / proto::kMaxChunk));
-  }
-  proto::TableCommit cm;
-  cm.hash = b.hash;
-  add(cm, static_cast<uint16_t>(seq0 + 100));
+  uint16_t next = seq0;  // begin, then one seq per chunk; the commit at seq0 + 100
+  (void)sgtest::upload_table(blob, [&](const auto& m) {
+    const bool commit = std::is_same_v<std::decay_t<decltype(m)>, proto::TableCommit>;
+    add(m, commit ? static_cast<uint16_t>(seq0 + 100) : next++);
+    return Status::ok;
+  });
   return out;
 }
 
@@ -220,20 +213,20 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
     // ends whatever half frame the cut left in the device's decoder
     r.serial.in.push_back(0);
     REQUIRE(r.request(proto::TableAbort{}) == Status::ok);
-    r.coord->tick();  // a pending table of the previous round goes in now
+    r.coord().tick();  // a pending table of the previous round goes in now
     REQUIRE(r.push_table(old_blob) == Status::ok);
-    r.coord->tick();
-    REQUIRE(r.coord->table_hash() == old_hash);
+    r.coord().tick();
+    REQUIRE(r.coord().table_hash() == old_hash);
     // the link dies after `cut` bytes; the device keeps ticking
     r.serial.in.insert(r.serial.in.end(), wire.begin(), wire.begin() + static_cast<long>(cut));
-    while (!r.serial.in.empty()) r.coord->poll();
-    r.coord->tick();
-    r.coord->tick();
-    const uint32_t h = r.coord->table_hash();
-    const uint16_t cmp0 = r.coord->table().base(0);
+    while (!r.serial.in.empty()) r.coord().poll();
+    r.coord().tick();
+    r.coord().tick();
+    const uint32_t h = r.coord().table_hash();
+    const uint16_t cmp0 = r.coord().table().base(0);
     if (h == old_hash && cmp0 == 900) {
       ++old_kept;
-    } else if (h == new_hash && cmp0 == 1100 && r.coord->tick_period_us() == 60000) {
+    } else if (h == new_hash && cmp0 == 1100 && r.coord().tick_period_us() == 60000) {
       ++new_taken;
     } else {
       ++mixed;
@@ -243,11 +236,11 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
     r.serial.in.push_back(0);
     if (r.push_table(new_blob) != Status::ok) {
       // a committed table may still wait for its tick: one tick, then retry
-      r.coord->tick();
+      r.coord().tick();
       if (r.push_table(new_blob) != Status::ok) ++retry_failed;
     }
-    r.coord->tick();
-    if (r.coord->table_hash() != new_hash) ++retry_failed;
+    r.coord().tick();
+    if (r.coord().table_hash() != new_hash) ++retry_failed;
     ++cuts;
   }
   figure(13, "cut points swept (every byte in the full run)", static_cast<double>(cuts), "cuts", "(info)", true, cuts);
