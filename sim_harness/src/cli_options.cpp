@@ -86,6 +86,8 @@ const char* emu_usage() {
          "  --floor                  floor contact: stance-arc load on every leg\n"
          "  --backbone NM            torsion spring between neighbouring modules' same-side legs\n"
          "  --clock-offset-us US     devices power on at random clock offsets up to US (default 20000)\n"
+         "  --law float|fixed        the coordinator's law: float (default) or the integer law of FPU-less chips\n"
+         "  --law-compare            also run the other law each tick; stats count ticks and the largest difference\n"
          "  --fault TICK:NAME:TARGET[:VALUE]  inject a fault (schema fault name) when TICK ticks have run\n"
          "  --stdio                  serial protocol on stdin/stdout (diagnostics on stderr)\n"
          "  --pty                    open a pseudo-terminal and print its path on stdout\n"
@@ -207,6 +209,13 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
       if (!std::strcmp(v, "random")) o.world.random_initial_angles = true;
       else if (!std::strcmp(v, "zero")) o.world.random_initial_angles = false;
       else return bad("random or zero");
+    } else if (a == "--law") {
+      if (!need("float or fixed")) return false;
+      if (!std::strcmp(v, "float")) o.world.law = LawArithmetic::float32;
+      else if (!std::strcmp(v, "fixed")) o.world.law = LawArithmetic::fixed_q14;
+      else return bad("float or fixed");
+    } else if (a == "--law-compare") {
+      o.world.compare_laws = true;
     } else if (a == "--floor") {
       o.world.floor.enabled = true;
     } else if (a == "--backbone") {

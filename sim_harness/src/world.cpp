@@ -77,6 +77,8 @@ Status World::begin() {
   coordinator_cfg_.device_id = static_cast<uint32_t>(0xE0000000u | (opt_.seed & 0xFFFFu));
   coordinator_cfg_.firmware_version = "syncgraph-emu 0.1";
   coordinator_cfg_.tick_period_us = opt_.tick_us;
+  coordinator_cfg_.law = opt_.law;
+  coordinator_cfg_.compare_laws = opt_.compare_laws;
   if (opt_.coordinator_config) coordinator_cfg_ = *opt_.coordinator_config;
 
   // Provisioning is the factory's, not part of a power-cut plan.

@@ -10,6 +10,7 @@
 
 #include "sg/capacity.hpp"
 #include "sg/graph_table.hpp"
+#include "sg/law_engine.hpp"
 #include "table_builder.hpp"
 
 namespace {
@@ -49,4 +50,14 @@ TEST_CASE("a table at the chip's capacity is accepted, one edge more is refused 
   const auto too_big = sgtest::make_table(64, 0, bases, distinct_edges(sg::kMaxEdges + 1));
   CHECK(validate(too_big, &err) == sg::Status::table_capacity);
   CHECK(err.status == sg::Status::table_capacity);
+}
+
+TEST_CASE("a chip with an FPU runs the float law and holds no integer law") {
+  CHECK(sg::capacity::kActive.law == sg::LawArithmetic::float32);
+  sg::LawEngine engine;
+  CHECK(engine.set_arithmetic(sg::LawArithmetic::fixed_q14) == sg::Status::unsupported);
+  CHECK(engine.arithmetic() == sg::LawArithmetic::float32);
+  CHECK(engine.set_compare(true) == sg::Status::unsupported);
+  CHECK(engine.set_arithmetic(sg::LawArithmetic::float32) == sg::Status::ok);
+  CHECK(sizeof(sg::LawEngine) < sizeof(sg::FixedLaw));  // the integer weights are not there
 }

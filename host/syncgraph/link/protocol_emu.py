@@ -116,6 +116,13 @@ class Serial(SerialBase):
         self._stderr.seek(max(0, size - limit))
         return self._stderr.read().decode("utf-8", "replace").strip()
 
+    def stderr_head(self) -> str:
+        """The first line the emulator wrote to stderr (its own error, before any usage text)."""
+        if self._stderr is None:
+            return ""
+        self._stderr.seek(0)
+        return self._stderr.readline(400).decode("utf-8", "replace").strip()
+
     def _gone(self) -> SerialException:
         code = None
         if self._proc is not None:
@@ -124,6 +131,8 @@ class Serial(SerialBase):
             except subprocess.TimeoutExpired:
                 code = None
         tail = self.stderr_tail()
+        if code == 2:  # a usage error: its first line names the option, the usage text follows
+            tail = self.stderr_head()
         how = f"exited with code {code}" if code is not None else "closed its output"
         return SerialException(f"emulator {how}" + (f": {tail}" if tail else ""))
 

@@ -63,6 +63,8 @@ struct WorldOptions {
   uint32_t report_period_us = 15000;   ///< module report interval (realistic radio)
   bool random_initial_angles = true;
   bool lockstep = true;                ///< sim_step is refused in realtime mode
+  LawArithmetic law = LawArithmetic::float32;  ///< the coordinator's law (fixed: the C6's integer law)
+  bool compare_laws = false;           ///< also run the other arithmetic and count the differences
 
   // For tests that use the world as their rig; the emulator leaves these alone.
   std::optional<CoordinatorConfig> coordinator_config;  ///< used as given instead of the emulator's
