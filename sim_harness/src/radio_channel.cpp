@@ -7,12 +7,19 @@ namespace sg::sim {
 
 Status SimRadio::send(const uint8_t* frame, size_t len) { return channel_->transmit(endpoint_, frame, len); }
 
+RadioDriverStats SimRadio::driver_stats() const {
+  RadioDriverStats s;
+  s.rx_overflow = channel_->inbox_overflow(endpoint_);
+  return s;
+}
+
 Status SimRadio::receive(uint8_t* buf, size_t cap, size_t* len) { return channel_->take(endpoint_, buf, cap, len); }
 
 RadioChannel::RadioChannel(size_t modules, const RadioParams& params, uint64_t seed, const uint64_t* now_us)
     : params_{params, params},
       now_us_(now_us),
       inbox_(modules + 1),
+      inbox_overflow_(modules + 1, 0),
       cut_down_(modules, false),
       cut_up_(modules, false),
       silent_(modules + 1, false) {
@@ -190,6 +197,7 @@ void RadioChannel::push_inbox(uint32_t dst, uint32_t frame, bool filtered_path) 
   const size_t limit = std::min(q.ring.size(), params_[dst == 0 ? 1 : 0].inbox_frames);
   if (q.count >= limit) {
     ++stats_.overflow;
+    ++inbox_overflow_[dst];
     return;
   }
   ++pool_[frame].refs;

@@ -127,3 +127,14 @@ def test_main_returns_exit_codes(tmp_path: Path, capsys) -> None:
     assert main(["push", str(tmp_path / "missing.toml")]) == 1
     assert "cannot read file" in capsys.readouterr().err
     assert main(["no-such-command"]) == 2
+
+
+def test_info_stats_shows_the_radio_drivers_counters() -> None:
+    r = run("info", "--port", "emu://?modules=2&seed=1", "--stats", "--json")
+    assert r.exit_code == 0, r.output
+    stats = json.loads(r.output)["stats"]
+    for name in ("radio_rx_overflow", "radio_rx_oversize", "radio_tx_dropped", "radio_tx_failed",
+                 "radio_tx_timeouts", "law_compare_max_diff"):
+        assert name in stats and stats[name] == 0, name
+    text = run("info", "--port", "emu://?modules=2&seed=1", "--stats").output
+    assert any(line.split() == ["radio_rx_overflow", "0"] for line in text.splitlines())

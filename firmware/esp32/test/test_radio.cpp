@@ -81,6 +81,7 @@ TEST_CASE_FIXTURE(RadioFixture, "radio: a full transmit queue says busy; oversiz
   }
   CHECK(accepted == 1 + kRadioTxSlots);  // one in flight, the rest queued
   CHECK(radio_stats(radio).tx_rejected_full == 1);
+  CHECK(r().driver_stats().tx_dropped == 1);
   CHECK(w.sent.size() == 1);
 
   const auto big = frame_of(kRadioMaxFrame + 1, 0);
@@ -117,6 +118,10 @@ TEST_CASE_FIXTURE(RadioFixture, "radio: ESP-NOW out of buffers keeps the frame; 
 
   sgfake::espnow_complete_send(ESP_NOW_SEND_FAIL);
   CHECK(radio_stats(radio).tx_status_fail == 1);
+  // The core reads the same counters through the hal, for the stats reply.
+  const sg::RadioDriverStats d = r().driver_stats();
+  CHECK(d.tx_timeouts == 1);
+  CHECK(d.tx_failed == 1);
 }
 
 TEST_CASE_FIXTURE(RadioFixture, "radio: received frames queue in the callback and come out in order") {
@@ -139,6 +144,8 @@ TEST_CASE_FIXTURE(RadioFixture, "radio: a full receive queue drops the newest; s
   CHECK(radio_stats(radio).rx_dropped_full == 3);
   sgfake::espnow_deliver(frame_of(300, 0));  // longer than any ESP-NOW v1 frame
   CHECK(radio_stats(radio).rx_dropped_oversize == 1);
+  CHECK(r().driver_stats().rx_overflow == 3);
+  CHECK(r().driver_stats().rx_oversize == 1);
 
   uint8_t small[8];
   size_t len = 0;

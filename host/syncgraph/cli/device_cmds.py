@@ -31,14 +31,21 @@ def _connect(port: str | None, **kw):  # noqa: ANN202
 
 @click.command()
 @port_option
+@click.option("--stats", "stats_only", is_flag=True,
+              help="show only the device's counters, one per line (serial, radio, the radio driver's own "
+                   "drops and failed sends, ticks, tables)")
 @json_option
-def info(port: str | None, as_json: bool) -> None:
+def info(port: str | None, stats_only: bool, as_json: bool) -> None:
     """Handshake with the device and show what it is, its capacities and counters."""
     with _connect(port) as dev:
         d = dev.describe()
         d["stats"] = dev.stats()
     if as_json:
-        emit_json(d)
+        emit_json({"stats": d["stats"]} if stats_only else d)
+        return
+    if stats_only:
+        for k, v in d["stats"].items():
+            out.print(f"{k:24} {v}")
         return
     for k, v in d.items():
         if k != "stats":

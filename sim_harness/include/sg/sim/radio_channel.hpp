@@ -88,6 +88,8 @@ class SimRadio final : public Radio {
   SimRadio(RadioChannel* channel, uint32_t endpoint) : channel_(channel), endpoint_(endpoint) {}
   [[nodiscard]] Status send(const uint8_t* frame, size_t len) override;
   [[nodiscard]] Status receive(uint8_t* buf, size_t cap, size_t* len) override;
+  /// A full inbox drops frames as a full receive ring does on hardware.
+  RadioDriverStats driver_stats() const override;
 
  private:
   RadioChannel* channel_;
@@ -130,6 +132,8 @@ class RadioChannel {
   void clear_inbox_of_coordinator() { clear_inbox(0); }
   void clear_inbox(uint32_t endpoint);
   size_t inbox_size(uint32_t endpoint) const { return inbox_[endpoint].count; }
+  /// Frames dropped because this endpoint's inbox was full.
+  uint32_t inbox_overflow(uint32_t endpoint) const { return inbox_overflow_[endpoint]; }
 
   /// Test hook: frames on their way to `dst` are dropped when this returns true.
   std::function<bool(uint32_t dst, const RadioFrame& f)> filter;
@@ -194,6 +198,7 @@ class RadioChannel {
   const uint64_t* now_us_;
   std::vector<std::unique_ptr<SimRadio>> radios_;
   std::vector<Inbox> inbox_;
+  std::vector<uint32_t> inbox_overflow_;  // per endpoint, for its driver stats
   std::vector<Slot> pool_;
   std::vector<uint32_t> free_;
   size_t held_count_ = 0;
