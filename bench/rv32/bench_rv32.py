@@ -43,7 +43,10 @@ SIZES = {  # size -> (modules, edges), as tick_program.cpp builds them
 # the core and the program. Only the float law exists today; a law chosen at
 # compile time for FPU-less chips is counted by adding its flags here, and
 # its entries then carry its name in "arith".
-ARITH: dict[str, list[str]] = {"float": []}
+# float: the float law, as the ESP32 and S3 run it (here built for rv32, so its
+# float operations are the soft-float calls an FPU-less chip would make);
+# fixed: the ESP32-C6's own capacity profile, whose coordinator runs the integer law.
+ARITH: dict[str, list[str]] = {"float": [], "fixed": ["-DSG_CAPACITY_PROFILE=SG_CAPACITY_ESP32C6"]}
 MARKS = [("sg_mark_begin_0", "sg_mark_end_0"), ("sg_mark_begin_1", "sg_mark_end_1")]
 PATHS = ["coordinator_tick", "module_tick"]
 # The program's fake hardware (radio bus, serial, store): not the chip's work.

@@ -202,6 +202,12 @@ struct Writer {
     }
     return true;
   }
+  // Fields of up to 4 bytes in 32-bit arithmetic: on a 32-bit chip a 64-bit
+  // shift is a library call per byte.
+  void u32(uint32_t v, size_t n) {
+    if (!room(n)) return;
+    for (size_t i = 0; i < n; ++i) out[pos++] = static_cast<uint8_t>(v >> (8 * i));
+  }
   void uint(uint64_t v, size_t n) {
     if (!room(n)) return;
     for (size_t i = 0; i < n; ++i) out[pos++] = static_cast<uint8_t>(v >> (8 * i));
@@ -218,6 +224,12 @@ struct Reader {
   size_t len;
   size_t pos;
   bool has(size_t n) const { return n <= len - pos; }
+  uint32_t u32(size_t n) {
+    uint32_t v = 0;
+    for (size_t i = 0; i < n; ++i) v |= static_cast<uint32_t>(in[pos + i]) << (8 * i);
+    pos += n;
+    return v;
+  }
   uint64_t uint(size_t n) {
     uint64_t v = 0;
     for (size_t i = 0; i < n; ++i) v |= static_cast<uint64_t>(in[pos + i]) << (8 * i);
@@ -226,29 +238,29 @@ struct Reader {
   }
 };
 
-inline void put(Writer& w, uint8_t v) { w.uint(v, 1); }
-inline void put(Writer& w, uint16_t v) { w.uint(v, 2); }
-inline void put(Writer& w, uint32_t v) { w.uint(v, 4); }
+inline void put(Writer& w, uint8_t v) { w.u32(v, 1); }
+inline void put(Writer& w, uint16_t v) { w.u32(v, 2); }
+inline void put(Writer& w, uint32_t v) { w.u32(v, 4); }
 inline void put(Writer& w, uint64_t v) { w.uint(v, 8); }
-inline void put(Writer& w, int8_t v) { w.uint(static_cast<uint8_t>(v), 1); }
-inline void put(Writer& w, int16_t v) { w.uint(static_cast<uint16_t>(v), 2); }
-inline void put(Writer& w, int32_t v) { w.uint(static_cast<uint32_t>(v), 4); }
+inline void put(Writer& w, int8_t v) { w.u32(static_cast<uint8_t>(v), 1); }
+inline void put(Writer& w, int16_t v) { w.u32(static_cast<uint16_t>(v), 2); }
+inline void put(Writer& w, int32_t v) { w.u32(static_cast<uint32_t>(v), 4); }
 inline void put(Writer& w, float v) {
   uint32_t bits;
   std::memcpy(&bits, &v, sizeof bits);
-  w.uint(bits, 4);
+  w.u32(bits, 4);
 }
 
 // get(): the caller has checked r.has(sizeof) already.
-inline void get(Reader& r, uint8_t* v) { *v = static_cast<uint8_t>(r.uint(1)); }
-inline void get(Reader& r, uint16_t* v) { *v = static_cast<uint16_t>(r.uint(2)); }
-inline void get(Reader& r, uint32_t* v) { *v = static_cast<uint32_t>(r.uint(4)); }
+inline void get(Reader& r, uint8_t* v) { *v = static_cast<uint8_t>(r.u32(1)); }
+inline void get(Reader& r, uint16_t* v) { *v = static_cast<uint16_t>(r.u32(2)); }
+inline void get(Reader& r, uint32_t* v) { *v = r.u32(4); }
 inline void get(Reader& r, uint64_t* v) { *v = r.uint(8); }
-inline void get(Reader& r, int8_t* v) { *v = static_cast<int8_t>(static_cast<uint8_t>(r.uint(1))); }
-inline void get(Reader& r, int16_t* v) { *v = static_cast<int16_t>(static_cast<uint16_t>(r.uint(2))); }
-inline void get(Reader& r, int32_t* v) { *v = static_cast<int32_t>(static_cast<uint32_t>(r.uint(4))); }
+inline void get(Reader& r, int8_t* v) { *v = static_cast<int8_t>(static_cast<uint8_t>(r.u32(1))); }
+inline void get(Reader& r, int16_t* v) { *v = static_cast<int16_t>(static_cast<uint16_t>(r.u32(2))); }
+inline void get(Reader& r, int32_t* v) { *v = static_cast<int32_t>(r.u32(4)); }
 inline void get(Reader& r, float* v) {
-  const uint32_t bits = static_cast<uint32_t>(r.uint(4));
+  const uint32_t bits = r.u32(4);
   std::memcpy(v, &bits, sizeof bits);
 }
 
