@@ -8,11 +8,10 @@
 #include <memory>
 #include <string>
 
-#include "fakes.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/coordinator_state.hpp"
-#include "sg/crc32c.hpp"
 #include "table_builder.hpp"
+#include "test_kit.hpp"
 
 using namespace sgtest;
 using sg::RadioTrust;
@@ -78,11 +77,7 @@ proto::RunOp op_of(RunEvent e) {
   return proto::RunOp::stop;
 }
 
-struct Rig {
-  FakeClock clock;
-  FakeSerial serial;
-  FakeStore store;
-  FakeRadio radio;
+struct Rig : LoneCoordinator {
   std::unique_ptr<sg::Coordinator> coord;
   uint16_t seq = 1;
 
@@ -92,19 +87,7 @@ struct Rig {
     REQUIRE(coord->begin() == Status::ok);
     // a one-module table whose bases are not 0, so a running law is visible
     const Bytes blob = make_table(1, 0, {900, 1100}, {});
-    const uint32_t hash = sg::crc32c(blob.data(), blob.size());
-    proto::TableBegin b;
-    b.total_len = static_cast<uint32_t>(blob.size());
-    b.hash = hash;
-    REQUIRE(send(b) == Status::ok);
-    proto::TableChunk c;
-    c.offset = 0;
-    c.data.size = static_cast<uint16_t>(blob.size());
-    std::copy(blob.begin(), blob.end(), c.data.data);
-    REQUIRE(send(c) == Status::ok);
-    proto::TableCommit commit;
-    commit.hash = hash;
-    REQUIRE(send(commit) == Status::ok);
+    REQUIRE(upload_table(blob, [this](const auto& m) { return send(m); }) == Status::ok);
     tick();
   }
   /// The status of the request's reply: ok for ack, the nack's status otherwise.
@@ -129,7 +112,7 @@ struct Rig {
     return send(rc);
   }
   void tick() {
-    clock.t = coord->next_tick_us();
+    now_us = coord->next_tick_us();
     coord->tick();
     (void)drain_frames(serial);
   }
@@ -219,8 +202,11 @@ TEST_CASE("a real coordinator walks every (state, event) pair over serial, with 
         const bool law = r.coord->comparator(0) == 900 && r.coord->comparator(1) == 1100;
         const bool zero = r.coord->comparator(0) == 0 && r.coord->comparator(1) == 0;
         CHECK((o.law ? law : zero));
-        CHECK(r.store.rec.count(sg::StoreKey::estop) == (from == RunState::estopped || to == RunState::estopped ? 1u : 0u));
-        if (r.store.rec.count(sg::StoreKey::estop)) CHECK(r.store.u32(sg::StoreKey::estop) == (to == RunState::estopped ? 1u : 0u));
+        const bool latch_written = from == RunState::estopped || to == RunState::estopped;
+        CHECK(has_record(r.store, sg::StoreKey::estop) == latch_written);
+        if (has_record(r.store, sg::StoreKey::estop)) {
+          CHECK(stored_u32(r.store, sg::StoreKey::estop) == (to == RunState::estopped ? 1u : 0u));
+        }
       }
     }
   }

@@ -118,6 +118,24 @@ inline uint32_t stored_u32(sg::Store& store, sg::StoreKey key) {
   return v;
 }
 
+/// The raw bytes of the record under `key`, whatever they hold (a test of a
+/// corrupt record needs to see that nothing rewrote it); false if there is none.
+inline bool load_record(sg::Store& store, sg::StoreKey key, Bytes* out) {
+  Bytes buf(sg::kMaxStoreRecordBytes);
+  size_t len = 0;
+  const sg::Status st = store.load(key, buf.data(), buf.size(), &len);
+  if (st == sg::Status::not_found) return false;
+  REQUIRE(st == sg::Status::ok);
+  buf.resize(len);
+  *out = buf;
+  return true;
+}
+
+inline bool has_record(sg::Store& store, sg::StoreKey key) {
+  Bytes ignored;
+  return load_record(store, key, &ignored);
+}
+
 /// Writes raw bytes as a record (a corrupt record for boot tests).
 inline void put_record(sg::Store& store, sg::StoreKey key, const Bytes& data) {
   REQUIRE(store.save(key, data.data(), data.size()) == sg::Status::ok);

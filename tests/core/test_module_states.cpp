@@ -9,9 +9,9 @@
 #include <string>
 #include <vector>
 
-#include "fakes.hpp"
 #include "sg/module.hpp"
 #include "sg/module_state.hpp"
+#include "test_kit.hpp"
 
 using namespace sgtest;
 using sg::LegDrive;
@@ -78,23 +78,22 @@ const ModuleState kExpected[8][6] = {
 constexpr uint16_t kBaseL = 700, kBaseR = 800;  // bases of every deactivate frame here
 constexpr uint16_t kCmdL = 900, kCmdR = 1100;   // comparators of every command frame here
 
-struct Rig {
-  FakeClock clock;
-  FakePwm pwm;
-  FakeEncoder enc;
-  FakeRadio radio;
-  FakeStore store;
+struct Rig : LoneModule {
   std::unique_ptr<sg::Module> mod;
   uint32_t counter = 1;
 
   Rig() {
     provision(store, 3);
+    // Comparators the module did not write: a state that stops the legs must
+    // be seen driving them to 0, not merely leaving the power-on 0 alone.
+    REQUIRE(pwm.set_comparator(sg::Side::left, static_cast<uint16_t>(sg::proto::kTop)) == sg::Status::ok);
+    REQUIRE(pwm.set_comparator(sg::Side::right, static_cast<uint16_t>(sg::proto::kTop)) == sg::Status::ok);
     mod = std::make_unique<sg::Module>(sg::ModuleConfig{}, clock, pwm, enc, radio, store);
     REQUIRE(mod->begin() == sg::Status::ok);
   }
   template <class M>
   void deliver(const M& m) {
-    radio.inbox.push_back(seal(m, 7, counter++));
+    radio.hear(seal(m, 7, counter++));
     mod->poll();
   }
   void control(RadioOp op) {
@@ -126,7 +125,7 @@ struct Rig {
       case ModuleEvent::link_timeout:
         // silence past the longest hold time; update() runs every millisecond
         for (int i = 0; i < 500; ++i) {
-          clock.t += 1000;
+          now_us += 1000;
           mod->update();
         }
         break;
@@ -189,7 +188,7 @@ TEST_CASE("a real module walks every (state, event) pair as the table says, with
       Rig r;
       for (ModuleEvent step : path_to(from)) r.apply(step);
       REQUIRE(r.mod->state() == from);
-      const uint16_t before[2] = {r.pwm.cmp[0], r.pwm.cmp[1]};
+      const uint16_t before[2] = {r.pwm.comparator(sg::Side::left), r.pwm.comparator(sg::Side::right)};
 
       r.apply(e);
       const ModuleState to = kExpected[i][j];
@@ -214,8 +213,8 @@ TEST_CASE("a real module walks every (state, event) pair as the table says, with
           }
           break;
       }
-      CHECK(r.pwm.cmp[0] == want[0]);
-      CHECK(r.pwm.cmp[1] == want[1]);
+      CHECK(r.pwm.comparator(sg::Side::left) == want[0]);
+      CHECK(r.pwm.comparator(sg::Side::right) == want[1]);
       CHECK((r.mod->status_flags() & 0x7) == sg::module_outputs(to).status);
       CHECK(r.mod->deactivated() == sg::module_deactivated(to));
 
@@ -227,7 +226,7 @@ TEST_CASE("a real module walks every (state, event) pair as the table says, with
       // Reports: sent at the report period unless the state is silent.
       const size_t sent = r.radio.sent.size();
       for (int k = 0; k < 40; ++k) {
-        r.clock.t += 1000;
+        r.now_us += 1000;
         r.mod->update();
       }
       CHECK((r.radio.sent.size() > sent) == sg::module_outputs(r.mod->state()).reports);

@@ -5,8 +5,8 @@
 
 #include <memory>
 
-#include "fakes.hpp"
 #include "sg/radio_session.hpp"
+#include "test_kit.hpp"
 
 using namespace sgtest;
 using sg::CoordinatorSession;
@@ -18,7 +18,7 @@ namespace {
 
 template <class Session>
 struct Device {
-  FakeStore store;
+  SimStore store;
   sg::StatCounters stats;
   std::unique_ptr<Session> s;
 
@@ -76,10 +76,10 @@ Bytes report(ModuleSession& tx) {
 TEST_CASE("every boot starts a new epoch, persisted before the first frame") {
   Mod d;
   CHECK(d.s->epoch() == 1);
-  CHECK(d.store.u32(sg::StoreKey::boot_epoch) == 1);
+  CHECK(stored_u32(d.store, sg::StoreKey::boot_epoch) == 1);
   d.boot();
   CHECK(d.s->epoch() == 2);
-  CHECK(d.store.u32(sg::StoreKey::boot_epoch) == 2);
+  CHECK(stored_u32(d.store, sg::StoreKey::boot_epoch) == 2);
 }
 
 TEST_CASE("a restarted receiver refuses the epoch it had accepted, and trusts the sender's next one") {
@@ -89,7 +89,7 @@ TEST_CASE("a restarted receiver refuses the epoch it had accepted, and trusts th
   const Bytes second = heartbeat(*coord.s);
   CHECK(receive(*mod.s, first, 0) == Status::ok);
   CHECK(mod.s->peer_floor(0) == coord.s->epoch());
-  CHECK(mod.store.u32(sg::StoreKey::peer_epoch) == coord.s->epoch());
+  CHECK(stored_u32(mod.store, sg::StoreKey::peer_epoch) == coord.s->epoch());
 
   // After the module restarts, even a frame it has never seen of the epoch
   // it persisted is refused: that epoch may have been recorded in full.
@@ -112,12 +112,12 @@ TEST_CASE("a floor that cannot be stored refuses the frame and changes nothing")
   Coord coord;
   Mod mod;
   const Bytes f = heartbeat(*coord.s);
-  mod.store.fail_save = true;
+  mod.store.set_fail_saves(true);
   CHECK(receive(*mod.s, f, 0) == Status::store_error);
   CHECK(mod.stats.get(proto::Stat::radio_malformed) == 1);
   CHECK(mod.stats.get(proto::Stat::radio_rx) == 0);
   CHECK(mod.s->peer_floor(0) == 0);
-  mod.store.fail_save = false;
+  mod.store.set_fail_saves(false);
   CHECK(receive(*mod.s, f, 0) == Status::ok);  // the same frame, now that it can be recorded
   CHECK(mod.stats.get(proto::Stat::radio_rx) == 1);
 }
@@ -149,10 +149,10 @@ TEST_CASE("the counter wrap starts a new persisted epoch; if it cannot be stored
   (void)report(*d.s);  // counter 0xFFFFFFFE
   (void)report(*d.s);  // counter 0xFFFFFFFF: the next frame needs a new epoch
   CHECK(d.s->epoch() == e + 1);
-  CHECK(d.store.u32(sg::StoreKey::boot_epoch) == e + 1);
+  CHECK(stored_u32(d.store, sg::StoreKey::boot_epoch) == e + 1);
 
   d.boot(0xFFFFFFFFu);
-  d.store.fail_save = true;
+  d.store.set_fail_saves(true);
   (void)report(*d.s);
   CHECK_FALSE(d.s->epoch_persisted());
   CHECK_FALSE(d.s->sending());
@@ -164,7 +164,7 @@ TEST_CASE("the counter wrap starts a new persisted epoch; if it cannot be stored
 
 TEST_CASE("a corrupt epoch record is not guessed over; a new network lets the count restart") {
   Coord d;
-  d.store.rec[sg::StoreKey::boot_epoch] = {1, 2, 3};  // not a u32
+  put_record(d.store, sg::StoreKey::boot_epoch, {1, 2, 3});  // not a u32
   d.s = std::make_unique<CoordinatorSession>(d.store, d.stats);
   REQUIRE(d.s->load_identity() == Status::ok);
   REQUIRE(d.s->load_floors() == Status::ok);
@@ -176,13 +176,15 @@ TEST_CASE("a corrupt epoch record is not guessed over; a new network lets the co
   bool changed = true;
   REQUIRE(d.s->provision(test_identity(0), &changed) == Status::ok);
   CHECK_FALSE(changed);
-  CHECK(d.store.rec[sg::StoreKey::boot_epoch].size() == 3);
+  Bytes still{};
+  REQUIRE(load_record(d.store, sg::StoreKey::boot_epoch, &still));
+  CHECK(still == Bytes{1, 2, 3});
   // ... a new network does, from the next boot.
   sg::Identity other = test_identity(0);
   other.network_id = 0x7777;
   REQUIRE(d.s->provision(other, &changed) == Status::ok);
   CHECK(changed);
-  CHECK(d.store.u32(sg::StoreKey::boot_epoch) == 0);
+  CHECK(stored_u32(d.store, sg::StoreKey::boot_epoch) == 0);
   CHECK_FALSE(d.s->sending());
   d.s = std::make_unique<CoordinatorSession>(d.store, d.stats);
   REQUIRE(d.s->load_identity() == Status::ok);

@@ -7,12 +7,12 @@
 #include <memory>
 #include <string>
 
-#include "fakes.hpp"
 #include "sg/bytes.hpp"
 #include "sg/cobs.hpp"
 #include "sg/coordinator.hpp"
 #include "sg/crc32c.hpp"
 #include "sg/module.hpp"
+#include "test_kit.hpp"
 
 using namespace sgtest;
 using sg::Status;
@@ -41,7 +41,7 @@ Bytes v2_hello(uint16_t seq) {
   return foreign_frame(2, proto::Hello::kId, seq, {2, 0x78, 0x56, 0x34, 0x12});
 }
 
-void feed(FakeSerial& s, const Bytes& b) { s.in.insert(s.in.end(), b.begin(), b.end()); }
+void feed(MemorySerial& s, const Bytes& b) { s.in.insert(s.in.end(), b.begin(), b.end()); }
 
 /// The only frame the device wrote with this seq.
 OutFrame reply_with_seq(std::vector<OutFrame> frames, uint16_t seq) {
@@ -64,11 +64,7 @@ proto::Nack as_nack(const OutFrame& f) {
   return n;
 }
 
-struct CoordRig {
-  FakeClock clock;
-  FakeSerial serial;
-  FakeStore store;
-  FakeRadio radio;
+struct CoordRig : LoneCoordinator {
   std::unique_ptr<sg::Coordinator> coord;
   CoordRig() {
     provision(store, 0);
@@ -82,13 +78,8 @@ struct CoordRig {
   }
 };
 
-struct ModuleRig {
-  FakeClock clock;
-  FakePwm pwm;
-  FakeEncoder enc;
-  FakeRadio radio;
-  FakeStore store;
-  FakeSerial serial;
+struct ModuleRig : LoneModule {
+  MemorySerial serial;  // a module's USB link, which LoneModule leaves out
   std::unique_ptr<sg::Module> mod;
   ModuleRig() {
     provision(store, 4);
