@@ -138,3 +138,23 @@ def test_info_stats_shows_the_radio_drivers_counters() -> None:
         assert name in stats and stats[name] == 0, name
     text = run("info", "--port", "emu://?modules=2&seed=1", "--stats").output
     assert any(line.split() == ["radio_rx_overflow", "0"] for line in text.splitlines())
+
+
+def test_every_command_module_is_listed_once_and_loads_lazily() -> None:
+    import importlib
+    import subprocess
+    import sys
+
+    from syncgraph.cli.app import COMMAND_MODULES
+
+    defined = {}
+    for module in set(COMMAND_MODULES.values()):
+        mod = importlib.import_module(f"syncgraph.cli.{module}")
+        for c in getattr(mod, "COMMANDS", [getattr(mod, "topology", None)]):
+            defined[c.name] = module
+    assert defined == COMMAND_MODULES
+    # A device command does not drag in the experiment machinery (scipy, matplotlib).
+    code = ("import sys; from syncgraph.cli.app import load_command; load_command('record'); "
+            "print(sorted(m for m in ('scipy', 'matplotlib', 'syncgraph.experiments') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"

@@ -13,10 +13,8 @@ from syncgraph.calibrate import calibrate as run_cal
 from syncgraph.calibrate import save_calibration
 from syncgraph.calibrate import store_curves
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
-from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import DeviceError, DeviceLost, SyncgraphError
 from syncgraph.link.endpoints import require_local
-from syncgraph.experiments.reproduce import reproduce
 from syncgraph.proto import generated as g
 from syncgraph.recording.files import run_metadata, run_paths, save_run
 from syncgraph.recording.sglog import SglogWriter
@@ -272,43 +270,8 @@ def flash(firmware: str, port: str, module_id: int | None, network_file: Path | 
         f"key fingerprint {net.key_fingerprint()}" + (f" (new network, saved to {net_path})" if fresh else ""))
 
 
-@click.command()
-@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), required=True)
-@click.option("--port", default=None, metavar="URL", help="device (default: a 9-module emulator)")
-@click.option("--seconds", type=float, default=30.0, show_default=True, help="device seconds in total")
-@click.option("--k", type=float, default=300.0, show_default=True, help="intra-subgraph coupling")
-@click.option("--g", "g_", type=float, default=450.0, show_default=True, help="inter-link strength")
-@click.option("--experiments/--no-experiments", default=True, show_default=True,
-              help="also run a quick sweep, phase programming and the edge learner, with a small report")
-@json_option
-def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, experiments: bool,
-         as_json: bool) -> None:
-    """Emulator + 9-module two-subgraph topology, inter links negative then positive, then quick
-    sweep / phase / learner experiments with a report; writes everything to --out."""
-
-    with progress_bar("demo", seconds) as bar:
-        res = run_demo(out_dir, url=port or DEFAULT_URL, seconds=seconds, k=k, g=g_, progress=bar)
-    if experiments:
-        exp = reproduce(out_dir / "experiments", quick=True, only=["sweep", "phase", "cbe"],
-                        progress=not as_json)
-        res["experiments"] = {"report": str(exp["report_md"]),
-                              "wall_seconds": exp.get("wall_s")}
-    if as_json:
-        emit_json(res)
-        return
-    s = res["summary"]
-    for phase in ("negative", "positive"):
-        x = s[phase]
-        out.print(f"inter links {phase}: r_left {x['r_left']:.3f}, r_right {x['r_right']:.3f}, "
-                  f"|psi_L - psi_R| {x['phase_diff_rad']:.2f} rad")
-    out.print(f"wrote {res['samples']} ticks ({res['device_seconds']:.1f} s device time) to {res['out']}/ "
-              f"(demo.sglog, demo.csv, demo.json, demo.png)")
-    if experiments:
-        out.print(f"quick sweep, phase and learner experiments: {res['experiments']['report']}")
-
-
 COMMANDS = [
-    info, push, record, calibrate, flash, demo,
+    info, push, record, calibrate, flash,
     _simple("start", "start", "Start ticking and driving the legs."),
     _simple("stop", "stop", "Stop ticking; legs to comparator 0."),
     _simple("estop", "estop", "Emergency stop: every leg to 0, latched until `syncgraph arm`."),

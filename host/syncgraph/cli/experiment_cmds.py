@@ -1,4 +1,4 @@
-"""``syncgraph experiment NAME`` and ``syncgraph reproduce``: the paper's experiments from the command line."""
+"""``syncgraph experiment NAME``, ``syncgraph reproduce`` and ``syncgraph demo``: the paper's experiments from the command line."""
 
 from __future__ import annotations
 
@@ -7,6 +7,8 @@ from pathlib import Path
 
 import click
 
+from syncgraph.cli.common import emit_json, json_option, out, progress_bar
+from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import SyncgraphError
 from syncgraph.experiments import MODULES, run_experiment
 from syncgraph.experiments.common import jsonable
@@ -51,4 +53,39 @@ def reproduce_cmd(out_dir: str, quick: bool, jobs: int, seed: int, only: tuple[s
                f"{summary['device_s']:.0f} s device time)")
 
 
-COMMANDS = [experiment_cmd, reproduce_cmd]
+@click.command()
+@click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path), required=True)
+@click.option("--port", default=None, metavar="URL", help="device (default: a 9-module emulator)")
+@click.option("--seconds", type=float, default=30.0, show_default=True, help="device seconds in total")
+@click.option("--k", type=float, default=300.0, show_default=True, help="intra-subgraph coupling")
+@click.option("--g", "g_", type=float, default=450.0, show_default=True, help="inter-link strength")
+@click.option("--experiments/--no-experiments", default=True, show_default=True,
+              help="also run a quick sweep, phase programming and the edge learner, with a small report")
+@json_option
+def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, experiments: bool,
+         as_json: bool) -> None:
+    """Emulator + 9-module two-subgraph topology, inter links negative then positive, then quick
+    sweep / phase / learner experiments with a report; writes everything to --out."""
+
+    with progress_bar("demo", seconds) as bar:
+        res = run_demo(out_dir, url=port or DEFAULT_URL, seconds=seconds, k=k, g=g_, progress=bar)
+    if experiments:
+        exp = reproduce(out_dir / "experiments", quick=True, only=["sweep", "phase", "cbe"],
+                        progress=not as_json)
+        res["experiments"] = {"report": str(exp["report_md"]),
+                              "wall_seconds": exp.get("wall_s")}
+    if as_json:
+        emit_json(res)
+        return
+    s = res["summary"]
+    for phase in ("negative", "positive"):
+        x = s[phase]
+        out.print(f"inter links {phase}: r_left {x['r_left']:.3f}, r_right {x['r_right']:.3f}, "
+                  f"|psi_L - psi_R| {x['phase_diff_rad']:.2f} rad")
+    out.print(f"wrote {res['samples']} ticks ({res['device_seconds']:.1f} s device time) to {res['out']}/ "
+              f"(demo.sglog, demo.csv, demo.json, demo.png)")
+    if experiments:
+        out.print(f"quick sweep, phase and learner experiments: {res['experiments']['report']}")
+
+
+COMMANDS = [experiment_cmd, reproduce_cmd, demo]
