@@ -11,6 +11,7 @@ from syncgraph.cli.common import emit_json, json_option, out, progress_bar
 from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import SyncgraphError
 from syncgraph.experiments import MODULES, run_experiment
+from syncgraph.experiments.common import DEFAULT_URL as EXPERIMENT_URL
 from syncgraph.experiments.common import jsonable
 from syncgraph.experiments.reproduce import reproduce
 
@@ -43,14 +44,22 @@ def experiment_cmd(name: str, out_dir: str, port: str | None, trials: int | None
 @click.option("--jobs", type=click.IntRange(min=1), default=2, show_default=True, help="parallel processes")
 @click.option("--seed", type=int, default=1, show_default=True)
 @click.option("--only", multiple=True, type=click.Choice(list(MODULES)), help="run only these experiments")
-def reproduce_cmd(out_dir: str, quick: bool, jobs: int, seed: int, only: tuple[str, ...]) -> None:
+@click.option("--port", "device_url", default=EXPERIMENT_URL, show_default=True, metavar="URL",
+              help="emulator URL whose options every trial's emulator gets; 'emu://?law-compare' also runs the "
+                   "integer law beside the float law and reports their largest difference")
+def reproduce_cmd(out_dir: str, quick: bool, jobs: int, seed: int, only: tuple[str, ...], device_url: str) -> None:
     """Run every experiment on the emulator and write report.md and report.html."""
     try:
-        summary = reproduce(Path(out_dir), quick=quick, jobs=jobs, seed=seed, only=list(only) or None)
+        summary = reproduce(Path(out_dir), quick=quick, jobs=jobs, seed=seed, only=list(only) or None,
+                            device_url=device_url)
     except (SyncgraphError, ValueError, OSError) as e:
         raise click.ClickException(f"reproduce: {e}") from None
     click.echo(f"report: {summary['report_md']} ({summary['wall_s']:.1f} s wall, "
                f"{summary['device_s']:.0f} s device time)")
+    if "law_comparison" in summary:
+        lc = summary["law_comparison"]
+        click.echo(f"integer law beside the float law: {lc['ticks']} ticks, largest difference "
+                   f"{lc['max_difference_counts']} comparator count(s) ({Path(out_dir) / 'law_comparison.json'})")
 
 
 @click.command()

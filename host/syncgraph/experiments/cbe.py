@@ -147,7 +147,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
                                  "resumes with its links kept (false_locks counts these)",
                     "hold_after_lock_s": hold_s, "timeout_s": timeout_s, "frequencies": frequencies,
                     "lowpass_hz": 0.9},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
+        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
     }
     write_results(out, results)
     write_csv(out / "cbe.csv", ["episode", "target_rad", "locked", "time_to_lock_s", "decisions", "positive_links",

@@ -6,6 +6,7 @@ import csv
 import json
 import math
 from contextlib import contextmanager
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, Iterator, Mapping, Sequence
 from urllib.parse import parse_qsl, urlencode, urlsplit
@@ -58,10 +59,39 @@ def open_rig(url: str, modules: int, seed: int) -> Rig:
 
 
 class Meter:
-    """Adds up the device seconds an experiment ran (the benchmark reports them)."""
+    """Adds up the device seconds an experiment ran (the benchmark reports them) and, when the
+    emulator ran both laws side by side (``emu://?law-compare``), how far they ever differed."""
 
     def __init__(self) -> None:
         self.device_seconds = 0.0
+        self.law = LawComparison()
+
+    def law_summary(self) -> dict[str, Any]:
+        """``{"law_comparison": {...}}`` if any trial compared the laws, else nothing."""
+        return {"law_comparison": self.law.as_dict()} if self.law.ticks else {}
+
+
+@dataclass
+class LawComparison:
+    """Ticks computed with both the float and the integer law, and their largest difference."""
+
+    ticks: int = 0
+    ticks_differing: int = 0
+    max_difference: int = 0
+
+    def add(self, other: "LawComparison") -> None:
+        self.ticks += other.ticks
+        self.ticks_differing += other.ticks_differing
+        self.max_difference = max(self.max_difference, other.max_difference)
+
+    def as_dict(self) -> dict[str, int]:
+        return {"ticks": self.ticks, "ticks_differing": self.ticks_differing,
+                "max_difference_counts": self.max_difference}
+
+    @classmethod
+    def from_stats(cls, stats: dict[str, int]) -> "LawComparison":
+        return cls(stats.get("law_compare_ticks", 0), stats.get("law_compare_differing", 0),
+                   stats.get("law_compare_max_diff", 0))
 
 
 @contextmanager
@@ -73,6 +103,9 @@ def rig_for(url: str, modules: int, seed: int, meter: Meter | None = None) -> It
     finally:
         if meter is not None:
             meter.device_seconds += float(getattr(rig, "device_seconds", 0.0))
+            read = getattr(rig, "device_stats", None)
+            if read is not None:
+                meter.law.add(LawComparison.from_stats(read()))
         rig.close()
 
 

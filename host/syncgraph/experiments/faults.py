@@ -73,7 +73,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/faults", trial
                     "r_nodes": "active nodes only (a deactivated node's angle is stale, not measured)",
                     "count": "deactivations made when the failure happened; a graph that survived "
                              f"max_deactivations counts max_deactivations + 1 (censored)"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
+        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
     }
     results["rows"] = rows
     write_outputs(out, results, plots, quiet)

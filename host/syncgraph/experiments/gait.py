@@ -80,7 +80,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
                     "floor_contact": True, "stance_arc_rad": [a0, a1], "settle_s": settle_s, "measure_s": measure_s,
                     "lowpass_hz": 6.0, "frequencies": frequencies,
                     "stance_overlap": "|L and R in stance| / |L or R in stance| over legs and time"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
+        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
     }
     write_results(out, results)
     write_csv(out / "gait.csv", ["mode", "phase_diff_rad", "stance_overlap"],

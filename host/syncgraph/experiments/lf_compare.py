@@ -140,7 +140,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", t
                     "nodes": "active nodes only in m and the phase error", "lowpass_hz": 1.5,
                     "repetitions": "sequential in one session per controller, so each starts from another state",
                     "worst_and_mean": "over robots of the per-robot mean RMSE across repetitions"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
+        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
     }
     write_results(out, results)
     write_csv(out / "lf_compare.csv", ["controller", "robot", "m", "rmse"],

@@ -72,7 +72,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/phase", trials
                     "settle_s": settle_s, "measure_s": measure_s, "rolling_samples": 10, "frequencies": frequencies,
                     "sequence": "n = 0..6 in one run per trial, as the paper switched links one by one",
                     "std": "root of mean within-window variance plus between-trial variance"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
+        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
     }
     write_results(out, results)
     write_csv(out / "phase.csv", ["n_positive", "phase_diff_rad", "phase_diff_std_rad"],

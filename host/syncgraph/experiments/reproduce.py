@@ -8,6 +8,8 @@ drives its own emulator process), then are merged and written as if run in one g
 
 from __future__ import annotations
 
+import json
+
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
@@ -69,6 +71,11 @@ def merge(name: str, parts: list[dict[str, Any]]) -> dict[str, Any]:
     if "rows" in out:
         out["rows"] = sorted((r for p in parts for r in p["rows"]), key=lambda r: (r[0], r[1]))
     out["device_seconds"] = sum(p["device_seconds"] for p in parts)
+    laws = [p["law_comparison"] for p in parts if "law_comparison" in p]
+    if laws:
+        out["law_comparison"] = {"ticks": sum(x["ticks"] for x in laws),
+                                 "ticks_differing": sum(x["ticks_differing"] for x in laws),
+                                 "max_difference_counts": max(x["max_difference_counts"] for x in laws)}
     return out
 
 
@@ -103,11 +110,20 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
         results[name] = merged
     wall = time.perf_counter() - t0
     device = sum(r.get("device_seconds", 0.0) for r in results.values())
+    laws = {name: r["law_comparison"] for name, r in results.items() if "law_comparison" in r}
 
     md, html = write_report(out, results, {"quick": quick, "wall_s": wall, "device_s": device, "jobs": jobs,
                                            "seed": seed, "cpu_s": walls})
-    return {"report_md": md, "report_html": html, "wall_s": wall, "device_s": device, "experiments": list(results),
-            "cpu_s": walls}
+    summary = {"report_md": md, "report_html": html, "wall_s": wall, "device_s": device, "experiments": list(results),
+               "cpu_s": walls}
+    if laws:
+        # The integer law run beside the float law in every trial (emu://?law-compare): its accuracy
+        # over the whole reproduction, in comparator counts.
+        summary["law_comparison"] = {"per_experiment": laws,
+                                     "ticks": sum(x["ticks"] for x in laws.values()),
+                                     "max_difference_counts": max(x["max_difference_counts"] for x in laws.values())}
+        (out / "law_comparison.json").write_text(json.dumps(summary["law_comparison"], indent=2) + "\n")
+    return summary
 
 
 def _write_plain(name: str, folder: Path, results: dict[str, Any]) -> None:

@@ -96,5 +96,12 @@ class SessionRig:
     def learner_clear(self) -> None:
         self.dev.learner_control("clear_links")
 
+    def device_stats(self) -> dict[str, int]:
+        """The device's counters (empty if the link is gone): the experiments read the law comparison here."""
+        try:
+            return self.dev.stats()
+        except (SyncgraphError, OSError):
+            return {}
+
     def close(self) -> None:
         self.dev.close()

@@ -63,7 +63,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sparse", trial
                     "rolling_samples": 50, "frequencies": frequencies,
                     "r_steady": "mean of the left and right subgraphs' window-mean r",
                     "graphs": "left and right subgraphs drawn independently (seeds s and s+1)"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds,
+        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
     }
     results["rows"] = rows
     write_outputs(out, results, plots, quiet)

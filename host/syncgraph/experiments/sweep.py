@@ -56,7 +56,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sweep", trials
             "freq_std_hz": "std over all legs of the frequencies measured in the k = 0 step",
         },
         "quick": quick, "seed": seed, "device": device_url,
-        "device_seconds": meter.device_seconds,
+        "device_seconds": meter.device_seconds, **meter.law_summary(),
     }
     write_outputs(out, results, plots, quiet)
     return results
