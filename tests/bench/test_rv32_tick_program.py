@@ -71,7 +71,12 @@ def test_the_benchmark_prints_the_agreed_shape(build_dir: Path, built: tuple[Pat
     out = json.loads(capsys.readouterr().out)
     assert out["bench"] == "rv32_instructions" and out["clock_mhz"] == 160
     assert {(e["path"], e["size"], e["arith"]) for e in out["entries"]} == {
-        ("coordinator_tick", "paper", "float"), ("module_tick", "paper", "float")}
+        (path, "paper", arith) for path in ("coordinator_tick", "module_tick") for arith in ("float", "fixed")}
+    by = {(e["path"], e["arith"]): e for e in out["entries"]}
+    # The C6 profile's integer law: the per-edge work leaves the soft-float routines.
+    assert by[("coordinator_tick", "fixed")]["instructions"] < by[("coordinator_tick", "float")]["instructions"] / 2
+    assert by[("coordinator_tick", "fixed")]["soft_float_instructions"] < \
+        by[("coordinator_tick", "float")]["soft_float_instructions"] / 5
     for e in out["entries"]:
         assert e["instructions_min"] <= e["instructions"] <= e["instructions_max"]
         assert 0 <= e["soft_float_instructions"] <= e["instructions"]

@@ -65,8 +65,8 @@ def test_fingerprint_ignores_meanings_but_not_wire_facts():
     (lambda r: _msg(r, "telemetry").__setitem__("idempotent", True), "only a serial request can be idempotent"),
     (lambda r: _msg(r, "hello").__setitem__("idempotent", "yes"), "idempotent must be true or false"),
     (lambda r: r["enums"]["stat"]["values"][-1].__setitem__("value", 40), "without gaps"),
-    (lambda r: r["enums"]["stat"]["values"].extend(
-        {"name": f"extra_{i}", "value": 13 + i} for i in range(20)), "counters holds 32"),
+    (lambda r: (lambda values, n: values.extend([{"name": f"extra_{i}", "value": n + i} for i in range(40)]))(
+        r["enums"]["stat"]["values"], len(r["enums"]["stat"]["values"])), "counters holds 32"),
 ])
 def test_schema_rules_are_enforced(edit, error):
     raw = schema_model.tomllib.loads(SCHEMA.read_text(encoding="utf-8"))
