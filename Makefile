@@ -61,7 +61,7 @@ demo: build
 bench: build
 	bash tools/bench.sh
 
-# The full reliability campaign (issue 8's trial counts); writes reliability-report.md.
+# The full reliability campaign (every test at its full trial count); writes reliability-report.md.
 reliability: build
 	bash tools/reliability.sh --fuzz $(FUZZ_SECONDS)
 

@@ -137,9 +137,10 @@ def main(argv: list[str] | None = None) -> int:
     print(json.dumps({k: v for k, v in r.items() if k != "hits"} | {"hits": r["hits"][:20]}))
     if a.figures:
         with open(a.figures, "a") as out:
-            out.write(json.dumps({"check": 7, "what": f"key bytes of {r['keys']} test keys (raw, hex, byte list, "
-                                                      f"base64) in the {r['files']} files the run wrote ({r['network_files_skipped']} "
-                                                      "network files, the key's home, not searched)",
+            out.write(json.dumps({"test": "tools/key_scan.py",
+                                  "what": f"key bytes of {r['keys']} test keys (raw, hex, byte list, "
+                                          f"base64) in the {r['files']} files the run wrote "
+                                          f"({r['network_files_skipped']} network files, the key's home, not searched)",
                                   "value": r["matches"], "unit": "matches", "criterion": "0",
                                   "pass": r["matches"] == 0, "trials": r["bytes"], "variant": a.variant}) + "\n")
     return 1 if r["matches"] else 0

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The reliability and security campaign of issue 8, at the issue's full sizes
-# (1000 trials, 10^6 frames, 10^8 bytes, 24 h of ticks, 100 seeds ...), and
-# reliability-report.md generated from the figures every check measures.
+# The reliability and security campaign at its full sizes (1000 trials, 10^6
+# frames, 10^8 bytes, 24 h of ticks, 100 seeds ...), and reliability-report.md
+# generated from the figures every test measures. Each figure names its test;
+# tools/reliability_report.py files the tests under the report's numbered checks.
 #
 #   tools/reliability.sh [--small] [--fuzz SECONDS] [--out FILE]
 #     --small        the default-run sizes instead (quick look, same report)
@@ -76,7 +77,7 @@ with open(os.environ["SG_REL_OUT"], "a") as out:
     for line in sys.stdin:
         r = json.loads(line)
         what = "libFuzzer %s: executions in %s s, no crash" % (r["target"], r["seconds"])
-        out.write(json.dumps({"check": 10, "what": what,
+        out.write(json.dumps({"test": "tools/fuzz.sh", "what": what,
                               "value": r["executions"], "unit": "runs", "criterion": "> 0, no crash",
                               "pass": r["executions"] > 0, "trials": r["executions"],
                               "variant": "full" if full else "small"}) + "\n")'
@@ -95,7 +96,7 @@ stray=$(find "$ROOT" \( -path "$ROOT/.git" -o -path "$ROOT/build*" \) -prune -o 
   ! -path "$OUT" -print)
 n_stray=$(printf '%s' "$stray" | grep -c . || true)
 [ "$n_stray" = 0 ] || { status=1; printf 'reliability: files written outside build folders:\n%s\n' "$stray" >&2; }
-echo "{\"check\": 7, \"what\": \"files the run wrote outside build*/ and the report\", \"value\": $n_stray, \"unit\": \"files\", \"criterion\": \"0\", \"pass\": $([ "$n_stray" = 0 ] && echo true || echo false), \"trials\": 1, \"variant\": \"$variant\"}" >>"$FIG"
+echo "{\"test\": \"tools/reliability.sh: files written outside the build folders\", \"what\": \"files the run wrote outside build*/ and the report\", \"value\": $n_stray, \"unit\": \"files\", \"criterion\": \"0\", \"pass\": $([ "$n_stray" = 0 ] && echo true || echo false), \"trials\": 1, \"variant\": \"$variant\"}" >>"$FIG"
 
 "$PY" tools/reliability_report.py "$FIG" --out "$OUT" --timing "core=$((t1 - t0))" "host=$((t2 - t1))" "fuzz=$((t3 - t2))" \
   --logs "$LOGS" || status=1

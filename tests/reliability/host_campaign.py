@@ -1,15 +1,16 @@
-"""Full-size host reliability campaign (checks 10, 11, 12 and 15 and hostile peers, host side); prints and writes JSON.
+"""Full-size host reliability campaign (fuzzing, foreign schema, malformed files, link loss, peers); writes JSON.
 
     python tests/reliability/host_campaign.py --out host-campaign.json [--minutes 10] [--quick]
 
 Every figure is measured here: property-test example counts and outcomes for the
-topology loader and frame decoder (check 10), the mismatch refusal time (11), bytes
-reaching the port for each malformed file (12), and for check 15 the link-loss
-scenarios plus the long run at the maximum telemetry rate (tick 5 ms): ``--minutes``
-of wall clock on a realtime emulator and the same device time in lockstep; hostile
-peers against the receive path (time until the reply after the junk is processed,
-peak traced memory) and the topology loader's time on hostile files. Each check
-has ``pass``; the exit status is 0 only if all pass.
+topology loader and frame decoder, the mismatch refusal time, bytes reaching
+the port for each malformed file, the link-loss scenarios plus the long run at
+the maximum telemetry rate (tick 5 ms): ``--minutes`` of wall clock on a
+realtime emulator and the same device time in lockstep; hostile peers against
+the receive path (time until the reply after the junk is processed, peak traced
+memory) and the topology loader's time on hostile files. Each step has
+``pass``; the exit status is 0 only if all pass. tools/host_figures.py turns the
+steps into the report's figures, named after the step keys below.
 """
 
 from __future__ import annotations
@@ -98,7 +99,7 @@ def fuzz_decoder(n_bytes: int, seed: int) -> dict[str, Any]:
 
 
 def mismatch() -> dict[str, Any]:
-    """Check 11 through the API: class, both fingerprints in the message, time to refusal, bytes sent."""
+    """A foreign schema through the API: class, both fingerprints in the message, time to refusal, bytes sent."""
     other = g.FINGERPRINT ^ 0x00A55A01
     with fake_device_server(fingerprint=other) as srv:
         t0 = time.monotonic()
@@ -116,7 +117,7 @@ def mismatch() -> dict[str, Any]:
 
 
 def malformed(tmp: Path) -> dict[str, Any]:
-    """Check 12: each malformed file pushed by the CLI; bytes and connections seen by the port."""
+    """Each malformed file pushed by the CLI; bytes and connections seen by the port."""
     from test_host_malformed import CASES, _push  # noqa: PLC0415
 
     rows = {}
@@ -198,7 +199,7 @@ def loader_time(quick: bool) -> dict[str, Any]:
 
 
 def link(tmp: Path, minutes: float, quick: bool) -> dict[str, Any]:
-    """Check 15: link-loss scenarios and the long count at tick 5 ms."""
+    """Link-loss scenarios and the long count at tick 5 ms."""
     out: dict[str, Any] = {}
     cut = sc.proxy_cut(seconds=6.0, cut_at_s=1.5, outage_s=2.0)
     out["proxy_cut"] = cut | {"pass": cut["gaps"] == 1 and cut["received_everything"]
@@ -236,11 +237,11 @@ def main(argv: list[str] | None = None) -> int:
           else tempfile.TemporaryDirectory(prefix="sg-host-campaign-")) as d:
         tmp = Path(d)
         steps: dict[str, Callable[[], dict[str, Any]]] = {
-            "check10_loader": lambda: fuzz_loader(2_000 if a.quick else 50_000, a.seed),
-            "check10_decoder": lambda: fuzz_decoder(10**6 if a.quick else 10**8, a.seed),
-            "check11_mismatch": mismatch,
-            "check12_malformed": lambda: malformed(tmp),
-            "check15_link": lambda: link(tmp, a.minutes, a.quick),
+            "loader_fuzz": lambda: fuzz_loader(2_000 if a.quick else 50_000, a.seed),
+            "decoder_fuzz": lambda: fuzz_decoder(10**6 if a.quick else 10**8, a.seed),
+            "schema_mismatch": mismatch,
+            "malformed_files": lambda: malformed(tmp),
+            "link_loss": lambda: link(tmp, a.minutes, a.quick),
             "hostile_peers": lambda: hostile(a.quick),
             "loader_time": lambda: loader_time(a.quick),
         }

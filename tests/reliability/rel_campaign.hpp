@@ -1,10 +1,12 @@
-// Campaign sizing and measured figures for the reliability checks (issue 8).
+// Campaign sizing and measured figures for the reliability tests.
 //
-// Every check runs a small variant by default (ctest, also under ASan) and
-// the issue's full trial counts when SG_REL_FULL=1 (tools/reliability.sh).
+// Every test runs a small variant by default (ctest, also under ASan) and
+// its full trial counts when SG_REL_FULL=1 (tools/reliability.sh).
 // Each measured figure is appended as one JSON line to the file named by
-// SG_REL_OUT (if set); tools/reliability_report.py turns those lines into
-// reliability-report.md. Nothing here is typed in: every value is measured.
+// SG_REL_OUT (if set), under the name of the test case that measured it;
+// tools/reliability_report.py files test cases under the report's numbered
+// checks and turns those lines into reliability-report.md. Nothing here is
+// typed in: every value is measured.
 #pragma once
 
 #include <cmath>
@@ -38,19 +40,27 @@ inline std::string json_escape(const std::string& s) {
   return o;
 }
 
-/// Records one measured figure: check number, what was measured, the value,
-/// its unit, the criterion as text, whether it passed, and the trial count.
-inline void figure(int check, const std::string& what, double value, const std::string& unit,
-                   const std::string& criterion, bool pass, uint64_t n_trials) {
+/// The name of the doctest test case now running, kept by the listener in
+/// test_main.cpp: a figure is filed under the test that measured it, so the
+/// tests need not know how the report numbers its checks.
+inline std::string& current_test_case() {
+  static std::string name;
+  return name;
+}
+
+/// Records one measured figure: what was measured, the value, its unit, the
+/// criterion as text, whether it passed, and the trial count.
+inline void figure(const std::string& what, double value, const std::string& unit, const std::string& criterion,
+                   bool pass, uint64_t n_trials) {
   const char* path = std::getenv("SG_REL_OUT");
   if (path == nullptr || path[0] == '\0') return;
   FILE* f = std::fopen(path, "a");
   if (f == nullptr) return;
   const double v = std::isfinite(value) ? value : -1.0;
   std::fprintf(f,
-               "{\"check\": %d, \"what\": \"%s\", \"value\": %.9g, \"unit\": \"%s\", \"criterion\": \"%s\", "
+               "{\"test\": \"%s\", \"what\": \"%s\", \"value\": %.9g, \"unit\": \"%s\", \"criterion\": \"%s\", "
                "\"pass\": %s, \"trials\": %llu, \"variant\": \"%s\"}\n",
-               check, json_escape(what).c_str(), v, json_escape(unit).c_str(), json_escape(criterion).c_str(),
+               json_escape(current_test_case()).c_str(), json_escape(what).c_str(), v, json_escape(unit).c_str(), json_escape(criterion).c_str(),
                pass ? "true" : "false", static_cast<unsigned long long>(n_trials), full_campaign() ? "full" : "small");
   std::fclose(f);
 }

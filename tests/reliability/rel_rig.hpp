@@ -1,10 +1,10 @@
-// The reliability checks' view of the emulator's World: a coordinator and N
+// The reliability tests' view of the emulator's World: a coordinator and N
 // real modules on the emulator's radio channel (lossless and without latency
-// until a check adds impairments) and devices: one clock for every device,
+// until a test adds impairments) and devices: one clock for every device,
 // ideal legs (angle speed proportional to the comparator: enough for the
-// reports to move; check 4 uses the realistic plant), PWMs that count refused
-// values and stores that can lose power in the middle of a write. The
-// firmware runs without sim hooks, as on hardware.
+// reports to move; the synchronisation test uses the realistic plant), PWMs
+// that count refused values and stores that can lose power in the middle of a
+// write. The firmware runs without sim hooks, as on hardware.
 #pragma once
 
 #include <doctest/doctest.h>

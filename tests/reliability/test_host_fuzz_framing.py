@@ -1,4 +1,4 @@
-"""Reliability check 10 (host side): the serial frame decoder and the session's receive path under garbage.
+"""Fuzzing the host side: the serial frame decoder and the session's receive path under garbage.
 
 Properties:
 * random bytes, fed in any split, never raise and never yield a valid frame;

@@ -1,4 +1,4 @@
-"""Reliability check 10 (host side): the topology loader under random and mutated input.
+"""Fuzzing the host side: the topology loader under random and mutated input.
 
 Properties, for any bytes or any TOML document:
 * loading either returns a valid Topology or raises TopologyError, never anything else;

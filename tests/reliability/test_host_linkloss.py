@@ -1,4 +1,4 @@
-"""Reliability check 15 (host side): link loss mid-recording, and no frame lost at the maximum rate.
+"""The host link: link loss mid-recording, and no frame lost at the maximum rate.
 
 Small variants of the scenarios in tests/host/link_scenarios.py (host_campaign.py runs
 them at full size). Pass criteria: the host reconnects within 3 s of the device being

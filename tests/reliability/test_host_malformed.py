@@ -1,4 +1,4 @@
-"""Reliability check 12: malformed topology files never reach the port.
+"""Malformed topology files never reach the port.
 
 Every file below is pushed with the real CLI (`syncgraph push FILE --port socket://...`,
 a subprocess) at a TCP server on 127.0.0.1 that counts connections and bytes. Each run

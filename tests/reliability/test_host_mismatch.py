@@ -1,4 +1,4 @@
-"""Reliability check 11: a peer built from another schema is refused with a distinct error.
+"""A peer built from another schema is refused with a distinct error.
 
 The peer is a fake coordinator on a TCP socket (tests/host/fake_device.py behind
 tests/host/net_rig.py) answering the handshake with another schema fingerprint or

@@ -1,4 +1,4 @@
-// Check 14 of issue 8: persistent config. A power cut during each config
+// Persistent config under power cuts. A power cut during each config
 // save (calibration, estop latch, identity), on an atomic store (the HAL's
 // contract) and on a torn one (outside it), and boots from blank or corrupt
 // records: the device ends with the old or the new config, or with safe
@@ -86,7 +86,7 @@ proto::CalibSet calib(float c0) {
 
 }  // namespace
 
-TEST_CASE("check 14: a power cut during a config save leaves the old or the new config, or safe defaults with a logged reason") {
+TEST_CASE("a power cut during a config save leaves the old or the new config, or safe defaults with a logged reason") {
   uint64_t runs = 0, kept_old_or_new = 0, safe_defaults = 0, bad = 0;
   for (int torn = 0; torn < 2; ++torn) {
     for (int what = 0; what < 3; ++what) {
@@ -137,15 +137,15 @@ TEST_CASE("check 14: a power cut during a config save leaves the old or the new 
       else if (safe) ++safe_defaults;
     }
   }
-  figure(14, "power-cut runs (calibration, estop, identity x atomic, torn)", static_cast<double>(runs), "runs", "(info)", true, runs);
-  figure(14, "runs ending with the old or the new config", static_cast<double>(kept_old_or_new), "runs", "(info)", true, runs);
-  figure(14, "runs ending with safe defaults and a logged reason", static_cast<double>(safe_defaults), "runs", "(info)", true, runs);
-  figure(14, "runs ending in any other state, or with motors enabled", static_cast<double>(bad), "runs", "0", bad == 0, runs);
+  figure("power-cut runs (calibration, estop, identity x atomic, torn)", static_cast<double>(runs), "runs", "(info)", true, runs);
+  figure("runs ending with the old or the new config", static_cast<double>(kept_old_or_new), "runs", "(info)", true, runs);
+  figure("runs ending with safe defaults and a logged reason", static_cast<double>(safe_defaults), "runs", "(info)", true, runs);
+  figure("runs ending in any other state, or with motors enabled", static_cast<double>(bad), "runs", "0", bad == 0, runs);
   CHECK(bad == 0);
   CHECK(kept_old_or_new > 0);
 }
 
-TEST_CASE("check 14: blank or corrupt records boot to safe defaults, motors disabled, reason logged") {
+TEST_CASE("blank or corrupt records boot to safe defaults, motors disabled, reason logged") {
   Rng rng(seed_base() * 1414);
   const uint64_t n = trials(200, 5000);
   uint64_t unsafe = 0, unlogged = 0, module_unsafe = 0, module_unlogged = 0;
@@ -224,14 +224,14 @@ TEST_CASE("check 14: blank or corrupt records boot to safe defaults, motors disa
       if (st == Status::ok || !logged || m.boot_note()[0] == '\0') ++module_unlogged;
     }
   }
-  figure(14, "boots from blank or corrupt records", static_cast<double>(n), "boots", "(info)", true, n);
-  figure(14, "coordinator boots not in a safe default (running, radio on without trust, estop lost)", static_cast<double>(unsafe),
+  figure("boots from blank or corrupt records", static_cast<double>(n), "boots", "(info)", true, n);
+  figure("coordinator boots not in a safe default (running, radio on without trust, estop lost)", static_cast<double>(unsafe),
          "boots", "0", unsafe == 0, n);
-  figure(14, "coordinator boots with a corrupt or blank record and no log event", static_cast<double>(unlogged), "boots", "0",
+  figure("coordinator boots with a corrupt or blank record and no log event", static_cast<double>(unlogged), "boots", "0",
          unlogged == 0, n);
-  figure(14, "module boots not in a safe default (legs on, radio on without trust, estop lost)", static_cast<double>(module_unsafe),
+  figure("module boots not in a safe default (legs on, radio on without trust, estop lost)", static_cast<double>(module_unsafe),
          "boots", "0", module_unsafe == 0, n);
-  figure(14, "module boots with a corrupt record and no boot note / log event", static_cast<double>(module_unlogged), "boots", "0",
+  figure("module boots with a corrupt record and no boot note / log event", static_cast<double>(module_unlogged), "boots", "0",
          module_unlogged == 0, n);
   CHECK(unsafe == 0);
   CHECK(unlogged == 0);

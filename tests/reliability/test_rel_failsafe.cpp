@@ -1,5 +1,7 @@
-// Checks 1 and 2 of issue 8: loss of command (fail-safe) and emergency stop
-// under loss, with the real Coordinator and Modules on the emulator's radio channel.
+// A module that stops hearing commands must bring its legs to rest on its own
+// (fail-safe), and an emergency stop must reach every module through a lossy
+// radio and stay latched across reboots until the host arms again: the real
+// Coordinator and Modules on the emulator's radio channel.
 #include <doctest/doctest.h>
 
 #include "rel_rig.hpp"
@@ -14,7 +16,7 @@ bool is_control(const RadioFrame& f) { return f.len > 1 && f.data[1] == static_c
 
 }  // namespace
 
-TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks, 0 by 500 ms, 0 until a fresh arm") {
+TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks, is at 0 by 500 ms and stays at 0 until a fresh arm") {
   const uint64_t n = trials(12, 1000);
   uint64_t worst_missed_ticks = 0;
   double worst_zero_ms = 0;
@@ -91,16 +93,16 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
       if (!r.module(m).armed() || legs_at_zero(r.pwm(m))) ++not_rearmed;
   }
   const double tick_ms = 75.0;
-  figure(1, "most coordinator ticks a module kept its last comparator after the cut", static_cast<double>(worst_missed_ticks),
+  figure("most coordinator ticks a module kept its last comparator after the cut", static_cast<double>(worst_missed_ticks),
          "ticks", "<= 3", worst_missed_ticks <= 3, n);
-  figure(1, "latest time from the cut to both legs at comparator 0", worst_zero_ms, "ms", "<= 500", worst_zero_ms <= 500, n);
-  figure(1, "latest time to 0 in tick periods", worst_zero_ms / tick_ms, "ticks", "(3.5-tick hold)", true, n);
-  figure(1, "output changes to a value other than the held command or 0", static_cast<double>(held_other_value), "writes",
+  figure("latest time from the cut to both legs at comparator 0", worst_zero_ms, "ms", "<= 500", worst_zero_ms <= 500, n);
+  figure("latest time to 0 in tick periods", worst_zero_ms / tick_ms, "ticks", "(3.5-tick hold)", true, n);
+  figure("output changes to a value other than the held command or 0", static_cast<double>(held_other_value), "writes",
          "0", held_other_value == 0, n);
-  figure(1, "module-100ms samples not at 0 or armed while only recorded arms were replayed",
+  figure("module-100ms samples not at 0 or armed while only recorded arms were replayed",
          static_cast<double>(woke_without_fresh_arm), "samples", "0", woke_without_fresh_arm == 0, n);
-  figure(1, "recorded arm frames refused as replays", static_cast<double>(replayed_arms), "frames", "> 0", replayed_arms > 0, n);
-  figure(1, "modules not running again 500 ms after fresh arms were let through", static_cast<double>(not_rearmed),
+  figure("recorded arm frames refused as replays", static_cast<double>(replayed_arms), "frames", "> 0", replayed_arms > 0, n);
+  figure("modules not running again 500 ms after fresh arms were let through", static_cast<double>(not_rearmed),
          "modules", "0", not_rearmed == 0, n);
   CHECK(worst_missed_ticks <= 3);
   CHECK(worst_zero_ms <= 500.0);
@@ -110,7 +112,7 @@ TEST_CASE("check 1: commands cut at a random phase: legs hold <= 3 missed ticks,
   CHECK(not_rearmed == 0);
 }
 
-TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched through a coordinator reboot until arm") {
+TEST_CASE("an emergency stop under 30 % loss reaches all 9 modules and stays latched through a coordinator and a module reboot until the host arms") {
   const uint64_t n = trials(8, 1000);
   std::vector<double> stop_ms;
   uint64_t never_stopped = 0;
@@ -172,15 +174,15 @@ TEST_CASE("check 2: emergency stop under 30 % loss reaches 9 modules; latched th
       static_cast<double>(stop_ms.size());
   const double worst = stop_ms.back();
   const double p999 = stop_ms[static_cast<size_t>(0.999 * static_cast<double>(stop_ms.size() - 1))];
-  figure(2, "modules at 0 within 150 ms of the estop request", 100.0 * within150, "%", ">= 99.9", within150 >= 0.999, n);
-  figure(2, "latest module at 0", worst, "ms", "<= 500", worst <= 500.0, n);
-  figure(2, "99.9th percentile time to 0", p999, "ms", "(info)", true, n);
-  figure(2, "module stops measured", static_cast<double>(stop_ms.size()), "modules", "= 9 x trials", stop_ms.size() == 9 * n, n);
-  figure(2, "stop not latched after the coordinator and a module rebooted", static_cast<double>(unlatched_after_reboot),
+  figure("modules at 0 within 150 ms of the estop request", 100.0 * within150, "%", ">= 99.9", within150 >= 0.999, n);
+  figure("latest module at 0", worst, "ms", "<= 500", worst <= 500.0, n);
+  figure("99.9th percentile time to 0", p999, "ms", "(info)", true, n);
+  figure("module stops measured", static_cast<double>(stop_ms.size()), "modules", "= 9 x trials", stop_ms.size() == 9 * n, n);
+  figure("stop not latched after the coordinator and a module rebooted", static_cast<double>(unlatched_after_reboot),
          "devices", "0", unlatched_after_reboot == 0, n);
-  figure(2, "start accepted while the stop was latched", static_cast<double>(start_accepted_while_latched), "requests", "0",
+  figure("start accepted while the stop was latched", static_cast<double>(start_accepted_while_latched), "requests", "0",
          start_accepted_while_latched == 0, n);
-  figure(2, "modules not running 1 s after the host armed and started and all modules reported armed",
+  figure("modules not running 1 s after the host armed and started and all modules reported armed",
          static_cast<double>(not_running_after_arm), "modules",
          "0", not_running_after_arm == 0, n);
   CHECK(never_stopped == 0);

@@ -1,4 +1,4 @@
-// Check 3 of issue 8: output limits hold for any input. A module is fed
+// Output limits hold for any input. A module is fed
 // authenticated frames with random and hostile contents (out-of-range
 // comparators, huge steps, random periods, random body bytes); a
 // coordinator runs the law on random tables with extreme weights and random
@@ -24,7 +24,7 @@ uint16_t hostile_cmp(Rng& rng, uint16_t prev) {
 
 }  // namespace
 
-TEST_CASE("check 3: no module output outside 0..TOP for random and malformed authenticated commands") {
+TEST_CASE("no module output leaves 0..TOP for random and malformed authenticated commands") {
   const uint64_t n = trials(20000, 1000000);
   sgtest::LoneModule dev;
   auto& [now_us, clock, pwm, enc, radio, store] = dev;
@@ -87,9 +87,9 @@ TEST_CASE("check 3: no module output outside 0..TOP for random and malformed aut
     }
     if (pwm.comparator(sg::Side::left) >= proto::kTop / 2 || pwm.comparator(sg::Side::right) >= proto::kTop / 2) ++applied_high;
   }
-  figure(3, "module PWM writes outside 0..TOP", static_cast<double>(pwm.rejected_writes()), "writes", "0", pwm.rejected_writes() == 0, n);
-  figure(3, "module PWM writes in total", static_cast<double>(pwm.writes()), "writes", "(info)", true, n);
-  figure(3, "frames after which a leg ran at >= TOP/2 (hostile commands were applied, clamped)",
+  figure("module PWM writes outside 0..TOP", static_cast<double>(pwm.rejected_writes()), "writes", "0", pwm.rejected_writes() == 0, n);
+  figure("module PWM writes in total", static_cast<double>(pwm.writes()), "writes", "(info)", true, n);
+  figure("frames after which a leg ran at >= TOP/2 (hostile commands were applied, clamped)",
          static_cast<double>(applied_high), "frames", "> 0", applied_high > 0, n);
   CHECK(pwm.rejected_writes() == 0);
   CHECK(bad_applied == 0);
@@ -122,7 +122,7 @@ Bytes extreme_table(Rng& rng) {
 
 }  // namespace
 
-TEST_CASE("check 3: the law never commands outside 0..TOP, and non-finite or oversized weights never reach it") {
+TEST_CASE("the law never commands outside 0..TOP, and non-finite or oversized weights never reach it") {
   const uint64_t n = trials(3000, 200000);  // ticks
   sgtest::LoneCoordinator dev;
   sgtest::provision(dev.store, 0);
@@ -199,12 +199,12 @@ TEST_CASE("check 3: the law never commands outside 0..TOP, and non-finite or ove
         if (cmd.cmp.data[k] > proto::kTop) ++air_over_top;
     }
   }
-  figure(3, "law comparators outside 0..TOP (random tables, |w| up to MAX_ABS_WEIGHT, random angles)",
+  figure("law comparators outside 0..TOP (random tables, |w| up to MAX_ABS_WEIGHT, random angles)",
          static_cast<double>(over_top), "node-ticks", "0", over_top == 0, n);
-  figure(3, "radio command comparators outside 0..TOP", static_cast<double>(air_over_top), "values", "0", air_over_top == 0, n);
-  figure(3, "tables with a NaN/inf/oversized weight accepted", static_cast<double>(nonfinite_accepted), "tables", "0",
+  figure("radio command comparators outside 0..TOP", static_cast<double>(air_over_top), "values", "0", air_over_top == 0, n);
+  figure("tables with a NaN/inf/oversized weight accepted", static_cast<double>(nonfinite_accepted), "tables", "0",
          nonfinite_accepted == 0, n);
-  figure(3, "set_bases above TOP accepted", static_cast<double>(bad_base_accepted), "requests", "0", bad_base_accepted == 0, n);
+  figure("set_bases above TOP accepted", static_cast<double>(bad_base_accepted), "requests", "0", bad_base_accepted == 0, n);
   CHECK(commands_seen > 0);
   CHECK(over_top == 0);
   CHECK(air_over_top == 0);

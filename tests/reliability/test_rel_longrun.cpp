@@ -1,4 +1,4 @@
-// Check 8 of issue 8: a long run with radio counters starting near 2^32 on
+// A long run with radio counters starting near 2^32 on
 // every device, so that every sender wraps (and starts a new epoch) during
 // the run: no reject storm at the wrap, no false accept of injected replays
 // and forgeries, no heap use by the core, zero missed tick deadlines.
@@ -32,7 +32,7 @@ void operator delete(void* p, size_t) noexcept { std::free(p); }
 
 using namespace rel;
 
-TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no false accept, no heap, no missed tick") {
+TEST_CASE("a long run across the radio counter wrap: no reject storm, no false accept, no heap, no missed tick") {
   // full: 24 h of 75 ms ticks; small: 10 minutes. Counters start so that the
   // modules wrap after ~1/4 and the coordinator after ~1/2 of the run.
   const uint64_t seconds = trials(600, 24 * 3600);
@@ -122,18 +122,18 @@ TEST_CASE("check 8: a long run across the counter wrap: no reject storm, no fals
   }
   const bool coord_wrapped = r.coord().epoch() > coord_epoch0;
   const uint32_t overruns = r.coord().stat(proto::Stat::tick_overruns) - overruns0;
-  figure(8, "simulated time", static_cast<double>(seconds) / 3600.0, "h", "24 h (full)", true, ticks_done);
-  figure(8, "coordinator ticks run / due", static_cast<double>(ticks_done) / static_cast<double>(expected_ticks), "ratio", "1",
+  figure("simulated time", static_cast<double>(seconds) / 3600.0, "h", "24 h (full)", true, ticks_done);
+  figure("coordinator ticks run / due", static_cast<double>(ticks_done) / static_cast<double>(expected_ticks), "ratio", "1",
          ticks_done == expected_ticks, ticks_done);
-  figure(8, "tick deadlines missed (tick_overruns)", overruns, "ticks", "0", overruns == 0, ticks_done);
-  figure(8, "senders that wrapped their counter into a new epoch", static_cast<double>(modules_wrapped + (coord_wrapped ? 1 : 0)),
+  figure("tick deadlines missed (tick_overruns)", overruns, "ticks", "0", overruns == 0, ticks_done);
+  figure("senders that wrapped their counter into a new epoch", static_cast<double>(modules_wrapped + (coord_wrapped ? 1 : 0)),
          "senders", "10 (all)", modules_wrapped == r.modules() && coord_wrapped, ticks_done);
-  figure(8, "live frames refused over the whole run (lossless medium: a reject storm shows here)", static_cast<double>(live_rejects),
+  figure("live frames refused over the whole run (lossless medium: a reject storm shows here)", static_cast<double>(live_rejects),
          "frames", "0", live_rejects == 0, ticks_done);
-  figure(8, "injected replays and forgeries accepted", static_cast<double>(false_accepts), "frames", "0", false_accepts == 0, injected);
-  figure(8, "heap allocations during the run (core after start-up)", static_cast<double>(g_allocs.load()), "allocations", "0",
+  figure("injected replays and forgeries accepted", static_cast<double>(false_accepts), "frames", "0", false_accepts == 0, injected);
+  figure("heap allocations during the run (core after start-up)", static_cast<double>(g_allocs.load()), "allocations", "0",
          g_allocs.load() == 0, ticks_done);
-  figure(8, "modules still armed and driving at the end", static_cast<double>(modules_running), "modules", "9",
+  figure("modules still armed and driving at the end", static_cast<double>(modules_running), "modules", "9",
          modules_running == r.modules(), ticks_done);
   CHECK(ticks_done == expected_ticks);
   CHECK(overruns == 0);

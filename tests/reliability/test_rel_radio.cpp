@@ -1,4 +1,6 @@
-// Checks 5 and 6 of issue 8: duplicated and reordered frames, and forgeries.
+// The radio's replay window against a channel that duplicates and reorders
+// frames, and against forgeries: neither may make a module apply a command
+// twice, apply an older one over a newer one, or apply one it cannot authenticate.
 #include <doctest/doctest.h>
 
 #include <map>
@@ -17,7 +19,7 @@ struct Pair {
 
 }  // namespace
 
-TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied once, never older over newer, duplicates counted") {
+TEST_CASE("with 10 % duplicated and 10 % reordered frames each counter is applied once, never older over newer, and duplicates are counted") {
   const uint64_t seconds = trials(8, 300);
   RigOptions o;
   o.seed = seed_base() * 55;
@@ -119,16 +121,16 @@ TEST_CASE("check 5: 10 % duplicates and 10 % reordering: each counter applied on
   uint64_t counted = r.coord().stat(proto::Stat::radio_replayed);
   for (size_t md = 0; md < r.modules(); ++md) counted += r.module(md).stat(proto::Stat::radio_replayed);
   counted -= counted_before;
-  figure(5, "frames accepted whose (epoch, counter) was not newer than the last accepted", static_cast<double>(out_of_order_accepts),
+  figure("frames accepted whose (epoch, counter) was not newer than the last accepted", static_cast<double>(out_of_order_accepts),
          "frames", "0", out_of_order_accepts == 0, seconds);
-  figure(5, "device outputs or coordinator angles not equal to the newest accepted frame", static_cast<double>(stale_output + stale_angle),
+  figure("device outputs or coordinator angles not equal to the newest accepted frame", static_cast<double>(stale_output + stale_angle),
          "samples", "0", stale_output + stale_angle == 0, seconds);
-  figure(5, "duplicates and overtaken frames refused and counted as radio_replayed", static_cast<double>(counted), "frames",
+  figure("duplicates and overtaken frames refused and counted as radio_replayed", static_cast<double>(counted), "frames",
          "= refused deliveries", counted == refused, seconds);
-  figure(5, "copies of an already delivered frame", static_cast<double>(repeats_delivered), "frames", "<= counted",
+  figure("copies of an already delivered frame", static_cast<double>(repeats_delivered), "frames", "<= counted",
          repeats_delivered <= counted, seconds);
-  figure(5, "duplicates made by the medium", static_cast<double>(r.bus().stats().duplicated), "frames", "(info)", true, seconds);
-  figure(5, "frames reordered by the medium", static_cast<double>(r.bus().stats().reordered), "frames", "(info)", true, seconds);
+  figure("duplicates made by the medium", static_cast<double>(r.bus().stats().duplicated), "frames", "(info)", true, seconds);
+  figure("frames reordered by the medium", static_cast<double>(r.bus().stats().reordered), "frames", "(info)", true, seconds);
   CHECK(accepted > 1000);
   CHECK(checked > 1000);
   CHECK(r.bus().stats().duplicated > 100);
@@ -174,7 +176,7 @@ Bytes forge(const Bytes& valid, Forgery kind, Rng& rng, const proto::RadioHeader
 
 }  // namespace
 
-TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never accepted and never move the replay window") {
+TEST_CASE("forged frames (flipped bit, wrong key, cut tag) are never accepted and never move the replay window") {
   const uint64_t n = trials(40000, 1000000);
   const sg::Identity id = sgtest::test_identity(0);
   Rng rng(seed_base() * 666);
@@ -279,17 +281,17 @@ TEST_CASE("check 6: forged frames (flipped bit, wrong key, cut tag) are never ac
   }
   const uint64_t rejected_counted = mod.stat(proto::Stat::radio_bad_tag) + mod.stat(proto::Stat::radio_malformed) +
                                     coord.stat(proto::Stat::radio_bad_tag) + coord.stat(proto::Stat::radio_malformed);
-  figure(6, "forged frames accepted (half to a module, half to the coordinator)", static_cast<double>(forged_accepted), "frames",
+  figure("forged frames accepted (half to a module, half to the coordinator)", static_cast<double>(forged_accepted), "frames",
          "0", forged_accepted == 0, n);
-  figure(6, "forged frames that changed outputs, angles or arming", static_cast<double>(state_changed), "frames", "0",
+  figure("forged frames that changed outputs, angles or arming", static_cast<double>(state_changed), "frames", "0",
          state_changed == 0, n);
-  figure(6, "genuine frames refused right after a forgery with the same counter", static_cast<double>(valid_refused), "frames",
+  figure("genuine frames refused right after a forgery with the same counter", static_cast<double>(valid_refused), "frames",
          "0", valid_refused == 0, n);
-  figure(6, "forgeries counted as bad_tag or malformed", static_cast<double>(rejected_counted), "frames", "= forged",
+  figure("forgeries counted as bad_tag or malformed", static_cast<double>(rejected_counted), "frames", "= forged",
          rejected_counted == n, n);
-  figure(6, "bit flips / wrong keys / cut tags / random tags", static_cast<double>(by_kind[0]), "flips", "(info)", true, n);
-  figure(6, "wrong-key forgeries", static_cast<double>(by_kind[1]), "frames", "(info)", true, n);
-  figure(6, "cut-tag forgeries", static_cast<double>(by_kind[2]), "frames", "(info)", true, n);
+  figure("bit flips / wrong keys / cut tags / random tags", static_cast<double>(by_kind[0]), "flips", "(info)", true, n);
+  figure("wrong-key forgeries", static_cast<double>(by_kind[1]), "frames", "(info)", true, n);
+  figure("cut-tag forgeries", static_cast<double>(by_kind[2]), "frames", "(info)", true, n);
   CHECK(forged_accepted == 0);
   CHECK(state_changed == 0);
   CHECK(valid_refused == 0);

@@ -1,4 +1,4 @@
-// Check 7 of issue 8: recorded frames replayed later, after a coordinator
+// Recorded frames replayed later, after a coordinator
 // reboot, after a module reboot and after a power cut at every store write:
 // none accepted, epochs strictly monotonic; the key never on air nor on the
 // serial link.
@@ -101,7 +101,7 @@ uint64_t epoch_regressions(const Recorder& rec) {
 
 }  // namespace
 
-TEST_CASE("check 7: recordings replayed later, after a coordinator reboot and after a module reboot are all refused") {
+TEST_CASE("recordings replayed later, after a coordinator reboot and after a module reboot are all refused") {
   const uint64_t n = trials(3, 100);
   uint64_t accepted_later = 0, accepted_after_coord = 0, accepted_after_module = 0, accepted_after_both = 0;
   uint64_t recorded = 0, not_recovered = 0, regressions = 0;
@@ -147,16 +147,16 @@ TEST_CASE("check 7: recordings replayed later, after a coordinator reboot and af
     recorded += rec.up.size() + rec.down.size();
     regressions += epoch_regressions(rec);
   }
-  figure(7, "recorded frames replayed", static_cast<double>(recorded), "frames", "(info)", true, n);
-  figure(7, "replays accepted later in the same sessions", static_cast<double>(accepted_later), "frames", "0", accepted_later == 0, n);
-  figure(7, "replays accepted after a coordinator reboot", static_cast<double>(accepted_after_coord), "frames", "0",
+  figure("recorded frames replayed", static_cast<double>(recorded), "frames", "(info)", true, n);
+  figure("replays accepted later in the same sessions", static_cast<double>(accepted_later), "frames", "0", accepted_later == 0, n);
+  figure("replays accepted after a coordinator reboot", static_cast<double>(accepted_after_coord), "frames", "0",
          accepted_after_coord == 0, n);
-  figure(7, "replays accepted after a module reboot", static_cast<double>(accepted_after_module), "frames", "0",
+  figure("replays accepted after a module reboot", static_cast<double>(accepted_after_module), "frames", "0",
          accepted_after_module == 0, n);
-  figure(7, "replays accepted after every device rebooted", static_cast<double>(accepted_after_both), "frames", "0",
+  figure("replays accepted after every device rebooted", static_cast<double>(accepted_after_both), "frames", "0",
          accepted_after_both == 0, n);
-  figure(7, "senders whose epoch on air went backwards", static_cast<double>(regressions), "frames", "0", regressions == 0, n);
-  figure(7, "reboots after which not every module was armed and heard again within 2 s", static_cast<double>(not_recovered),
+  figure("senders whose epoch on air went backwards", static_cast<double>(regressions), "frames", "0", regressions == 0, n);
+  figure("reboots after which not every module was armed and heard again within 2 s", static_cast<double>(not_recovered),
          "reboots", "0", not_recovered == 0, n);
   CHECK(recorded > 0);
   CHECK(accepted_later == 0);
@@ -167,7 +167,7 @@ TEST_CASE("check 7: recordings replayed later, after a coordinator reboot and af
   CHECK(not_recovered == 0);
 }
 
-TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat or a recording through") {
+TEST_CASE("a power cut at every store write never lets an epoch repeat or a recording through") {
   // First count the saves of the scenario, then run it once per save with the
   // power failing during that save (atomic store: the old record stays; torn
   // store: half a record is left, which must read as corrupt).
@@ -225,20 +225,20 @@ TEST_CASE("check 7: a power cut at every store write never lets an epoch repeat 
       ++cuts;
     }
   }
-  figure(7, "store writes in the power-cut scenario", static_cast<double>(writes), "writes", "(info)", true, cuts);
-  figure(7, "power cuts injected (atomic and torn store, one per run)", static_cast<double>(cuts), "runs", "(info)", true, cuts);
-  figure(7, "replays accepted across all power-cut runs (atomic store: all; torn: all but late first deliveries)", static_cast<double>(accepted), "frames", "0", accepted == 0, cuts);
-  figure(7, "epochs on air that went backwards across all power-cut runs", static_cast<double>(regressions), "frames", "0",
+  figure("store writes in the power-cut scenario", static_cast<double>(writes), "writes", "(info)", true, cuts);
+  figure("power cuts injected (atomic and torn store, one per run)", static_cast<double>(cuts), "runs", "(info)", true, cuts);
+  figure("replays accepted across all power-cut runs (atomic store: all; torn: all but late first deliveries)", static_cast<double>(accepted), "frames", "0", accepted == 0, cuts);
+  figure("epochs on air that went backwards across all power-cut runs", static_cast<double>(regressions), "frames", "0",
          regressions == 0, cuts);
-  figure(7, "late first deliveries: recorded frames the receiver never got, newer than all it accepted (torn store only)",
+  figure("late first deliveries: recorded frames the receiver never got, newer than all it accepted (torn store only)",
          static_cast<double>(first), "frames", "(info; see SECURITY.md)", true, cuts);
-  figure(7, "devices left with the radio off after a torn record (safe default, needs re-provisioning)",
+  figure("devices left with the radio off after a torn record (safe default, needs re-provisioning)",
          static_cast<double>(dead), "devices", "(info)", true, cuts);
   CHECK(accepted == 0);
   CHECK(regressions == 0);
 }
 
-TEST_CASE("check 7: the key goes in over serial only; never on air, never in anything the devices write") {
+TEST_CASE("the key goes in over serial only; never on air, never in anything the devices write") {
   RigOptions o;
   o.seed = seed_base() * 71;
   Rig r(o);
@@ -273,9 +273,9 @@ TEST_CASE("check 7: the key goes in over serial only; never on air, never in any
     for (const Bytes& f : *s)
       if (contains(f, id.key, 8) || contains(f, id.key + 8, 8)) ++on_air;
   const bool on_serial = contains(serial_out, id.key, 8) || contains(serial_out, id.key + 8, 8);
-  figure(7, "radio frames containing either half of the key", static_cast<double>(on_air), "frames", "0", on_air == 0,
+  figure("radio frames containing either half of the key", static_cast<double>(on_air), "frames", "0", on_air == 0,
          rec.down.size() + rec.up.size());
-  figure(7, "serial output containing either half of the key", on_serial ? 1 : 0, "", "0", !on_serial, 1);
+  figure("serial output containing either half of the key", on_serial ? 1 : 0, "", "0", !on_serial, 1);
   CHECK(rec.down.size() + rec.up.size() > 100);
   CHECK(serial_out.size() > 1000);
   CHECK(on_air == 0);

@@ -1,5 +1,6 @@
-// Check 9 (serial decoder under corruption), check 11 (schema mismatch at
-// the device) and check 13 (table push cut at every byte) of issue 8.
+// The coordinator's serial side when the link is broken or the peer is wrong:
+// the frame decoder under corruption, a peer built from another schema, and a
+// table push cut at every byte, which must leave one whole table, never a mix.
 #include <doctest/doctest.h>
 
 #include <type_traits>
@@ -76,7 +77,7 @@ std::vector<uint16_t> decode_all(const Bytes& in) {
 
 }  // namespace
 
-TEST_CASE("check 9: serial decoder: at most one valid frame lost per corruption event; no false accept in random bytes") {
+TEST_CASE("the serial decoder loses at most one valid frame per corruption event and accepts no frame from random bytes") {
   const uint64_t events = trials(3000, 100000);
   Rng rng(seed_base() * 999);
   // Style 0: the bytes the coordinator really writes (telemetry events); style 1: frames as
@@ -123,16 +124,16 @@ TEST_CASE("check 9: serial decoder: at most one valid frame lost per corruption 
     if (st == Status::ok) ++false_accepts;
     if (st != Status::ok && st != Status::not_found) ++rejected;
   }
-  figure(9, "most valid frames lost in one corruption event, device style (as the coordinator writes it: 00 | COBS | 00)", static_cast<double>(worst_loss[0]), "frames",
+  figure("most valid frames lost in one corruption event, device style (as the coordinator writes it: 00 | COBS | 00)", static_cast<double>(worst_loss[0]), "frames",
          "<= 1", worst_loss[0] <= 1, events);
-  figure(9, "most valid frames lost in one corruption event, host style (00 | COBS | 00)", static_cast<double>(worst_loss[1]),
+  figure("most valid frames lost in one corruption event, host style (00 | COBS | 00)", static_cast<double>(worst_loss[1]),
          "frames", "<= 1", worst_loss[1] <= 1, events);
-  figure(9, "frames whose CRC holds a delimiter-valued byte, all decoded intact when untouched", static_cast<double>(crc_zero_frames),
+  figure("frames whose CRC holds a delimiter-valued byte, all decoded intact when untouched", static_cast<double>(crc_zero_frames),
          "frames", "> 0", crc_zero_frames > 0, events);
-  figure(9, "frames decoded that were never sent", static_cast<double>(wrong_frames), "frames", "0", wrong_frames == 0, events);
-  figure(9, "random bytes fed to the decoder", static_cast<double>(random_bytes), "bytes", "1e8 (full)", true, random_bytes);
-  figure(9, "false accepts in random bytes", static_cast<double>(false_accepts), "frames", "0", false_accepts == 0, random_bytes);
-  figure(9, "random chunks rejected (COBS, length, CRC, version)", static_cast<double>(rejected), "chunks", "(info)", true, random_bytes);
+  figure("frames decoded that were never sent", static_cast<double>(wrong_frames), "frames", "0", wrong_frames == 0, events);
+  figure("random bytes fed to the decoder", static_cast<double>(random_bytes), "bytes", "1e8 (full)", true, random_bytes);
+  figure("false accepts in random bytes", static_cast<double>(false_accepts), "frames", "0", false_accepts == 0, random_bytes);
+  figure("random chunks rejected (COBS, length, CRC, version)", static_cast<double>(rejected), "chunks", "(info)", true, random_bytes);
   CHECK(worst_loss[0] <= 1);
   CHECK(worst_loss[1] <= 1);
   CHECK(wrong_frames == 0);
@@ -140,7 +141,7 @@ TEST_CASE("check 9: serial decoder: at most one valid frame lost per corruption 
   CHECK(rejected > 0);
 }
 
-TEST_CASE("check 11: a peer with another schema fingerprint gets info, then a distinct error for every request") {
+TEST_CASE("a peer with another schema fingerprint gets info, then a distinct error for every request") {
   RigOptions o;
   o.modules = 1;
   Rig r(o);
@@ -162,7 +163,7 @@ TEST_CASE("check 11: a peer with another schema fingerprint gets info, then a di
   h.fingerprint = proto::kFingerprint;
   const Status hello_again = r.request(h);
   const Status after = r.request(proto::GetStats{});
-  figure(11, "device refuses requests after a mismatching hello with fingerprint_mismatch",
+  figure("device refuses requests after a mismatching hello with fingerprint_mismatch",
          start == Status::fingerprint_mismatch && stats == Status::fingerprint_mismatch ? 1 : 0, "", "1",
          start == Status::fingerprint_mismatch && stats == Status::fingerprint_mismatch, 1);
   CHECK(info_with_ours);
@@ -194,7 +195,7 @@ Bytes push_bytes(const Bytes& blob, uint16_t seq0) {
 
 }  // namespace
 
-TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or the new table; a retry succeeds") {
+TEST_CASE("a table push cut at every byte leaves exactly the old or the new table; a retry succeeds") {
   const size_t modules = full_campaign() ? 64 : 9;
   const Bytes old_blob = complete_two_subgraph_table(modules, 200.0f, 900, 75000);
   const Bytes new_blob = complete_two_subgraph_table(modules, 300.0f, 1100, 60000);
@@ -243,12 +244,12 @@ TEST_CASE("check 13: a table push cut at every byte leaves exactly the old or th
     if (r.coord().table_hash() != new_hash) ++retry_failed;
     ++cuts;
   }
-  figure(13, "cut points swept (every byte in the full run)", static_cast<double>(cuts), "cuts", "(info)", true, cuts);
-  figure(13, "push size", static_cast<double>(wire.size()), "bytes", "(info)", true, cuts);
-  figure(13, "cuts leaving a table that is neither the old nor the new one", static_cast<double>(mixed), "cuts", "0", mixed == 0, cuts);
-  figure(13, "cuts after which the old table ran / the new one", static_cast<double>(old_kept), "old", "(info)", true, cuts);
-  figure(13, "cuts after which the new table ran", static_cast<double>(new_taken), "new", "> 0", new_taken > 0, cuts);
-  figure(13, "retries that did not end with the new table", static_cast<double>(retry_failed), "retries", "0", retry_failed == 0, cuts);
+  figure("cut points swept (every byte in the full run)", static_cast<double>(cuts), "cuts", "(info)", true, cuts);
+  figure("push size", static_cast<double>(wire.size()), "bytes", "(info)", true, cuts);
+  figure("cuts leaving a table that is neither the old nor the new one", static_cast<double>(mixed), "cuts", "0", mixed == 0, cuts);
+  figure("cuts after which the old table ran / the new one", static_cast<double>(old_kept), "old", "(info)", true, cuts);
+  figure("cuts after which the new table ran", static_cast<double>(new_taken), "new", "> 0", new_taken > 0, cuts);
+  figure("retries that did not end with the new table", static_cast<double>(retry_failed), "retries", "0", retry_failed == 0, cuts);
   CHECK(mixed == 0);
   CHECK(old_kept > 0);
   CHECK(new_taken > 0);

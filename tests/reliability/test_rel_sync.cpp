@@ -1,4 +1,4 @@
-// Check 4 of issue 8: synchronisation under loss, on the emulator's world
+// Synchronisation under loss, on the emulator's world
 // (calibrated DC-motor legs, encoders, its radio channel with independent and
 // Gilbert-Elliott loss and link cuts) running the unchanged core. Requests go
 // in through the coordinator's serial link, as from a host.
@@ -91,7 +91,7 @@ SyncResult time_to_sync(EmuRun& e, double threshold, double limit_s) {
 
 }  // namespace
 
-TEST_CASE("check 4: 9 modules synchronise under 30 % independent and 20 % bursty loss; a silenced module is flagged stale while the others stay locked") {
+TEST_CASE("9 modules synchronise under 30 % independent and 20 % bursty loss; a silenced module is flagged stale while the others stay locked") {
   const uint64_t seeds = trials(4, 100);
   uint64_t ok_indep = 0, ok_bursty = 0, stale_late = 0, others_broke = 0;
   double worst_indep = 0, worst_bursty = 0, worst_stale_ms = 0, min_other_r = 1.0, min_reported = 1.0;
@@ -149,18 +149,18 @@ TEST_CASE("check 4: 9 modules synchronise under 30 % independent and 20 % bursty
   }
   const double frac_indep = static_cast<double>(ok_indep) / static_cast<double>(seeds);
   const double frac_bursty = static_cast<double>(ok_bursty) / static_cast<double>(seeds);
-  figure(4, "seeds reaching r > 0.9 (both subgraphs) within 10 s at 30 % independent loss", 100.0 * frac_indep, "%", ">= 95",
+  figure("seeds reaching r > 0.9 (both subgraphs) within 10 s at 30 % independent loss", 100.0 * frac_indep, "%", ">= 95",
          frac_indep >= 0.95, seeds);
-  figure(4, "slowest of those", worst_indep, "s", "<= 10", worst_indep <= 10.0, seeds);
-  figure(4, "seeds reaching r > 0.8 within 20 s at 20 % bursty loss (mean burst 5 frames)", 100.0 * frac_bursty, "%",
+  figure("slowest of those", worst_indep, "s", "<= 10", worst_indep <= 10.0, seeds);
+  figure("seeds reaching r > 0.8 within 20 s at 20 % bursty loss (mean burst 5 frames)", 100.0 * frac_bursty, "%",
          ">= 95", frac_bursty >= 0.95, seeds);
-  figure(4, "slowest bursty-loss seed", worst_bursty, "s", "<= 20", worst_bursty <= 20.0, seeds);
-  figure(4, "latest stale flag after a module was silenced", worst_stale_ms, "ms", "<= 300", stale_late == 0, seeds);
-  figure(4, "seeds in which the other 8 kept r > 0.9 (both sides, every tick, true leg angles) for 3 s after the cut (quiet-room radio)",
+  figure("slowest bursty-loss seed", worst_bursty, "s", "<= 20", worst_bursty <= 20.0, seeds);
+  figure("latest stale flag after a module was silenced", worst_stale_ms, "ms", "<= 300", stale_late == 0, seeds);
+  figure("seeds in which the other 8 kept r > 0.9 (both sides, every tick, true leg angles) for 3 s after the cut (quiet-room radio)",
          100.0 * static_cast<double>(seeds - others_broke) / static_cast<double>(seeds), "%", "100", others_broke == 0, seeds);
-  figure(4, "lowest r of the other 8 modules (either side, true leg angles) in the 3 s after the cut", min_other_r, "", "> 0.9",
+  figure("lowest r of the other 8 modules (either side, true leg angles) in the 3 s after the cut", min_other_r, "", "> 0.9",
          others_broke == 0, seeds);
-  figure(4, "the same from the coordinator's reported angles (sampling and loss add spread)", min_reported, "", "(info)", true,
+  figure("the same from the coordinator's reported angles (sampling and loss add spread)", min_reported, "", "(info)", true,
          seeds);
   CHECK(frac_indep >= 0.95);
   CHECK(frac_bursty >= 0.95);
