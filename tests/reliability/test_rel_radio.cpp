@@ -4,6 +4,7 @@
 #include <doctest/doctest.h>
 
 #include <map>
+#include <utility>
 
 #include "accept_log.hpp"
 
@@ -229,6 +230,17 @@ TEST_CASE("forged frames (flipped bit, wrong key, cut tag) are never accepted an
     h.network_id = id.network_id;
     uint8_t body[64];
     size_t blen = 0;
+    // The genuine frame `sender` would send with `msg`, and a forgery of it of this trial's kind.
+    auto genuine_and_forged = [&](const auto& msg, proto::RadioKind msg_kind, uint8_t sender, uint32_t epoch,
+                                  uint32_t ctr) {
+      h.kind = msg_kind;
+      h.sender = sender;
+      h.epoch = epoch;
+      h.counter = ctr;
+      REQUIRE(proto::encode(msg, body, sizeof body, &blen) == Status::ok);
+      const Bytes valid = sgtest::seal(msg, epoch, ctr, sender, id);
+      return std::make_pair(valid, forge(valid, kind, rng, h, Bytes(body, body + blen)));
+    };
     if (i % 2 == 0) {
       proto::RadioCommand c;
       c.tick = static_cast<uint32_t>(i);
@@ -238,13 +250,7 @@ TEST_CASE("forged frames (flipped bit, wrong key, cut tag) are never accepted an
       c.cmp.size = 2;
       c.cmp.data[0] = static_cast<uint16_t>(rng.below(proto::kTop + 1));
       c.cmp.data[1] = static_cast<uint16_t>(rng.below(proto::kTop + 1));
-      h.kind = proto::RadioKind::command;
-      h.sender = 254;
-      h.epoch = 9;
-      h.counter = counter++;
-      REQUIRE(proto::encode(c, body, sizeof body, &blen) == Status::ok);
-      const Bytes valid = sgtest::seal(c, h.epoch, h.counter, 254, id);
-      const Bytes f = forge(valid, kind, rng, h, Bytes(body, body + blen));
+      const auto [valid, f] = genuine_and_forged(c, proto::RadioKind::command, 254, 9, counter++);
       const uint32_t rx = mod.stat(proto::Stat::radio_rx);
       const uint16_t before[2] = {pwm.comparator(sg::Side::left), pwm.comparator(sg::Side::right)};
       radio.hear(f);
@@ -261,13 +267,7 @@ TEST_CASE("forged frames (flipped bit, wrong key, cut tag) are never accepted an
       rep.angle_left = static_cast<uint16_t>(rng.next());
       rep.angle_right = static_cast<uint16_t>(rng.next());
       rep.status = 1;
-      h.kind = proto::RadioKind::report;
-      h.sender = 1;
-      h.epoch = 4;
-      h.counter = rcounter++;
-      REQUIRE(proto::encode(rep, body, sizeof body, &blen) == Status::ok);
-      const Bytes valid = sgtest::seal(rep, h.epoch, h.counter, 1, id);
-      const Bytes f = forge(valid, kind, rng, h, Bytes(body, body + blen));
+      const auto [valid, f] = genuine_and_forged(rep, proto::RadioKind::report, 1, 4, rcounter++);
       const uint32_t rx = coord.stat(proto::Stat::radio_rx);
       const uint16_t a0 = coord.angle_counts(2), a1 = coord.angle_counts(3);
       cradio.hear(f);
