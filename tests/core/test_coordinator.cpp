@@ -18,29 +18,6 @@ using sg::Status;
 
 namespace {
 
-/// The emulator's world as the rig of these tests: an instant, lossless
-/// channel, motionless ideal legs at angle 0, one clock for every device, the
-/// firmware's default configs and no sim hooks (as on hardware).
-sg::sim::WorldOptions rig_options(int n_modules, bool provisioned) {
-  sg::sim::WorldOptions o;
-  o.modules = static_cast<size_t>(n_modules);
-  o.plant = sg::sim::PlantKind::ideal;
-  o.ideal_hz = 0.0;
-  o.random_initial_angles = false;
-  o.radio.loss = 0.0;
-  o.radio.latency_us = 0;
-  o.radio.jitter_us = 0;
-  o.radio.inbox_frames = 128;
-  o.coordinator_config = sg::CoordinatorConfig{};
-  o.module_config = sg::ModuleConfig{};
-  o.identity = test_identity(0);
-  o.provision_coordinator = provisioned;
-  o.sim_hooks = false;
-  o.device_time_is_world_time = true;
-  o.start_us = 1000000;
-  return o;
-}
-
 /// A coordinator and n real modules in the emulator's world.
 struct World {
   MemorySerial serial;

@@ -12,19 +12,8 @@ namespace proto = sg::proto;
 using sg::Status;
 
 TEST_CASE("frames a full receive queue dropped appear as radio_rx_overflow in the stats reply") {
-  sg::sim::WorldOptions o;
-  o.modules = 1;
-  o.plant = sg::sim::PlantKind::ideal;
-  o.radio.loss = 0.0;
-  o.radio.latency_us = 0;
-  o.radio.jitter_us = 0;
+  sg::sim::WorldOptions o = rig_options(1);
   o.radio.inbox_frames = 8;
-  o.coordinator_config = sg::CoordinatorConfig{};
-  o.module_config = sg::ModuleConfig{};
-  o.identity = test_identity(0);
-  o.sim_hooks = false;
-  o.device_time_is_world_time = true;
-  o.start_us = 1000000;
   MemorySerial serial;
   sg::sim::World w(o, serial, nullptr);
   REQUIRE(w.begin() == Status::ok);

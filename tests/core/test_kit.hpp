@@ -19,6 +19,7 @@
 #include "sg/sim/leg_plant.hpp"
 #include "sg/sim/radio_channel.hpp"
 #include "sg/sim/sim_devices.hpp"
+#include "sg/sim/world.hpp"
 
 namespace sgtest {
 
@@ -151,6 +152,29 @@ inline sg::Identity test_identity(uint8_t device_id) {
 
 inline void provision(sg::Store& store, uint8_t device_id) {
   REQUIRE(sg::save_identity(store, test_identity(device_id)) == sg::Status::ok);
+}
+
+/// The emulator's world as the rig of these tests: an instant, lossless
+/// channel, motionless ideal legs at angle 0, one clock for every device, the
+/// firmware's default configs and no sim hooks (as on hardware).
+inline sg::sim::WorldOptions rig_options(int n_modules, bool provisioned = true) {
+  sg::sim::WorldOptions o;
+  o.modules = static_cast<size_t>(n_modules);
+  o.plant = sg::sim::PlantKind::ideal;
+  o.ideal_hz = 0.0;
+  o.random_initial_angles = false;
+  o.radio.loss = 0.0;
+  o.radio.latency_us = 0;
+  o.radio.jitter_us = 0;
+  o.radio.inbox_frames = 128;
+  o.coordinator_config = sg::CoordinatorConfig{};
+  o.module_config = sg::ModuleConfig{};
+  o.identity = test_identity(0);
+  o.provision_coordinator = provisioned;
+  o.sim_hooks = false;
+  o.device_time_is_world_time = true;
+  o.start_us = 1000000;
+  return o;
 }
 
 /// Seals a coordinator frame for module tests.
