@@ -12,6 +12,14 @@ class SyncgraphError(Exception):
     """Base class of every expected syncgraph failure."""
 
 
+class Interrupted(SyncgraphError):
+    """The user stopped the command (Ctrl-C) after it saved what it had; the CLI exits 130."""
+
+
+class RunExistsError(SyncgraphError):
+    """A recording would replace the files of an earlier run (pass --force to allow it)."""
+
+
 class TopologyError(SyncgraphError):
     """A topology file or object is invalid; nothing was sent to any device.
 
@@ -43,6 +51,10 @@ class CalibrationError(SyncgraphError):
 
 class LinkError(SyncgraphError):
     """A transport could not be opened or failed (bad URL, missing emulator, I/O error)."""
+
+
+class PortBusyError(LinkError):
+    """A serial port is held open exclusively by another program (another syncgraph, a monitor)."""
 
 
 class EmulatorNotFound(LinkError):

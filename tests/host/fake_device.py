@@ -139,6 +139,8 @@ class FakeDevice:
             self.staging = None
             self._ack(seq)
         elif isinstance(m, g.TableRead):
+            if not self.blob:  # as the firmware answers before its first table
+                return self._nack(seq, g.Status.not_found, "no active table")
             data = self.blob[m.offset:m.offset + m.max_len]
             self._send(g.TableData(total_len=len(self.blob), hash=self.hash, offset=m.offset, data=data), seq)
         elif isinstance(m, g.RunControl):

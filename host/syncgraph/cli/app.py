@@ -9,10 +9,14 @@ it reaches the device.
 from __future__ import annotations
 
 import importlib
+import json
+import sys
+from typing import Any, Sequence
 
 import click
 
-from syncgraph.errors import SyncgraphError
+from syncgraph.cli.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, CommandFailed
+from syncgraph.errors import Interrupted, SyncgraphError
 from syncgraph.proto.errors import ProtocolError
 from syncgraph.version import __version__
 
@@ -36,12 +40,67 @@ def load_command(name: str) -> click.Command | None:
         return None
     mod = importlib.import_module(f"syncgraph.cli.{module}")
     commands = getattr(mod, "COMMANDS", None) or [getattr(mod, name)]
-    return next((c for c in commands if c.name == name), None)
+    cmd = next((c for c in commands if c.name == name), None)
+    if cmd is not None:
+        _document_exit_codes(cmd)
+    return cmd
+
+
+def _document_exit_codes(cmd: click.Command) -> None:
+    """Put the exit statuses at the foot of ``cmd``'s --help (and of its subcommands')."""
+    if not cmd.epilog:
+        cmd.epilog = EXIT_CODES_HELP
+    for sub in getattr(cmd, "commands", {}).values():
+        _document_exit_codes(sub)
+
+
+EXIT_CODES_HELP = ("Exit status: 0 ok, 1 failure (the message says what is wrong), 2 usage error "
+                   "(unknown option, bad value), 130 interrupted (Ctrl-C). With --json a failure also "
+                   'prints {"error": ..., "kind": ...} on stdout.')
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _wants_json(argv: Sequence[str]) -> bool:
+    """Whether ``--json`` was typed (before a ``--`` that ends option parsing).
+
+    Read from the raw arguments rather than from the parsed command, because a usage error
+    stops click before the command's options are known and that failure must be JSON too.
+    """
+    argv = list(argv)
+    if "--" in argv:
+        argv = argv[:argv.index("--")]
+    return "--json" in argv
+
+
+def _as_failure(e: BaseException) -> CommandFailed:
+    """Turn what a command raised into a :class:`CommandFailed` with the right exit status."""
+    if isinstance(e, CommandFailed):
+        return e
+    if isinstance(e, Interrupted):
+        return CommandFailed(_one_line(str(e)), "Interrupted", EXIT_INTERRUPTED)
+    if isinstance(e, click.Abort) and isinstance(e.__cause__, KeyboardInterrupt) or isinstance(e, KeyboardInterrupt):
+        return CommandFailed("interrupted", "Interrupted", EXIT_INTERRUPTED)
+    if isinstance(e, click.Abort):
+        return CommandFailed("aborted", "Aborted", EXIT_FAILURE)
+    if isinstance(e, click.UsageError):
+        return CommandFailed(_one_line(e.format_message()), "UsageError", EXIT_USAGE)
+    if isinstance(e, click.ClickException):
+        return CommandFailed(_one_line(e.format_message()), type(e).__name__, e.exit_code)
+    if isinstance(e, (SyncgraphError, ProtocolError)):
+        return CommandFailed(_one_line(str(e)), type(e).__name__)
+    if isinstance(e, OSError):  # a file we were asked to write or read (permissions, full disk)
+        what = f"{e.filename}: " if getattr(e, "filename", None) else ""
+        return CommandFailed(f"{what}{e.strerror or e}", "OSError")
+    raise e
 
 
 class SafeGroup(click.Group):
-    """A group that turns expected failures into one-line click errors (exit status 1, no traceback),
-    and imports each command's module only when the command is used."""
+    """The ``syncgraph`` group: expected failures become one line on stderr (no traceback) with the
+    documented exit status, and under ``--json`` also a JSON object on stdout, for every command at
+    once; each command's module is imported only when the command is used."""
 
     def list_commands(self, ctx: click.Context) -> list[str]:
         return sorted(COMMAND_MODULES)
@@ -52,11 +111,28 @@ class SafeGroup(click.Group):
     def invoke(self, ctx: click.Context) -> object:
         try:
             return super().invoke(ctx)
-        except (SyncgraphError, ProtocolError) as e:
-            raise click.ClickException(" ".join(str(e).split())) from None
-        except OSError as e:  # a file we were asked to write or read (permissions, full disk)
-            what = f"{e.filename}: " if getattr(e, "filename", None) else ""
-            raise click.ClickException(f"{what}{e.strerror or e}") from None
+        except (SyncgraphError, ProtocolError, OSError) as e:
+            raise _as_failure(e) from None
+
+    def main(self, args: Sequence[str] | None = None, prog_name: str | None = None,
+             complete_var: str | None = None, standalone_mode: bool = True, **extra: Any) -> Any:
+        if not standalone_mode:
+            return super().main(args, prog_name, complete_var, standalone_mode=False, **extra)
+        argv = list(sys.argv[1:] if args is None else args)
+        try:
+            code = super().main(argv, prog_name, complete_var, standalone_mode=False, **extra)
+        except (click.ClickException, click.Abort, KeyboardInterrupt, SyncgraphError, ProtocolError,
+                OSError) as e:
+            failure = _as_failure(e)
+            if failure.exit_code == EXIT_USAGE and isinstance(e, click.UsageError):
+                e.show()  # click's own usage text: the command's usage line and a --help hint
+            else:
+                click.echo(f"Error: {failure.format_message()}", err=True)
+            if _wants_json(argv):
+                sys.stdout.write(json.dumps({"error": failure.format_message(), "kind": failure.kind}) + "\n")
+                sys.stdout.flush()
+            sys.exit(failure.exit_code)
+        sys.exit(code if isinstance(code, int) else EXIT_OK)
 
 
 @click.group(cls=SafeGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
@@ -66,5 +142,10 @@ def cli() -> None:
 
     Device commands take --port (a serial port, socket://HOST:PORT or 'emu://?modules=9');
     offline commands work on files.
+
+    \b
+    Exit status: 0 ok, 1 failure (the message says what is wrong),
+    2 usage error (unknown option, bad value), 130 interrupted (Ctrl-C).
+    With --json, a failure also prints {"error": ..., "kind": ...} on stdout.
     """
 

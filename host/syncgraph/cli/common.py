@@ -12,6 +12,23 @@ import click
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
+"""Exit statuses of every command; 130 is what shells report for a process ended by SIGINT."""
+
+
+class CommandFailed(click.ClickException):
+    """An expected failure on its way out: one line on stderr, and a JSON object on stdout under --json.
+
+    ``kind`` is the name of the exception class that caused it (``TopologyError``, ``LinkError``,
+    ``UsageError``, ``Interrupted``...), so a script can branch without parsing the message.
+    """
+
+    def __init__(self, message: str, kind: str, exit_code: int = EXIT_FAILURE) -> None:
+        super().__init__(message)
+        self.kind = kind
+        self.exit_code = exit_code
+
+
 out = Console(highlight=False)
 err = Console(stderr=True, highlight=False)
 

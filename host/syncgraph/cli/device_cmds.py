@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import time
 from pathlib import Path
 from typing import Any, Callable
@@ -13,10 +14,10 @@ from syncgraph.calibrate import calibrate as run_cal
 from syncgraph.calibrate import save_calibration
 from syncgraph.calibrate import store_curves
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
-from syncgraph.errors import DeviceError, DeviceLost, SyncgraphError
+from syncgraph.errors import DeviceError, DeviceLost, Interrupted, SyncgraphError
 from syncgraph.link.endpoints import require_local
 from syncgraph.proto import generated as g
-from syncgraph.recording.files import run_metadata, run_paths, save_run
+from syncgraph.recording.files import refuse_existing_run, run_metadata, run_paths, save_run
 from syncgraph.recording.sglog import SglogWriter
 from syncgraph.session.device import connect
 from syncgraph.topology.loader import load_topology
@@ -72,11 +73,12 @@ def push(file: Path, port: str | None, as_json: bool) -> None:
 @click.option("--seconds", type=click.FloatRange(min=0, min_open=True), required=True, help="device seconds")
 @click.option("--out", "run", type=click.Path(path_type=Path), required=True,
               help="run name: writes RUN.sglog, RUN.csv, RUN.json")
+@click.option("--force", is_flag=True, help="replace the files of an earlier run named RUN")
 @click.option("--no-start", is_flag=True, help="do not send start (record a device already running)")
 @click.option("--reconnect-s", type=click.FloatRange(min=0), default=30.0, show_default=True,
               help="how long to wait for a lost device to come back (0: stop at the first loss)")
 @json_option
-def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, no_start: bool,
+def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, force: bool, no_start: bool,
            reconnect_s: float, as_json: bool) -> None:
     """Record SECONDS of device time to RUN.sglog / RUN.csv / RUN.json.
 
@@ -84,15 +86,20 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
     its table pushed again if it lost it, and started again; the gap is listed in RUN.json
     and noted in RUN.sglog. If it does not come back within --reconnect-s, or on Ctrl-C,
     everything received so far is saved and the command fails.
+
+    An earlier run named RUN is never overwritten unless --force is given. A device with no
+    table is refused: give --topology FILE or run `syncgraph push FILE` first.
     """
 
     topo = load_topology(topo_file) if topo_file else None
     paths = run_paths(run)
+    refuse_existing_run(paths, force)
     paths["sglog"].parent.mkdir(parents=True, exist_ok=True)
     started = time.time()
     params = {"seconds": seconds, "topology_file": str(topo_file) if topo_file else None, "port": port,
               "reconnect_s": reconnect_s}
-    with _connect(port, reconnect_s=reconnect_s) as dev, \
+    # The table is checked between connecting and creating RUN.sglog, so a refused run writes no file.
+    with _connect(port, reconnect_s=reconnect_s) as dev, _table_required(dev, topo), \
             SglogWriter(paths["sglog"], {"url": dev.url, "started": started,
                                          "modules": (topo.modules if topo else dev.modules),
                                          "fingerprint": dev.describe()["fingerprint"]}) as log:
@@ -118,8 +125,9 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
         save_run(rec, run, meta)
     gaps = f", {len(rec.gaps)} link gap{'s' if len(rec.gaps) != 1 else ''}" if rec.gaps else ""
     if failed is not None:
-        raise SyncgraphError(f"{failed}; saved {len(rec)} samples ({rec.duration_s():.2f} s{gaps}) to "
-                             f"{paths['csv'].parent / paths['csv'].stem}.*")
+        error = Interrupted if failed == "interrupted" else SyncgraphError  # Ctrl-C exits 130, a loss 1
+        raise error(f"{failed}; saved {len(rec)} samples ({rec.duration_s():.2f} s{gaps}) to "
+                    f"{paths['csv'].parent / paths['csv'].stem}.*")
     res = {"samples": len(rec), "device_seconds": rec.duration_s(), "gaps": rec.gaps,
            "files": {k: str(v) for k, v in paths.items()}}
     emit_json(res) if as_json else out.print(
@@ -129,6 +137,15 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
         err.print(f"link gap: lost {gp['outage_s']:.2f} s ({gp['reason']}); ticks {gp['last_tick']} -> "
                   f"{gp['first_tick']}{' (device reset)' if gp['device_reset'] else ''}"
                   f"{'; ' + gp['restore'] if gp['restore'] else ''}")
+
+
+def _table_required(dev: Any, topo: Any) -> contextlib.nullcontext:
+    """Refuse a device with no table when no --topology is given (an empty context otherwise)."""
+    if topo is None and dev.active_table_hash() is None:
+        # A run without a table records ticks and no legs: it looks like a recording but holds nothing.
+        raise SyncgraphError(f"the device at {dev.url} has no table, so there is nothing to record; push one "
+                             "first with `syncgraph push FILE`, or give `--topology FILE`")
+    return contextlib.nullcontext()
 
 
 def _restorer(topo: Any, start: bool) -> Callable[[Any], str]:

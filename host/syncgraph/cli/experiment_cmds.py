@@ -7,7 +7,7 @@ from pathlib import Path
 
 import click
 
-from syncgraph.cli.common import emit_json, json_option, out, progress_bar
+from syncgraph.cli.common import CommandFailed, emit_json, json_option, out, progress_bar
 from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import SyncgraphError
 from syncgraph.experiments import MODULES, run_experiment
@@ -31,7 +31,7 @@ def experiment_cmd(name: str, out_dir: str, port: str | None, trials: int | None
     try:
         res = run_experiment(name, port, out_dir, trials, seed, quick, quiet=as_json)
     except (SyncgraphError, ValueError, OSError) as e:
-        raise click.ClickException(f"experiment {name}: {e}") from None
+        raise CommandFailed(f"experiment {name}: {e}", type(e).__name__) from None
     if as_json:
         click.echo(json.dumps(jsonable(res)))
     else:
@@ -47,13 +47,19 @@ def experiment_cmd(name: str, out_dir: str, port: str | None, trials: int | None
 @click.option("--port", "device_url", default=EXPERIMENT_URL, show_default=True, metavar="URL",
               help="emulator URL whose options every trial's emulator gets; 'emu://?law-compare' also runs the "
                    "integer law beside the float law and reports their largest difference")
-def reproduce_cmd(out_dir: str, quick: bool, jobs: int, seed: int, only: tuple[str, ...], device_url: str) -> None:
+@json_option
+def reproduce_cmd(out_dir: str, quick: bool, jobs: int, seed: int, only: tuple[str, ...], device_url: str,
+                  as_json: bool) -> None:
     """Run every experiment on the emulator and write report.md and report.html."""
     try:
         summary = reproduce(Path(out_dir), quick=quick, jobs=jobs, seed=seed, only=list(only) or None,
-                            device_url=device_url)
+                            device_url=device_url, progress=not as_json)
     except (SyncgraphError, ValueError, OSError) as e:
-        raise click.ClickException(f"reproduce: {e}") from None
+        raise CommandFailed(f"reproduce: {e}", type(e).__name__) from None
+    if as_json:
+        # Paths as text; the per-experiment results stay in their folders' results.json.
+        emit_json({k: (str(v) if isinstance(v, Path) else v) for k, v in summary.items()})
+        return
     click.echo(f"report: {summary['report_md']} ({summary['wall_s']:.1f} s wall, "
                f"{summary['device_s']:.0f} s device time)")
     if "law_comparison" in summary:

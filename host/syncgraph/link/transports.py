@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import serial
 
-from syncgraph.errors import LinkError
+from syncgraph.errors import LinkError, PortBusyError
 from syncgraph.link.ports import auto_select
 from syncgraph.link.socket_port import open_socket
 from syncgraph.link.url_handler import register_url_handler
@@ -41,7 +41,10 @@ def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.Serial
     ``socket://`` URLs get :class:`syncgraph.link.socket_port.Serial` (exact
     ``in_waiting``, nothing lost when the peer closes); others go to pyserial.
 
+    Serial port paths are opened exclusively.
+
     Raises:
+        PortBusyError: another program holds the serial port.
         LinkError: the port cannot be opened (message names the URL and why),
             or automatic selection found no or several devices.
     """
@@ -51,8 +54,15 @@ def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.Serial
     try:
         if url.lower().startswith("socket://"):
             return open_socket(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
+        if "://" not in url:
+            # Exclusive (an advisory lock every pyserial user honours): two recordings interleaving
+            # reads on one port would each get half the frames and blame the device.
+            return serial.serial_for_url(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0,
+                                         exclusive=True)
         return serial.serial_for_url(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
     except serial.SerialException as e:
+        if "exclusively lock" in str(e):
+            raise PortBusyError(f"port busy: {url} is used by another program") from None
         raise LinkError(f"cannot open {url}: {e}") from None
     except (ValueError, OSError) as e:
         raise LinkError(f"cannot open {url}: {e}") from None

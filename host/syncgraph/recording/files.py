@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from syncgraph.errors import RunExistsError
 from syncgraph.proto import generated as g
 from syncgraph.recording.model import Recording
 from syncgraph.version import __version__
@@ -31,6 +32,18 @@ def run_paths(run: str | Path) -> dict[str, Path]:
     if base.suffix in (".sglog", ".csv", ".json"):
         base = base.with_suffix("")
     return {ext: base.with_name(base.name + "." + ext) for ext in ("sglog", "csv", "json")}
+
+
+def refuse_existing_run(paths: dict[str, Path], force: bool = False) -> None:
+    """Raise RunExistsError if any file of the run exists, unless ``force``.
+
+    A new recording replaces all three files; a half-replaced run (new CSV beside an old log)
+    would be worse than either, so any one of them existing is enough to refuse.
+    """
+    existing = [str(p) for p in paths.values() if p.exists()]
+    if existing and not force:
+        raise RunExistsError(f"run already exists: {', '.join(existing)}; choose another --out, "
+                             "or pass --force to replace it")
 
 
 def csv_columns(modules: int) -> list[str]:
