@@ -38,8 +38,11 @@ FAMILIES: dict[str, tuple[str, Callable[[dict[str, Any]], dict[str, Any]]]] = {
     "leader-follower": ("robot `leader` drives the others through directed signed links", _leader_follower),
 }
 
-DEFAULTS: dict[str, Any] = {"modules": 9, "k": 150.0, "g": 60.0, "d": 3, "seed": 1, "total": 6,
-                            "positive": 0, "leader": 0, "leader_sign": -1, "base": 1000}
+DEFAULTS: dict[str, Any] = {"modules": 9, "k": 150.0, "g": 60.0, "d": 4, "seed": 1, "total": 6,
+                            "positive": 0, "leader": 0, "leader_sign": -1, "base": 1000, "std_hz": 0.2}
+"""What every family uses for an option not given. ``d`` is 4, not the paper's 3: a d-regular graph
+needs modules * d even, so an odd degree fails on the default 9 modules (and on every odd count),
+while 4 works for any count from 5 up."""
 
 
 def family_document(name: str, **options: Any) -> dict[str, Any]:
@@ -57,7 +60,7 @@ def family_document(name: str, **options: Any) -> dict[str, Any]:
     if o.get("tick_ms") is not None:
         doc["tick_ms"] = o["tick_ms"]
     if o.get("mean_hz") is not None:
-        freq = {"mean_hz": o["mean_hz"], "std_hz": o.get("std_hz", 0.2), "seed": o.get("freq_seed", o["seed"])}
+        freq = {"mean_hz": o["mean_hz"], "std_hz": o["std_hz"], "seed": o.get("freq_seed", o["seed"])}
         if o.get("calibration"):
             freq["calibration"] = str(o["calibration"])
         doc["frequencies"] = freq

@@ -69,6 +69,17 @@ class Edge:
     weight: float
 
 
+def canonical_edge_order(e: Edge) -> tuple[int, int]:
+    """Sort key of the canonical form: by destination, then source.
+
+    One order for one graph, so the table hash (a CRC of the blob) does not depend on the order in
+    which a file, a family or a GraphML reader happened to list the edges. Destination first because
+    the device groups edges by destination, and keeps the blob's order within a group, so the terms
+    of each leg's coupling sum are also added in one fixed order.
+    """
+    return (e.dst, e.src)
+
+
 @dataclass(frozen=True)
 class Topology:
     """A validated graph table ready to push.
@@ -76,7 +87,7 @@ class Topology:
     Attributes:
         modules: modules in the collective (nodes = 2 * modules).
         bases: base comparator per node, in wire order.
-        edges: directed weighted edges.
+        edges: directed weighted edges, kept sorted by (dst, src) whatever order they were given in.
         tick_ms: control tick applied together with the table, or None to keep the device's.
         source: where it came from (file name), used in messages.
     """
@@ -90,7 +101,8 @@ class Topology:
     def __post_init__(self) -> None:
         object.__setattr__(self, "bases", tuple(self.bases))
         object.__setattr__(self, "edges", tuple(self.edges))
-        _check(self)
+        _check(self)  # before sorting, so a message's edges[k] is the k-th edge as given
+        object.__setattr__(self, "edges", tuple(sorted(self.edges, key=canonical_edge_order)))
 
     # ------------------------------------------------------------ derived facts
     @property

@@ -4,17 +4,26 @@ A topology becomes a ``networkx.DiGraph`` whose nodes are the names ``L0``..``R{
 with attributes ``base`` (comparator), ``module`` and ``side``, and whose edges
 carry ``weight``; the graph attribute ``modules`` (and ``tick_ms`` if set) keeps
 the rest. The same layout is read back, from a graph object, an edge list file
-(``src dst {'weight': w}`` lines, as ``networkx.write_edgelist`` writes) or GraphML.
+(``src dst weight`` lines, as ``networkx.write_edgelist(g, path, data=["weight"])`` writes), GraphML or
+networkx node-link JSON (``networkx.node_link_data``).
 """
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
+from typing import Any
 
 import networkx as nx
 
 from syncgraph.errors import TopologyError
+from syncgraph.topology.loader import read_limited
+from syncgraph.proto.generated import MAX_EDGES
 from syncgraph.topology.model import Edge, Topology, node_index, node_name
+
+MAX_JSON_BYTES = 256 * (MAX_EDGES + 1) + (1 << 20)
+"""Node-link JSON is wordy (about 80 bytes an edge, more when indented); this is far above a full
+table and still small enough that a wrong file cannot exhaust memory."""
 
 
 def to_networkx(t: Topology) -> nx.DiGraph:
@@ -100,3 +109,41 @@ def read_graphml(path: str | Path, base: int | None = None) -> Topology:
     except Exception as e:  # networkx raises many types for malformed XML
         raise TopologyError(f"not readable GraphML: {e}", source=str(path)) from None
     return from_networkx(g, base=base, source=str(path))
+
+
+def _node_link_key(call: Any, *args: Any, key: str) -> Any:
+    """Call a networkx node-link function naming the edge list ``key``.
+
+    networkx 3.4 renamed that argument from ``link`` to ``edges`` (and 3.6 made ``"edges"`` the
+    default), so the spelling the installed version knows is tried first.
+    """
+    try:
+        return call(*args, edges=key)
+    except TypeError:
+        return call(*args, link=key)
+
+
+def write_node_link(t: Topology, path: str | Path) -> None:
+    """Write the whole topology as networkx node-link JSON (edge list under ``"edges"``)."""
+    data = _node_link_key(nx.node_link_data, to_networkx(t), key="edges")
+    Path(path).write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
+
+
+def read_node_link(path: str | Path, base: int | None = None) -> Topology:
+    """Read networkx node-link JSON; the edge list may be under ``"edges"`` or (older networkx) ``"links"``."""
+    p = Path(path)
+    raw = read_limited(p, MAX_JSON_BYTES, TopologyError)
+    try:
+        data = json.loads(raw)
+    except (ValueError, UnicodeDecodeError) as e:
+        raise TopologyError(f"not JSON: {e}", source=str(p)) from None
+    if not isinstance(data, dict) or not isinstance(data.get("nodes"), list):
+        raise TopologyError("not networkx node-link JSON: expected an object with a 'nodes' list", source=str(p))
+    key = "edges" if "edges" in data else "links" if "links" in data else None
+    if key is None:
+        raise TopologyError("not networkx node-link JSON: no 'edges' (or 'links') list", source=str(p))
+    try:
+        g = _node_link_key(nx.node_link_graph, data, key=key)
+    except (KeyError, TypeError, ValueError, nx.NetworkXError) as e:
+        raise TopologyError(f"not networkx node-link JSON: {type(e).__name__} {e}", source=str(p)) from None
+    return from_networkx(g, base=base, source=str(p))
