@@ -15,6 +15,7 @@ from click.testing import CliRunner
 
 import syncgraph.cli.experiment_cmds as experiment_cmds
 import syncgraph.session.device as device
+from emulator_marks import emulator_url, needs_emulator
 from fake_device import FakeDevice
 from syncgraph.cli import main
 from syncgraph.cli.app import cli
@@ -150,6 +151,18 @@ def test_ctrl_c_during_record_saves_the_run_and_exits_130(tmp_path: Path, fake: 
     assert meta["status"] == "interrupted" and 0 < meta["samples"] <= 30
 
 
+def test_a_bug_still_prints_json_and_its_traceback(tmp_path: Path, monkeypatch) -> None:
+    import syncgraph.cli.topology_cmds as topology_cmds
+
+    def broken(*a: Any, **k: Any) -> None:
+        raise ZeroDivisionError("division by zero")
+
+    monkeypatch.setattr(topology_cmds, "build_family", broken)
+    r = CliRunner().invoke(cli, ["topology", "complete", "-o", str(tmp_path / "x.toml"), "--json"])
+    assert isinstance(r.exception, ZeroDivisionError)  # not swallowed: the traceback is for the bug report
+    assert json.loads(r.stdout) == {"error": "internal error: division by zero", "kind": "InternalError"}
+
+
 def test_main_returns_the_documented_statuses(tmp_path: Path, capsys) -> None:
     assert main(["topology", "complete", "--modules", "2", "-o", str(tmp_path / "c.toml")]) == 0
     assert main(["push", str(tmp_path / "missing.toml")]) == 1
@@ -219,3 +232,12 @@ def test_a_port_held_by_another_program_is_busy_in_the_cli(pty_path: str) -> Non
     assert r.exit_code == 1
     assert json.loads(r.stdout) == {"error": f"port busy: {pty_path} is used by another program",
                                     "kind": "PortBusyError"}
+
+
+@needs_emulator
+def test_record_on_a_fresh_emulator_says_how_to_push_a_table(tmp_path: Path) -> None:
+    r = run("record", "--port", emulator_url(2), "--seconds", "1", "--out", str(tmp_path / "none"), "--json")
+    assert r.exit_code == 1
+    doc = json.loads(r.stdout)
+    assert doc["kind"] == "SyncgraphError" and "has no table" in doc["error"] and "syncgraph push FILE" in doc["error"]
+    assert list(tmp_path.iterdir()) == []

@@ -75,6 +75,11 @@ def _wants_json(argv: Sequence[str]) -> bool:
     return "--json" in argv
 
 
+def _print_json_error(message: str, kind: str) -> None:
+    sys.stdout.write(json.dumps({"error": message, "kind": kind}) + "\n")
+    sys.stdout.flush()
+
+
 def _as_failure(e: BaseException) -> CommandFailed:
     """Turn what a command raised into a :class:`CommandFailed` with the right exit status."""
     if isinstance(e, CommandFailed):
@@ -129,9 +134,12 @@ class SafeGroup(click.Group):
             else:
                 click.echo(f"Error: {failure.format_message()}", err=True)
             if _wants_json(argv):
-                sys.stdout.write(json.dumps({"error": failure.format_message(), "kind": failure.kind}) + "\n")
-                sys.stdout.flush()
+                _print_json_error(failure.format_message(), failure.kind)
             sys.exit(failure.exit_code)
+        except Exception as e:  # a bug: the traceback is wanted, and a script reading stdout still gets JSON
+            if _wants_json(argv):
+                _print_json_error(f"internal error: {_one_line(str(e))}", "InternalError")
+            raise
         sys.exit(code if isinstance(code, int) else EXIT_OK)
 
 
