@@ -6,6 +6,10 @@ from __future__ import annotations
 
 import json
 import os
+import signal
+import socket
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -241,3 +245,22 @@ def test_record_on_a_fresh_emulator_says_how_to_push_a_table(tmp_path: Path) -> 
     doc = json.loads(r.stdout)
     assert doc["kind"] == "SyncgraphError" and "has no table" in doc["error"] and "syncgraph push FILE" in doc["error"]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_a_real_sigint_exits_130_with_json(tmp_path: Path) -> None:
+    # A peer that accepts and never answers keeps `info` in its handshake until the signal arrives.
+    with socket.create_server(("127.0.0.1", 0)) as server:
+        server.settimeout(20.0)
+        port = server.getsockname()[1]
+        proc = subprocess.Popen([sys.executable, "-m", "syncgraph", "info", "--port", f"socket://127.0.0.1:{port}",
+                                 "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            conn, _ = server.accept()
+            with conn:
+                proc.send_signal(signal.SIGINT)
+                stdout, stderr = proc.communicate(timeout=20.0)
+        finally:
+            proc.kill()
+    assert proc.returncode == 130, stderr
+    assert json.loads(stdout) == {"error": "interrupted", "kind": "Interrupted"}
+    assert "Traceback" not in stderr

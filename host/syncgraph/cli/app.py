@@ -33,6 +33,11 @@ COMMAND_MODULES: dict[str, str] = {
 }
 
 
+EXIT_CODES_HELP = ("Exit status: 0 ok, 1 failure (the message says what is wrong), 2 usage error "
+                   "(unknown option, bad value), 130 interrupted (Ctrl-C). With --json a failure also "
+                   'prints {"error": ..., "kind": ...} on stdout.')
+
+
 def load_command(name: str) -> click.Command | None:
     """Import the module that defines ``name`` and return its command (None if unknown)."""
     module = COMMAND_MODULES.get(name)
@@ -52,11 +57,6 @@ def _document_exit_codes(cmd: click.Command) -> None:
         cmd.epilog = EXIT_CODES_HELP
     for sub in getattr(cmd, "commands", {}).values():
         _document_exit_codes(sub)
-
-
-EXIT_CODES_HELP = ("Exit status: 0 ok, 1 failure (the message says what is wrong), 2 usage error "
-                   "(unknown option, bad value), 130 interrupted (Ctrl-C). With --json a failure also "
-                   'prints {"error": ..., "kind": ...} on stdout.')
 
 
 def _one_line(text: str) -> str:
@@ -86,7 +86,7 @@ def _as_failure(e: BaseException) -> CommandFailed:
         return e
     if isinstance(e, Interrupted):
         return CommandFailed(_one_line(str(e)), "Interrupted", EXIT_INTERRUPTED)
-    if isinstance(e, click.Abort) and isinstance(e.__cause__, KeyboardInterrupt) or isinstance(e, KeyboardInterrupt):
+    if isinstance(e, KeyboardInterrupt) or (isinstance(e, click.Abort) and isinstance(e.__cause__, KeyboardInterrupt)):
         return CommandFailed("interrupted", "Interrupted", EXIT_INTERRUPTED)
     if isinstance(e, click.Abort):
         return CommandFailed("aborted", "Aborted", EXIT_FAILURE)
