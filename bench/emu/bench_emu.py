@@ -3,7 +3,14 @@ with every telemetry frame read by this process (run by `make bench`).
 
 Prints one JSON object per configuration:
   9 modules, realistic plant and radio, complete subgraphs (k = 200) + 6 inter links;
-  64 modules, realistic, random connected 6-regular subgraphs + 6 inter links.
+  64 modules, realistic, random connected 6-regular subgraphs + 6 inter links;
+  64 modules (128 legs, the node capacity), realistic, complete subgraphs +
+  6 inter links: 8076 edges, next to the 8192-edge table limit.
+A firmware module has two legs and the core drives at most 128 legs, so the
+largest collective is 64 modules; its complete subgraphs are the heaviest
+table the coordinator can run.
+SYNCGRAPH_EMU picks the binary (to compare two builds); SYNCGRAPH_EMU_SIM_SCALE
+scales every configuration's simulated time (e.g. 0.25 for quick comparisons).
 Physics step and tick are the emulator's defaults (1 ms, 75 ms) and are printed.
 """
 from __future__ import annotations
@@ -26,6 +33,7 @@ ROOT = Path(__file__).resolve().parents[2]
 EMU = Path(os.environ.get("SYNCGRAPH_EMU", ROOT / "build" / "sim_harness" / "syncgraph-emu"))
 PHYSICS_US = 1000
 TICK_US = 75000
+SIM_SCALE = float(os.environ.get("SYNCGRAPH_EMU_SIM_SCALE", "1"))
 
 
 class Reader(threading.Thread):
@@ -113,7 +121,7 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
     request(g.TableCommit(hash=h))
     request(g.RunControl(op=g.RunOp.start))
     request(g.SimStep(ticks=10))  # warm-up
-    ticks = int(sim_seconds * 1e6 / TICK_US)
+    ticks = max(1, int(sim_seconds * SIM_SCALE * 1e6 / TICK_US))
     before = reader.telemetry
     t0 = time.perf_counter()
     chunk = 400
@@ -149,9 +157,12 @@ def main() -> int:
         run("9 modules, complete subgraphs + 6 inter links", 9, edges_complete(9, 200) + inter_links(200, 9), 600),
         run("64 modules, random 6-regular subgraphs + 6 inter links", 64,
             edges_regular(64, 6, 200, seed=1) + inter_links(200, 64), 120),
+        run("64 modules (128 legs), complete subgraphs + 6 inter links", 64,
+            edges_complete(64, 200) + inter_links(200, 64), 60),
     ]
     aims = {9: 1000.0, 64: 100.0}
     for r in results:
+        r["emulator"] = str(EMU)
         r["aim_realtime_factor"] = aims[r["modules"]]
         print(json.dumps(r))
     return 0

@@ -63,7 +63,7 @@ double steady_leg_freq_hz(const LegParams& p, double duty) {
   return motor_w / p.gear_ratio / kTwoPi;
 }
 
-LegPlant::LegPlant(const LegParams& params) : mode_(Mode::realistic), params_(params) {}
+LegPlant::LegPlant(const LegParams& params) : mode_(Mode::realistic), params_(params) { refresh_motor_loads(); }
 
 LegPlant LegPlant::ideal(double ideal_hz) {
   LegPlant l;
@@ -85,8 +85,17 @@ bool LegPlant::touching_floor() const {
   return d <= 0.5 * floor_.stance_width_rad;
 }
 
-double LegPlant::load_at_leg_nm() const {
-  return extra_load_nm_ + (touching_floor() ? floor_.load_nm : 0.0);
+void LegPlant::refresh_motor_loads() {
+  // Exactly the expressions of load_at_leg_nm() / g for both floor states.
+  const double g = params_.gear_ratio;
+  resist_swing_nm_ = (extra_load_nm_ + 0.0) / g;
+  resist_stance_nm_ = (extra_load_nm_ + floor_.load_nm) / g;
+}
+
+void LegPlant::refresh_step_constants(double dt_s) {
+  cached_dt_ = dt_s;
+  cached_decay_ = std::exp(-dt_s * params_.resistance_ohm / params_.inductance_h);
+  cached_dt_over_j_ = dt_s / params_.inertia_kg_m2;
 }
 
 void LegPlant::step(double dt_s, double duty, double external_leg_nm) {
@@ -99,32 +108,33 @@ void LegPlant::step(double dt_s, double duty, double external_leg_nm) {
   }
   const LegParams& p = params_;
   // Electrical part, exact for a constant speed over the step.
-  if (dt_s != cached_dt_) {
-    cached_dt_ = dt_s;
-    cached_decay_ = std::exp(-dt_s * p.resistance_ohm / p.inductance_h);
-  }
+  if (dt_s != cached_dt_) refresh_step_constants(dt_s);
   const double i_ss = (duty * p.supply_v - p.ke_v_s_per_rad * motor_w_) / p.resistance_ohm;
   current_a_ = i_ss + (current_a_ - i_ss) * cached_decay_;
 
   // Mechanical part: loads opposing the motion are friction-like (they never drive the leg);
   // the external torque (spring) is signed.
   const double g = p.gear_ratio;
-  const double drive_nm = p.ke_v_s_per_rad * current_a_ + external_leg_nm / g;
-  const double resist_nm = load_at_leg_nm() / g;
+  // Without a spring the torque is zero and zero divided by G is itself: no division.
+  const double external_motor_nm = external_leg_nm == 0.0 ? external_leg_nm : external_leg_nm / g;
+  const double drive_nm = p.ke_v_s_per_rad * current_a_ + external_motor_nm;
+  const double resist_nm = touching_floor() ? resist_stance_nm_ : resist_swing_nm_;
   const double w0 = motor_w_;
   double w1;
   if (w0 == 0.0) {
     // Stuck: breaks away only if the drive beats static friction plus load.
     if (std::fabs(drive_nm) <= p.static_nm + resist_nm) {
-      w1 = 0.0;
+      // Still stuck: the angle cannot move either (it would add 0 to an angle already in range).
+      motor_w_ = 0.0;
+      return;
     } else {
       const double sgn = drive_nm > 0 ? 1.0 : -1.0;
-      w1 = dt_s / p.inertia_kg_m2 * (drive_nm - sgn * (p.coulomb_nm + resist_nm));
+      w1 = cached_dt_over_j_ * (drive_nm - sgn * (p.coulomb_nm + resist_nm));
     }
   } else {
     const double sgn = w0 > 0 ? 1.0 : -1.0;
     const double net = drive_nm - p.viscous_nm_s * w0 - sgn * (p.coulomb_nm + resist_nm);
-    w1 = w0 + dt_s / p.inertia_kg_m2 * net;
+    w1 = w0 + cached_dt_over_j_ * net;
     if ((w1 > 0) != (w0 > 0)) w1 = 0.0;  // friction stops the shaft; it cannot reverse it
   }
   motor_w_ = w1;

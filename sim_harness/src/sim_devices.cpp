@@ -16,10 +16,6 @@ Status SimPwm::set_comparator(Side side, uint16_t cmp) {
   return Status::ok;
 }
 
-double SimPwm::duty(Side side) const {
-  return static_cast<double>(comparator(side)) / static_cast<double>(proto::kTop);
-}
-
 SimStore::SimStore() : SimStore(nullptr, 0) {}
 
 SimStore::SimStore(PowerCutPlan* plan, int device) : plan_(plan), device_(device) {

@@ -214,9 +214,10 @@ void World::step() {
 
   radio_->deliver_due();
   const bool ideal_radio = opt_.radio.ideal;
-  for (auto& s : slots_) {
+  for (size_t m = 0; m < slots_.size(); ++m) {
+    Slot* s = slots_[m].get();
     if (s->module == nullptr) continue;  // powered off
-    s->module->poll();
+    poll_module(m);
     silence_cut_device();
     if (!ideal_radio) s->module->update();
     silence_cut_device();
@@ -252,8 +253,8 @@ void World::run_tick() {
   min_next_tick_us_ = next > now_us_ ? 0 : now_us_ + coordinator_->tick_period_us();
   if (ideal_radio) {
     // Commands take effect at the tick instant: a zero-order hold.
-    for (auto& s : slots_) {
-      if (s->module != nullptr) s->module->poll();
+    for (size_t m = 0; m < slots_.size(); ++m) {
+      if (slots_[m]->module != nullptr) poll_module(m);
     }
   }
 }
@@ -297,9 +298,17 @@ void World::idle_poll() {
   after_coordinator_poll();
   // Frames the request caused (control, arm) reach the modules at this instant, not a step later.
   radio_->deliver_due();
-  for (auto& s : slots_) {
-    if (s->module != nullptr) s->module->poll();
+  for (size_t m = 0; m < slots_.size(); ++m) {
+    if (slots_[m]->module != nullptr) poll_module(m);
   }
+}
+
+void World::poll_module(size_t m) {
+  // A poll with nothing in the module's inbox reads nothing and changes
+  // nothing; the world runs one per module per physics step, so skipping the
+  // empty ones saves most of them.
+  if (radio_->inbox_size(static_cast<uint32_t>(m + 1)) == 0) return;
+  slots_[m]->module->poll();
 }
 
 bool World::send_due_acks() {

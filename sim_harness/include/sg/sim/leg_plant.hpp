@@ -94,13 +94,20 @@ class LegPlant {
 
   void set_angle_rad(double a);
   void set_speed_scale(double s) { speed_scale_ = s; }
-  void set_extra_load_nm(double nm) { extra_load_nm_ = nm; }
-  void set_floor_contact(const FloorContact& c) { floor_ = c; }
+  void set_extra_load_nm(double nm) {
+    extra_load_nm_ = nm;
+    refresh_motor_loads();
+  }
+  void set_floor_contact(const FloorContact& c) {
+    floor_ = c;
+    refresh_motor_loads();
+  }
   const FloorContact& floor_contact() const { return floor_; }
 
  private:
   LegPlant() = default;
-  double load_at_leg_nm() const;
+  void refresh_motor_loads();
+  void refresh_step_constants(double dt_s);
 
   Mode mode_ = Mode::realistic;
   LegParams params_{};
@@ -112,8 +119,16 @@ class LegPlant {
   double angle_rad_ = 0;     // leg angle in [0, 2*pi)
   double motor_w_ = 0;       // motor shaft rad/s
   double current_a_ = 0;
-  double cached_dt_ = -1;    // exp(-dt R / L) for the last dt (steps are mostly equal)
+  // The load seen at the motor, swing and stance, computed when the load
+  // changes rather than divided again on every step; the values are those
+  // the step would compute, so the results do not move by a bit.
+  double resist_swing_nm_ = 0;
+  double resist_stance_nm_ = 0;
+  // exp(-dt R / L) and dt / J for the last dt: steps are mostly equal, and
+  // the exponential and the division are the costliest operations of a step.
+  double cached_dt_ = -1;
   double cached_decay_ = 0;
+  double cached_dt_over_j_ = 0;
 };
 
 }  // namespace sg::sim

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "sg/hal.hpp"
+#include "sg/proto/messages.hpp"
 
 namespace sg::sim {
 
@@ -20,7 +21,8 @@ class SimPwm final : public PwmOutput {
  public:
   [[nodiscard]] Status set_comparator(Side side, uint16_t cmp) override;
   uint16_t comparator(Side side) const { return cmp_[side == Side::left ? 0 : 1]; }
-  double duty(Side side) const;
+  // Inline: the world reads it for every leg on every physics step.
+  double duty(Side side) const { return static_cast<double>(comparator(side)) / static_cast<double>(proto::kTop); }
   /// Values above TOP the firmware tried to write (refused, as the driver refuses them).
   uint32_t rejected_writes() const { return rejected_; }
   /// Comparator values taken.

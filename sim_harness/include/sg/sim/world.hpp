@@ -155,6 +155,7 @@ class World final : public SimHooks {
   };
 
   void integrate(double dt_s);
+  void poll_module(size_t m);
   uint64_t next_tick_world_us() const;
   void run_tick();
   void after_coordinator_poll();
