@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import subprocess
 import sys
 import threading
@@ -95,7 +96,13 @@ def inter_links(g_inter: float, modules: int) -> list[tuple[int, int, float]]:
     return [e for i in range(6) for e in ((2 * i, 2 * i + 1, w), (2 * i + 1, 2 * i, w))]
 
 
+def children_cpu_seconds() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_seconds: float) -> dict:
+    cpu_before = children_cpu_seconds()
     proc = subprocess.Popen([str(EMU), "--modules", str(modules), "--seed", "1", "--physics-us", str(PHYSICS_US),
                              "--tick-ms", str(TICK_US / 1000), "--stdio"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
@@ -131,6 +138,10 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
     frames = reader.telemetry - before
     proc.stdin.close()
     proc.wait(30)
+    # The emulator's own CPU time over the whole run (start-up and warm-up
+    # included): it does not wait on this process's decoding, so it shows
+    # the emulator's cost when the host is the slower side of the pipe.
+    cpu = children_cpu_seconds() - cpu_before
     sim = ticks * TICK_US * 1e-6
     return {
         "bench": "emu_lockstep",
@@ -144,6 +155,8 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
         "sim_seconds": round(sim, 3),
         "wall_seconds": round(wall, 3),
         "realtime_factor": round(sim / wall, 1),
+        "emulator_cpu_seconds": round(cpu, 3),
+        "sim_seconds_per_emulator_cpu_second": round(sim / cpu, 1) if cpu > 0 else None,
         "telemetry_frames_read": frames,
         "telemetry_ok": frames == ticks,
     }

@@ -36,9 +36,15 @@ RadioChannel::RadioChannel(size_t modules, const RadioParams& params, uint64_t s
   for (size_t i = slots; i > 0; --i) free_.push_back(static_cast<uint32_t>(i - 1));
 }
 
-void RadioChannel::set_params(const RadioParams& p) { params_[0] = params_[1] = p; }
+void RadioChannel::set_params(const RadioParams& p) {
+  params_[0] = params_[1] = p;
+  held_release_us_ = 0;  // hold timeouts may have shrunk: look at every held frame again
+}
 
-void RadioChannel::set_params(Direction d, const RadioParams& p) { params_[static_cast<size_t>(d)] = p; }
+void RadioChannel::set_params(Direction d, const RadioParams& p) {
+  params_[static_cast<size_t>(d)] = p;
+  held_release_us_ = 0;
+}
 
 void RadioChannel::set_cut(size_t module, bool c) {
   set_cut(module, Direction::down, c);
@@ -164,6 +170,7 @@ void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
     ++held_count_;
     l.held_since_us = *now_us_;
     l.held = d;
+    held_release_us_ = std::min(held_release_us_, l.held_since_us + hold_timeout_of(link));
     return;
   }
   if (!schedule(d)) unref(frame);
@@ -220,17 +227,26 @@ void RadioChannel::inject(uint32_t dst, const uint8_t* frame, size_t len) {
 
 void RadioChannel::deliver_due() {
   const uint64_t now = *now_us_;
-  if (held_count_ > 0) {
+  // Held frames are looked at only once the earliest of their timeouts has
+  // come (the scan over every link on every physics step was a tenth of the
+  // emulator's time); the scan itself is unchanged, in link order.
+  if (held_count_ > 0 && now >= held_release_us_) {
+    uint64_t next = UINT64_MAX;
     for (uint32_t i = 0; i < links_.size(); ++i) {
       Link& l = links_[i];
-      if (l.has_held && now >= l.held_since_us + hold_timeout_of(i)) {
+      if (!l.has_held) continue;
+      const uint64_t release = l.held_since_us + hold_timeout_of(i);
+      if (now >= release) {
         l.has_held = false;
         --held_count_;
         Delivery h = l.held;
         h.due_us = now;
         if (!schedule(h)) unref(h.frame);
+      } else {
+        next = std::min(next, release);
       }
     }
+    held_release_us_ = next;
   }
   while (!heap_.empty() && heap_.front().due_us <= now) {
     std::pop_heap(heap_.begin(), heap_.end(), Later{});

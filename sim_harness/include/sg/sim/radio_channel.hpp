@@ -202,6 +202,7 @@ class RadioChannel {
   std::vector<Slot> pool_;
   std::vector<uint32_t> free_;
   size_t held_count_ = 0;
+  uint64_t held_release_us_ = UINT64_MAX;  // no held frame is due before this (may be early, never late)
   std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator
   std::vector<bool> cut_down_, cut_up_, silent_;
   bool coordinator_cut_ = false;
