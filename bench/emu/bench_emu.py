@@ -3,13 +3,21 @@ with every telemetry frame read by this process (run by `make bench`).
 
 Prints one JSON object per configuration:
   9 modules, realistic plant and radio, complete subgraphs (k = 200) + 6 inter links;
-  64 modules, realistic, random connected 6-regular subgraphs + 6 inter links.
+  64 modules, realistic, random connected 6-regular subgraphs + 6 inter links;
+  64 modules (128 legs, the node capacity), realistic, complete subgraphs +
+  6 inter links: 8076 edges, next to the 8192-edge table limit.
+A firmware module has two legs and the core drives at most 128 legs, so the
+largest collective is 64 modules; its complete subgraphs are the heaviest
+table the coordinator can run.
+SYNCGRAPH_EMU picks the binary (to compare two builds); SYNCGRAPH_EMU_SIM_SCALE
+scales every configuration's simulated time (e.g. 0.25 for quick comparisons).
 Physics step and tick are the emulator's defaults (1 ms, 75 ms) and are printed.
 """
 from __future__ import annotations
 
 import json
 import os
+import resource
 import subprocess
 import sys
 import threading
@@ -26,6 +34,7 @@ ROOT = Path(__file__).resolve().parents[2]
 EMU = Path(os.environ.get("SYNCGRAPH_EMU", ROOT / "build" / "sim_harness" / "syncgraph-emu"))
 PHYSICS_US = 1000
 TICK_US = 75000
+SIM_SCALE = float(os.environ.get("SYNCGRAPH_EMU_SIM_SCALE", "1"))
 
 
 class Reader(threading.Thread):
@@ -87,7 +96,13 @@ def inter_links(g_inter: float, modules: int) -> list[tuple[int, int, float]]:
     return [e for i in range(6) for e in ((2 * i, 2 * i + 1, w), (2 * i + 1, 2 * i, w))]
 
 
+def children_cpu_seconds() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
 def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_seconds: float) -> dict:
+    cpu_before = children_cpu_seconds()
     proc = subprocess.Popen([str(EMU), "--modules", str(modules), "--seed", "1", "--physics-us", str(PHYSICS_US),
                              "--tick-ms", str(TICK_US / 1000), "--stdio"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
@@ -113,7 +128,7 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
     request(g.TableCommit(hash=h))
     request(g.RunControl(op=g.RunOp.start))
     request(g.SimStep(ticks=10))  # warm-up
-    ticks = int(sim_seconds * 1e6 / TICK_US)
+    ticks = max(1, int(sim_seconds * SIM_SCALE * 1e6 / TICK_US))
     before = reader.telemetry
     t0 = time.perf_counter()
     chunk = 400
@@ -123,6 +138,10 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
     frames = reader.telemetry - before
     proc.stdin.close()
     proc.wait(30)
+    # The emulator's own CPU time over the whole run (start-up and warm-up
+    # included): it does not wait on this process's decoding, so it shows
+    # the emulator's cost when the host is the slower side of the pipe.
+    cpu = children_cpu_seconds() - cpu_before
     sim = ticks * TICK_US * 1e-6
     return {
         "bench": "emu_lockstep",
@@ -136,6 +155,8 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
         "sim_seconds": round(sim, 3),
         "wall_seconds": round(wall, 3),
         "realtime_factor": round(sim / wall, 1),
+        "emulator_cpu_seconds": round(cpu, 3),
+        "sim_seconds_per_emulator_cpu_second": round(sim / cpu, 1) if cpu > 0 else None,
         "telemetry_frames_read": frames,
         "telemetry_ok": frames == ticks,
     }
@@ -149,9 +170,12 @@ def main() -> int:
         run("9 modules, complete subgraphs + 6 inter links", 9, edges_complete(9, 200) + inter_links(200, 9), 600),
         run("64 modules, random 6-regular subgraphs + 6 inter links", 64,
             edges_regular(64, 6, 200, seed=1) + inter_links(200, 64), 120),
+        run("64 modules (128 legs), complete subgraphs + 6 inter links", 64,
+            edges_complete(64, 200) + inter_links(200, 64), 60),
     ]
     aims = {9: 1000.0, 64: 100.0}
     for r in results:
+        r["emulator"] = str(EMU)
         r["aim_realtime_factor"] = aims[r["modules"]]
         print(json.dumps(r))
     return 0
