@@ -40,7 +40,7 @@ class Check:
 CHECKS: dict[int, Check] = {
     1: Check("Loss of command (fail-safe)", test_cases=(
         "a module whose commands stop at a random phase holds them <= 3 ticks, is at 0 by 500 ms "
-        "and stays at 0 until a fresh arm",)),
+        "and stays at 0 until the host arms",)),
     2: Check("Emergency stop under 30 % loss", test_cases=(
         "an emergency stop under 30 % loss reaches all 9 modules and stays latched through a coordinator "
         "and a module reboot until the host arms",)),

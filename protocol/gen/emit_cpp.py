@@ -51,7 +51,7 @@ def _struct_decl(m: Message, out: list[str]) -> None:
         out.append(f"  static constexpr uint8_t kId = 0x{m.id:02X};\n")
         out.append(f"  static constexpr const char* kName = \"{m.name}\";\n")
         out.append(f"  static constexpr bool kIdempotent = {'true' if m.idempotent else 'false'};"
-                   "  ///< only reads: safe to resend after a lost reply\n")
+                   "  ///< only reads or sets what it carries: safe to resend after a lost reply\n")
     if m.link == "serial":
         out.append(f"  static constexpr size_t kMinBody = {m.min_body};  ///< serial body with every variable field empty\n")
     if m.fixed:

@@ -61,7 +61,7 @@ def tables(s: Schema) -> str:
         for b in fl.bits:
             o.append(f"| {b.bit} | 0x{1 << b.bit:02X} | `{b.name}` | {_cell(b.meaning)} |\n")
         o.append("\n")
-    o.append("### Serial messages\n\nA request marked *idempotent* only reads; a host may resend it after a lost "
+    o.append("### Serial messages\n\nA request marked *idempotent* only reads, or sets a value to the one it carries (sent twice, the state is the same); a host may resend it after a lost "
              "reply. Any other request is sent once: after a timeout the host re-reads the state instead.\n\n"
              "| id | name | kind | reply | payload | meaning |\n|---|---|---|---|---|---|\n")
     for m in s.serial():

@@ -154,7 +154,7 @@ class Message:
     meaning: str
     fields: list[Field]
     reply: str = ""
-    idempotent: bool = False  # a serial request that only reads, safe to resend after a lost reply
+    idempotent: bool = False  # a serial request that only reads (or sets what it carries), safe to resend after a lost reply
 
     @property
     def type_name(self) -> str:

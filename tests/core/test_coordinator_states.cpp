@@ -162,7 +162,8 @@ TEST_CASE("coordinator output rule: only running runs the law, only estopped sen
     CAPTURE(name(s));
     const sg::RunOutputs o = sg::coordinator_run_outputs(s);
     CHECK(o.law == (s == RunState::running));
-    CHECK(o.rearm == (s == RunState::running));
+    CHECK(o.resend_host_arm == (s != RunState::estopped));
+    CHECK(o.arm_by_policy == (s == RunState::running));
     CHECK(o.learner == (s == RunState::running));
     CHECK(o.estop_frames == (s == RunState::estopped));
     const uint8_t want = (s == RunState::running ? proto::StateFlag::running : 0) |
@@ -206,6 +207,35 @@ TEST_CASE("a real coordinator walks every (state, event) pair over serial, with 
         CHECK(has_record(r.store, sg::StoreKey::estop) == latch_written);
         if (has_record(r.store, sg::StoreKey::estop)) {
           CHECK(stored_u32(r.store, sg::StoreKey::estop) == (to == RunState::estopped ? 1u : 0u));
+        }
+      }
+    }
+  }
+}
+
+TEST_CASE("arm rule: every module status, pending host arm and fail-safe age in every state") {
+  using MF = proto::ModuleStatusFlag;
+  const uint8_t statuses[] = {0, MF::armed, MF::failsafe, MF::estop, MF::armed | MF::estop};
+  const uint32_t max_ms = 500;
+  for (RunState s : kStates) {
+    const sg::RunOutputs o = sg::coordinator_run_outputs(s);
+    for (uint8_t st : statuses) {
+      for (bool pending : {false, true}) {
+        for (uint64_t age_us : {uint64_t{0}, uint64_t{500000}, uint64_t{500001}}) {
+          CAPTURE(name(s));
+          CAPTURE(static_cast<int>(st));
+          CAPTURE(pending);
+          CAPTURE(age_us);
+          const bool plain_armed = st == MF::armed;
+          bool want = false;
+          if (plain_armed) want = false;                                 // it moves already
+          else if (pending) want = s != RunState::estopped;              // the host asked
+          else if (st & MF::estop) want = false;                         // never on its own
+          else if (st & MF::failsafe) want = s == RunState::running && age_us <= 500000;
+          else want = s == RunState::running;                            // booted: joins
+          CHECK(sg::coordinator_sends_arm(o, {st, pending, age_us}, max_ms) == want);
+          // Policy 0: no fail-safe is ever forgiven, whatever its age.
+          if (!pending && (st & MF::failsafe)) CHECK_FALSE(sg::coordinator_sends_arm(o, {st, pending, 0}, 0));
         }
       }
     }

@@ -26,7 +26,8 @@ def run(*args: str):  # noqa: ANN201
 def test_help_everywhere() -> None:
     top = run("--help")
     assert top.exit_code == 0
-    for cmd in ("info", "push", "record", "estop", "arm", "deactivate", "reactivate", "calibrate", "flash", "ports",
+    for cmd in ("info", "push", "record", "estop", "arm", "rearm-policy", "deactivate", "reactivate", "calibrate",
+                "flash", "ports",
                 "topology", "replay", "plot", "demo"):
         assert cmd in top.output
         assert run(cmd, "--help").exit_code == 0, cmd
@@ -113,6 +114,19 @@ def test_estop_arm_deactivate() -> None:
     assert run("arm", "--port", url, "--json").exit_code == 0
     r = run("deactivate", "3", "--port", url)  # a fresh emulator has no table: the device refuses
     assert r.exit_code == 1 and "bad_module" in r.output
+
+
+@needs_emulator
+def test_rearm_policy_is_taken_and_a_bad_one_refused_by_name() -> None:
+    url = emulator_url(2)
+    r = run("rearm-policy", "500", "--port", url, "--json")
+    assert r.exit_code == 0 and json.loads(r.output)["max_failsafe_ms"] == 500
+    r = run("rearm-policy", "0", "--port", url)
+    assert r.exit_code == 0 and "only after `syncgraph arm`" in r.output
+    r = run("rearm-policy", str(g.REARM_MAX_FAILSAFE_MS + 1), "--port", url)
+    assert r.exit_code == 2 and "MS" in r.output
+    help_text = run("rearm-policy", "--help").output
+    assert "jammer" in help_text and "never cleared automatically" in help_text
 
 
 def test_missing_port_is_a_clear_error(monkeypatch) -> None:

@@ -484,6 +484,14 @@ inline void randomize(Rng& rng, CalibData* m) {
   m->cmp_max = static_cast<uint16_t>(rng());
 }
 
+inline void from_json(const json::Value& f, RearmPolicy* m) {
+  m->max_failsafe_ms = static_cast<uint32_t>(f["max_failsafe_ms"].u64());
+}
+
+inline void randomize(Rng& rng, RearmPolicy* m) {
+  m->max_failsafe_ms = static_cast<uint32_t>(rng());
+}
+
 inline void from_json(const json::Value& f, LearnerConfig* m) {
   m->target_rad = static_cast<float>(f["target_rad"].f64());
   m->weight = static_cast<float>(f["weight"].f64());
@@ -894,6 +902,10 @@ bool visit_by_name(const std::string& name, F&& f) {
     f(static_cast<CalibData*>(nullptr));
     return true;
   }
+  if (name == "rearm_policy") {
+    f(static_cast<RearmPolicy*>(nullptr));
+    return true;
+  }
   if (name == "learner_config") {
     f(static_cast<LearnerConfig*>(nullptr));
     return true;
@@ -995,6 +1007,7 @@ void for_each_type(F&& f) {
   f(static_cast<CalibSet*>(nullptr));
   f(static_cast<CalibGet*>(nullptr));
   f(static_cast<CalibData*>(nullptr));
+  f(static_cast<RearmPolicy*>(nullptr));
   f(static_cast<LearnerConfig*>(nullptr));
   f(static_cast<LearnerCandidates*>(nullptr));
   f(static_cast<LearnerControl*>(nullptr));
@@ -1098,6 +1111,10 @@ bool visit_serial_by_name(const std::string& name, F&& f) {
     f(static_cast<CalibData*>(nullptr));
     return true;
   }
+  if (name == "rearm_policy") {
+    f(static_cast<RearmPolicy*>(nullptr));
+    return true;
+  }
   if (name == "learner_config") {
     f(static_cast<LearnerConfig*>(nullptr));
     return true;
@@ -1171,6 +1188,7 @@ void for_each_serial_type(F&& f) {
   f(static_cast<CalibSet*>(nullptr));
   f(static_cast<CalibGet*>(nullptr));
   f(static_cast<CalibData*>(nullptr));
+  f(static_cast<RearmPolicy*>(nullptr));
   f(static_cast<LearnerConfig*>(nullptr));
   f(static_cast<LearnerCandidates*>(nullptr));
   f(static_cast<LearnerControl*>(nullptr));

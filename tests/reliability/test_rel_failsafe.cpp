@@ -1,7 +1,8 @@
 // A module that stops hearing commands must bring its legs to rest on its own
-// (fail-safe), and an emergency stop must reach every module through a lossy
-// radio and stay latched across reboots until the host arms again: the real
-// Coordinator and Modules on the emulator's radio channel.
+// (fail-safe) and wait at 0 for the host's arm, and an emergency stop must
+// reach every module through a lossy radio and stay latched across reboots
+// until the host arms again: the real Coordinator and Modules on the
+// emulator's radio channel.
 #include <doctest/doctest.h>
 
 #include "rel_rig.hpp"
@@ -16,7 +17,7 @@ bool is_control(const RadioFrame& f) { return f.len > 1 && f.data[1] == static_c
 
 }  // namespace
 
-TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks, is at 0 by 500 ms and stays at 0 until a fresh arm") {
+TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks, is at 0 by 500 ms and stays at 0 until the host arms") {
   const uint64_t n = trials(12, 1000);
   uint64_t worst_missed_ticks = 0;
   double worst_zero_ms = 0;
@@ -86,8 +87,14 @@ TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks,
     }
     for (size_t m = 0; m < m_count; ++m)
       replayed_arms += r.module(m).stat(proto::Stat::radio_replayed) - replayed_before[m];
-    // Now the coordinator's own (fresh) arm frames get through: legs run again.
+    // The rig keeps the coordinator's default re-arm policy (never): this
+    // check is about the module's fail-safe, so only the host's arm may end
+    // it. Its fresh arm frames get through and the legs run again.
     r.bus().filter = nullptr;
+    r.run_us(500000);
+    for (size_t m = 0; m < m_count; ++m)
+      if (r.module(m).armed() || !legs_at_zero(r.pwm(m))) ++woke_without_fresh_arm;
+    REQUIRE(r.run_op(proto::RunOp::arm) == Status::ok);
     r.run_us(500000);
     for (size_t m = 0; m < m_count; ++m)
       if (!r.module(m).armed() || legs_at_zero(r.pwm(m))) ++not_rearmed;
@@ -99,10 +106,10 @@ TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks,
   figure("latest time to 0 in tick periods", worst_zero_ms / tick_ms, "ticks", "(3.5-tick hold)", true, n);
   figure("output changes to a value other than the held command or 0", static_cast<double>(held_other_value), "writes",
          "0", held_other_value == 0, n);
-  figure("module-100ms samples not at 0 or armed while only recorded arms were replayed",
+  figure("module samples not at 0 or armed while only recorded arms were replayed, or before the host armed",
          static_cast<double>(woke_without_fresh_arm), "samples", "0", woke_without_fresh_arm == 0, n);
   figure("recorded arm frames refused as replays", static_cast<double>(replayed_arms), "frames", "> 0", replayed_arms > 0, n);
-  figure("modules not running again 500 ms after fresh arms were let through", static_cast<double>(not_rearmed),
+  figure("modules not running again 500 ms after the host's arm", static_cast<double>(not_rearmed),
          "modules", "0", not_rearmed == 0, n);
   CHECK(worst_missed_ticks <= 3);
   CHECK(worst_zero_ms <= 500.0);

@@ -17,6 +17,8 @@ namespace {
 constexpr size_t kModules = 9;
 constexpr float kK = 300.0f;  // coupling k (weights k/N), as the emulator sync tests
 
+constexpr uint32_t kRearmPolicyMs = 2000;
+
 struct EmuRun {
   sgtest::MemorySerial serial;
   std::unique_ptr<sg::sim::World> world;
@@ -42,6 +44,14 @@ struct EmuRun {
       request(m);
       return Status::ok;  // the replies are checked below, all at once
     });
+    // At 30 % loss (or bursts of 5 frames) a module now and then misses
+    // 4 ticks in a row and trips its fail-safe for a tick or two. This
+    // check is about synchrony in a lossy room, not about a jammer, so the
+    // rig forgives fail-safes of up to 2 s, as a host in such a room would;
+    // with the default (never) the stopped legs would wait for an arm.
+    proto::RearmPolicy policy;
+    policy.max_failsafe_ms = kRearmPolicyMs;
+    request(policy);
     proto::RunControl rc;
     rc.op = proto::RunOp::start;
     request(rc);

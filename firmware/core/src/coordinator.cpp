@@ -115,9 +115,15 @@ RequestResult Coordinator::run_control(proto::RunOp op) {
   // Actions that belong to the event, not to the state: every estop request
   // stops again (a host repeating estop must never be ignored), every arm
   // is broadcast (modules stopped or in fail-safe need it to move again).
-  if (e == RunEvent::estop) enter_estop();
+  // An estop also withdraws any arm the host gave earlier; an arm is owed to
+  // every module until it reports armed (coordinator_sends_arm).
+  if (e == RunEvent::estop) {
+    for (ModuleTrack& t : track_) t.host_arm_pending = false;
+    enter_estop();
+  }
   if (e == RunEvent::arm) {
     if (from == RunState::estopped) (void)save_u32(store_, StoreKey::estop, 0);
+    for (ModuleTrack& t : track_) t.host_arm_pending = true;
     start_burst(proto::RadioOp::arm, kBroadcastId, 0, 0);
   }
   return RequestResult::done();
@@ -172,6 +178,8 @@ void Coordinator::tick() {
 void Coordinator::track_modules() {
   const size_t modules = table_.modules();
   const uint32_t late = cfg_.missing_ticks;
+  const uint64_t now_us = clock_.now_us();
+  const RunOutputs out = coordinator_run_outputs(run_);
   for (size_t m = 0; m < modules; ++m) {
     ModuleTrack& t = track_[m];
     const uint32_t now_tick = ticks_.index;
@@ -182,6 +190,20 @@ void Coordinator::track_modules() {
     if (!t.fresh) flags |= proto::NodeFlag::stale;
     if (missing) flags |= proto::NodeFlag::missing;
     if (t.status & proto::ModuleStatusFlag::failsafe) flags |= proto::NodeFlag::failsafe;
+    // The fail-safe's age as the coordinator sees it: from the last report
+    // before the module went silent or reported fail-safe (it may have
+    // stopped right after it; longer is the safe side) until it reports
+    // without the fail-safe again. A module whose first report since our boot
+    // shows the fail-safe has an unknown past: its age starts there.
+    const bool in_failsafe = (t.status & proto::ModuleStatusFlag::failsafe) != 0;
+    if (t.fresh && !in_failsafe) {
+      t.halted = false;
+      if (t.status & proto::ModuleStatusFlag::armed) t.host_arm_pending = false;
+    } else if (t.heard && (missing || in_failsafe) && !t.halted) {
+      t.halted = true;
+      t.halted_since_us = t.last_report_us != 0 ? t.last_report_us : now_us;
+    }
+    if (t.fresh) t.last_report_us = now_us;
     for (size_t side = 0; side < 2; ++side) {
       nodes_.flags[2 * m + side] = flags;
       nodes_.hold_base[2 * m + side] = (t.deactivated || missing) ? 1 : 0;
@@ -201,9 +223,11 @@ void Coordinator::track_modules() {
       if (t.deactivated) {
         // It still talks, so it missed the deactivate frames: say it again.
         send_control(proto::RadioOp::deactivate, static_cast<uint8_t>(m), table_.base(2 * m), table_.base(2 * m + 1));
-      } else if (coordinator_run_outputs(run_).rearm &&
-                 (!(t.status & proto::ModuleStatusFlag::armed) || (t.status & proto::ModuleStatusFlag::estop))) {
-        send_control(proto::RadioOp::arm, static_cast<uint8_t>(m), 0, 0);
+      } else {
+        const ArmFacts facts{t.status, t.host_arm_pending, t.halted ? now_us - t.halted_since_us : 0};
+        if (coordinator_sends_arm(out, facts, rearm_max_failsafe_ms_)) {
+          send_control(proto::RadioOp::arm, static_cast<uint8_t>(m), 0, 0);
+        }
       }
       t.reactivating = false;
     } else if (t.reactivating) {

@@ -88,6 +88,9 @@ struct Coordinator::RequestServer {
     // ---- run state
     Status on(const proto::RunControl& m, uint16_t seq) { return done_or(c().run_control(m.op), seq); }
     Status on(const proto::ModuleControl& m, uint16_t seq) { return done_or(c().module_control(m.module, m.op), seq); }
+    Status on(const proto::RearmPolicy& m, uint16_t seq) {
+      return done_or(c().set_rearm_policy(m.max_failsafe_ms), seq);
+    }
 
     // ---- device
     Status on(const proto::Provision& m, uint16_t seq) {
@@ -211,6 +214,14 @@ RequestResult Coordinator::module_control(uint8_t module, proto::ModuleOp op) {
     t.reactivating = true;
     start_burst(proto::RadioOp::reactivate, module, 0, 0);
   }
+  return RequestResult::done();
+}
+
+RequestResult Coordinator::set_rearm_policy(uint32_t max_failsafe_ms) {
+  if (max_failsafe_ms > proto::kRearmMaxFailsafeMs) {
+    return RequestResult::refused(Status::bad_field, kNoDetail, "max_failsafe_ms above REARM_MAX_FAILSAFE_MS");
+  }
+  rearm_max_failsafe_ms_ = max_failsafe_ms;
   return RequestResult::done();
 }
 

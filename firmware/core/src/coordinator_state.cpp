@@ -32,11 +32,27 @@ RunStep coordinator_run_next(RunState s, RunEvent e, RadioTrust trust) {
 RunOutputs coordinator_run_outputs(RunState s) {
   using F = proto::StateFlag;
   switch (s) {
-    case RunState::stopped: return {false, false, false, false, 0};
-    case RunState::running: return {true, false, true, true, F::running};
-    case RunState::estopped: return {false, true, false, false, F::estop};
+    // law, estop_frames, resend_host_arm, arm_by_policy, learner, flags
+    case RunState::stopped: return {false, false, true, false, false, 0};
+    case RunState::running: return {true, false, true, true, true, F::running};
+    case RunState::estopped: return {false, true, false, false, false, F::estop};
   }
-  return {false, false, false, false, 0};
+  return {false, false, false, false, false, 0};
+}
+
+bool coordinator_sends_arm(const RunOutputs& out, const ArmFacts& f, uint32_t max_failsafe_ms) {
+  using F = proto::ModuleStatusFlag;
+  const bool estop = (f.status & F::estop) != 0;
+  const bool failsafe = (f.status & F::failsafe) != 0;
+  if ((f.status & F::armed) != 0 && !estop && !failsafe) return false;  // it moves already
+  if (f.host_arm_pending) return out.resend_host_arm;
+  if (estop) return false;
+  if (failsafe) {
+    return out.arm_by_policy && max_failsafe_ms != 0 &&
+           f.failsafe_for_us <= static_cast<uint64_t>(max_failsafe_ms) * 1000u;
+  }
+  // Disarmed: it booted. Nothing stopped it, so it joins a running collective.
+  return out.arm_by_policy;
 }
 
 }  // namespace sg

@@ -21,7 +21,7 @@ from syncgraph.version import __version__
 # A test checks this table against the modules' own lists.
 COMMAND_MODULES: dict[str, str] = {
     **{name: "device_cmds" for name in ("info", "push", "record", "calibrate", "flash", "start", "stop",
-                                        "estop", "arm", "deactivate", "reactivate")},
+                                        "estop", "arm", "rearm-policy", "deactivate", "reactivate")},
     **{name: "offline_cmds" for name in ("ports", "replay", "plot")},
     **{name: "experiment_cmds" for name in ("experiment", "reproduce", "demo")},
     "network": "network_cmds",

@@ -173,6 +173,30 @@ def _module_cmd(name: str, doc: str) -> click.Command:
     return click.command(name)(cmd)
 
 
+@click.command("rearm-policy")
+@click.argument("max_failsafe_ms", metavar="MS", type=click.IntRange(0, g.REARM_MAX_FAILSAFE_MS))
+@port_option
+@json_option
+def rearm_policy(max_failsafe_ms: int, port: str | None, as_json: bool) -> None:
+    """Let the running coordinator re-arm a module whose fail-safe lasted at most MS milliseconds.
+
+    By default (MS = 0, also after every coordinator reboot) a module that went into its
+    fail-safe -- it stopped hearing the coordinator, e.g. under a radio jammer -- keeps its
+    legs at 0 until `syncgraph arm`. With MS > 0 a fail-safe at most that long is followed
+    by an automatic arm once the module is heard again; a longer one still waits for
+    `syncgraph arm`. An emergency stop is never cleared automatically.
+    """
+    with _connect(port) as dev:
+        dev.set_rearm_policy(max_failsafe_ms / 1000)
+    if as_json:
+        emit_json({"ok": True, "command": "rearm-policy", "max_failsafe_ms": max_failsafe_ms})
+    elif max_failsafe_ms == 0:
+        out.print("rearm-policy: modules move again only after `syncgraph arm`")
+    else:
+        out.print(f"rearm-policy: a fail-safe of at most {max_failsafe_ms} ms is re-armed automatically; "
+                  "longer ones and every estop wait for `syncgraph arm`")
+
+
 @click.command()
 @port_option
 @click.option("--modules", type=click.IntRange(1, g.MAX_MODULES), help="modules to calibrate (default: the active table's)")
@@ -275,7 +299,8 @@ COMMANDS = [
     _simple("start", "start", "Start ticking and driving the legs."),
     _simple("stop", "stop", "Stop ticking; legs to comparator 0."),
     _simple("estop", "estop", "Emergency stop: every leg to 0, latched until `syncgraph arm`."),
-    _simple("arm", "arm", "Clear a latched emergency stop and re-arm the modules."),
+    _simple("arm", "arm", "Clear a latched emergency stop and re-arm the modules (also after a fail-safe)."),
+    rearm_policy,
     _module_cmd("deactivate", "Deactivate MODULE: it neither sends nor receives; its legs run at their bases."),
     _module_cmd("reactivate", "Let MODULE rejoin the graph."),
 ]

@@ -139,7 +139,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
         "episodes": rows,
         "traces": _traces(full),
         "false_locks": false_locks,
-        "choices": {"k": k, "weight": weight, "period_ms": 1350, "epsilon_rad": 0.5, "ucb_c": 0.5, "lock_cycles": 2,
+        "choices": {**meter.rig_choices(), "k": k, "weight": weight, "period_ms": 1350, "epsilon_rad": 0.5, "ucb_c": 0.5, "lock_cycles": 2,
                     "candidates": "25 with the target's sign (every pair) + 15 random pairs with the other, per episode",
                     "verify_s": verify_s,
                     "lock_rule": "the learner's lock (2 decisions within epsilon); with verify_s > 0 the lock must "

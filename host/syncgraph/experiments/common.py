@@ -65,6 +65,11 @@ class Meter:
     def __init__(self) -> None:
         self.device_seconds = 0.0
         self.law = LawComparison()
+        self.rig_settings: dict[str, Any] = {}
+
+    def rig_choices(self) -> dict[str, Any]:
+        """The settings the rigs chose on the device (the re-arm policy and why), for results.json "choices"."""
+        return dict(self.rig_settings)
 
     def law_summary(self) -> dict[str, Any]:
         """``{"law_comparison": {...}}`` if any trial compared the laws, else nothing."""
@@ -103,6 +108,7 @@ def rig_for(url: str, modules: int, seed: int, meter: Meter | None = None) -> It
     finally:
         if meter is not None:
             meter.device_seconds += float(getattr(rig, "device_seconds", 0.0))
+            meter.rig_settings.update(getattr(rig, "choices", {}))
             read = getattr(rig, "device_stats", None)
             if read is not None:
                 meter.law.add(LawComparison.from_stats(read()))

@@ -67,7 +67,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/faults", trial
         "traces": traces,
         "censored": {str(d): c for d, c in censored.items()},
         "unsynchronised_at_start": {str(d): c for d, c in unsynced.items()},
-        "choices": {"k": k, "edge_weight": k / modules, "settle_s": settle_s, "interval_s": interval_s,
+        "choices": {**meter.rig_choices(), "k": k, "edge_weight": k / modules, "settle_s": settle_s, "interval_s": interval_s,
                     "max_deactivations": max_deact, "frequencies": frequencies, "band_hz": list(BAND_HZ),
                     "rolling_samples": 10, "arm": ARM, "fail": FAIL,
                     "r_nodes": "active nodes only (a deactivated node's angle is stale, not measured)",

@@ -76,7 +76,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
         "experiment": NAME,
         "modes": modes,
         "traces": traces,
-        "choices": {"k": k, "g": g, "inter_links": "all 25 left-right pairs (dense), weight +-g/N",
+        "choices": {**meter.rig_choices(), "k": k, "g": g, "inter_links": "all 25 left-right pairs (dense), weight +-g/N",
                     "floor_contact": True, "stance_arc_rad": [a0, a1], "settle_s": settle_s, "measure_s": measure_s,
                     "lowpass_hz": 6.0, "frequencies": frequencies,
                     "stance_overlap": "|L and R in stance| / |L or R in stance| over legs and time"},

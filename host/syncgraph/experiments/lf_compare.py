@@ -133,7 +133,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/lf-compare", t
         "details": details,
         "learned": learned,
         "traces": {name: _trace(runs[0]["trace"]) for name, runs in per.items()},
-        "choices": {"k": k, "lf_g": lf_g, "lf_edge_weight": lf_g / modules, "cbe_weight": weight,
+        "choices": {**meter.rig_choices(), "k": k, "lf_g": lf_g, "lf_edge_weight": lf_g / modules, "cbe_weight": weight,
                     "leader": "robot 1 (module 0)", "down_s": down_s, "up_s": up_s, "settle_s": settle_s,
                     "relearn_each_repetition": relearn_each_repetition, "verify_s": verify_s,
                     "learn_during_deactivation": learn_during_deactivation, "frequencies": frequencies,

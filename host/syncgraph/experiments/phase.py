@@ -68,7 +68,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/phase", trials
         "experiment": NAME,
         "points": points,
         "per_trial": per_trial,
-        "choices": {"k": k, "g": g, "inter_link_weight": g / modules, "links": links, "link_modules": members,
+        "choices": {**meter.rig_choices(), "k": k, "g": g, "inter_link_weight": g / modules, "links": links, "link_modules": members,
                     "settle_s": settle_s, "measure_s": measure_s, "rolling_samples": 10, "frequencies": frequencies,
                     "sequence": "n = 0..6 in one run per trial, as the paper switched links one by one",
                     "std": "root of mean within-window variance plus between-trial variance"},

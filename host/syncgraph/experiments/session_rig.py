@@ -16,6 +16,20 @@ from syncgraph.topology.model import Topology
 from .rig import Candidate, LearnerSettings
 
 
+REARM_POLICY_S = 2.0
+"""Fail-safes up to this long are re-armed by the coordinator during an experiment.
+
+The experiments run on a lossy radio (the emulator's realistic one, or a real room) where a
+module now and then misses four ticks in a row and stops for a moment. Without a policy its legs
+would wait at 0 for the host's arm and the trial would measure the missing arm, not the graph.
+There is no attacker in an experiment, so short fail-safes are forgiven; a longer one still ends
+the trial's movement, and an estop is never cleared.
+"""
+
+REARM_POLICY_REASON = ("lossy radio: a fail-safe of a tick or two from lost frames is not what the experiment "
+                       "measures; longer ones and every estop still wait for the host")
+
+
 class SessionRig:
     """One connected collective for one trial."""
 
@@ -25,6 +39,7 @@ class SessionRig:
         self.is_emulator = bool(device.is_emulator)
         self.device_seconds = 0.0
         self._started = False
+        self.choices: dict[str, Any] = {}
 
     @classmethod
     def open(cls, url: str, modules: int) -> "SessionRig":
@@ -41,6 +56,8 @@ class SessionRig:
 
     def push(self, topology: Topology) -> None:
         if not self._started:
+            self.dev.set_rearm_policy(REARM_POLICY_S)
+            self.choices = {"rearm_policy_max_failsafe_s": REARM_POLICY_S, "rearm_policy_reason": REARM_POLICY_REASON}
             self.dev.start()
             self._started = True
         try:

@@ -59,7 +59,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sparse", trial
     results = {
         "experiment": NAME,
         "degrees": entries,
-        "choices": {"k": k, "edge_weight": k / modules, "settle_s": settle_s, "measure_s": measure_s,
+        "choices": {**meter.rig_choices(), "k": k, "edge_weight": k / modules, "settle_s": settle_s, "measure_s": measure_s,
                     "rolling_samples": 50, "frequencies": frequencies,
                     "r_steady": "mean of the left and right subgraphs' window-mean r",
                     "graphs": "left and right subgraphs drawn independently (seeds s and s+1)"},

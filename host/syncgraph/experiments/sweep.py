@@ -49,6 +49,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sweep", trials
         "experiment": NAME,
         "trials": rows,
         "choices": {
+            **meter.rig_choices(),
             "frequencies": frequencies,
             "mean_hz": pr.MEAN_HZ, "std_hz": pr.STD_HZ, "tick_ms": pr.TICK_MS,
             "hold_s": hold_s, "reset_s": reset_s, "steady_window_s": steady_s, "rolling_samples": 10,

@@ -20,7 +20,7 @@ PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
 MAX_BODY = 1280
 MAX_RADIO = 250
-FINGERPRINT = 0x14031A9B
+FINGERPRINT = 0x085EB75D
 SERIAL_HEADER_SIZE = 4
 CRC_SIZE = 4
 MAX_SERIAL_PAYLOAD = 1272
@@ -46,6 +46,7 @@ BROADCAST_ID = 255  # radio target id meaning every module
 RADIO_CMP_PER_FRAME = 64  # comparators in one radio command frame
 TABLE_FORMAT = 1  # graph-table blob format byte
 KEY_BYTES = 16  # network key length (SipHash-2-4 key)
+REARM_MAX_FAILSAFE_MS = 600000  # longest fail-safe a re-arm policy may forgive
 STAT_COUNT = 21  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
 
 
@@ -330,6 +331,8 @@ _S_CalibGet_0 = struct.Struct('<B')
 _G_CalibGet_0 = (('node', 1, None),)
 _S_CalibData_0 = struct.Struct('<BBfffHH')
 _G_CalibData_0 = (('node', 1, None), ('valid', 1, None), ('c0', 4, None), ('c1', 4, None), ('c2', 4, None), ('cmp_min', 2, None), ('cmp_max', 2, None),)
+_S_RearmPolicy_0 = struct.Struct('<I')
+_G_RearmPolicy_0 = (('max_failsafe_ms', 4, None),)
 _S_LearnerConfig_0 = struct.Struct('<ffHffB')
 _G_LearnerConfig_0 = (('target_rad', 4, None), ('weight', 4, None), ('period_ms', 2, None), ('epsilon_rad', 4, None), ('ucb_c', 4, None), ('lock_cycles', 1, None),)
 _S_LearnerCandidates_0 = struct.Struct('<B')
@@ -1277,6 +1280,45 @@ class CalibData:
         if o != n:
             raise _trailing('calib_data', n, o)
         return cls(node=node, valid=valid, c0=c0, c1=c1, c2=c2, cmp_min=cmp_min, cmp_max=cmp_max)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RearmPolicy:
+    """how a running coordinator may re-arm a module after its fail-safe without the host's arm; never after an estop"""
+
+    ID: ClassVar[int] = 0x2C
+    LINK: ClassVar[str] = "serial"
+    KIND: ClassVar[str] = "request"
+    REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = True
+    MIN_BODY: ClassVar[int] = 12  # serial body with every variable field empty
+    NAME: ClassVar[str] = "rearm_policy"
+    SIZE: ClassVar[int] = 4
+    MIN_SIZE: ClassVar[int] = 4
+    MAX_SIZE: ClassVar[int] = 4
+    FIELD_TYPES: ClassVar[dict[str, str]] = {"max_failsafe_ms": "u32"}
+
+    max_failsafe_ms: int = 0
+
+    def encode(self) -> bytes:
+        """The payload bytes; raises ProtocolError naming the first bad field."""
+        parts: list[bytes] = []
+        parts.append(_S_RearmPolicy_0.pack(_int(self.max_failsafe_ms, 0, 4294967295, 'rearm_policy.max_failsafe_ms')))
+        return b"".join(parts)
+
+    @classmethod
+    def decode(cls, payload: bytes) -> RearmPolicy:
+        """Exact decode: short, long or out-of-range input raises ProtocolError."""
+        p = payload if type(payload) is bytes else bytes(payload)
+        n = len(p)
+        o = 0
+        if n < o + 4:
+            _short('rearm_policy', p, o, _G_RearmPolicy_0)
+        max_failsafe_ms, = _S_RearmPolicy_0.unpack_from(p, o)
+        o += 4
+        if o != n:
+            raise _trailing('rearm_policy', n, o)
+        return cls(max_failsafe_ms=max_failsafe_ms)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
@@ -2246,6 +2288,7 @@ FIELD_MAX: dict[str, dict[str, int]] = {  # max count of each variable-length fi
     "calib_set": {},
     "calib_get": {},
     "calib_data": {},
+    "rearm_policy": {},
     "learner_config": {},
     "learner_candidates": {"left": 64, "right": 64, "sign": 64},
     "learner_control": {},
@@ -2292,6 +2335,7 @@ SERIAL_MESSAGES: dict[int, type] = {
     0x27: CalibSet,
     0x28: CalibGet,
     0x29: CalibData,
+    0x2C: RearmPolicy,
     0x30: LearnerConfig,
     0x31: LearnerCandidates,
     0x32: LearnerControl,
@@ -2332,6 +2376,7 @@ MESSAGES_BY_NAME: dict[str, type] = {
     "calib_set": CalibSet,
     "calib_get": CalibGet,
     "calib_data": CalibData,
+    "rearm_policy": RearmPolicy,
     "learner_config": LearnerConfig,
     "learner_candidates": LearnerCandidates,
     "learner_control": LearnerControl,
@@ -2353,4 +2398,4 @@ MESSAGES_BY_NAME: dict[str, type] = {
     "graph_table_edge": GraphTableEdge,
 }
 # Requests that only read: a host may resend one after a lost reply.
-IDEMPOTENT_REQUESTS: frozenset[str] = frozenset({"hello", "table_read", "get_stats", "calib_get", "learner_status"})
+IDEMPOTENT_REQUESTS: frozenset[str] = frozenset({"hello", "table_read", "get_stats", "calib_get", "rearm_policy", "learner_status"})

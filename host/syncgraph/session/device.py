@@ -8,6 +8,7 @@ device's status and its reason.
 
 from __future__ import annotations
 
+import math
 import time
 from pathlib import Path
 from typing import Any, Callable, Sequence
@@ -219,8 +220,32 @@ class Device:
         self._run(g.RunOp.estop)
 
     def arm(self) -> None:
-        """Clear a latched emergency stop and re-arm the modules."""
+        """Clear a latched emergency stop and re-arm the modules.
+
+        After a fail-safe (a module that stopped hearing the coordinator, e.g.
+        under a jammer) or an emergency stop the legs stay at 0 until this is
+        called, unless :meth:`set_rearm_policy` forgives short fail-safes.
+        """
         self._run(g.RunOp.arm)
+
+    def set_rearm_policy(self, max_failsafe_s: float) -> None:
+        """Let the running coordinator re-arm a module whose fail-safe lasted at most ``max_failsafe_s``.
+
+        0 (the coordinator's default after every boot) means never: only :meth:`arm`
+        restarts a stopped module. An emergency stop is never cleared by the policy.
+        The coordinator keeps the policy in RAM only, so set it again after a reboot.
+
+        Raises:
+            ValueError: ``max_failsafe_s`` is negative, not finite, or above
+                REARM_MAX_FAILSAFE_MS (the device would refuse it).
+        """
+        if not math.isfinite(max_failsafe_s) or max_failsafe_s < 0:
+            raise ValueError(f"max_failsafe_s must be a finite number >= 0, got {max_failsafe_s!r}")
+        ms = int(round(max_failsafe_s * 1000))
+        if ms > g.REARM_MAX_FAILSAFE_MS:
+            raise ValueError(f"max_failsafe_s {max_failsafe_s} s is above the device's limit of "
+                             f"{g.REARM_MAX_FAILSAFE_MS / 1000:g} s (REARM_MAX_FAILSAFE_MS)")
+        self.conn.request(g.RearmPolicy(max_failsafe_ms=ms))
 
     def deactivate(self, module: int) -> None:
         """The paper's unit deactivation: the module neither sends nor receives."""

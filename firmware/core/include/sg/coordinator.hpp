@@ -143,6 +143,9 @@ class Coordinator {
   const Learner& learner() const { return learner_; }
   LawArithmetic law_arithmetic() const { return law_.arithmetic(); }
   const LawComparison& law_comparison() const { return law_.comparison(); }
+  /// The host's re-arm policy: a fail-safe of at most this many ms is followed
+  /// by an arm from the coordinator while running; 0 (the default) never.
+  uint32_t rearm_max_failsafe_ms() const { return rearm_max_failsafe_ms_; }
 
  private:
   struct ModuleTrack {
@@ -157,6 +160,10 @@ class Coordinator {
     uint32_t bumped_for_epoch = 0;
     uint16_t report_tick_lag = 0;
     uint32_t last_heard_tick = 0; ///< our tick echoed in its latest report
+    bool host_arm_pending = false; ///< the host armed; this module has not reported armed since
+    bool halted = false;           ///< seen in fail-safe or silent, not yet back to a plain report
+    uint64_t halted_since_us = 0;  ///< when it went silent (its last report) or first reported fail-safe
+    uint64_t last_report_us = 0;   ///< device time of the tick that took its latest report
   };
 
   /// What the law reads and writes per node, and what telemetry reports.
@@ -199,6 +206,7 @@ class Coordinator {
   RequestResult run_control(proto::RunOp op);
   RequestResult module_control(uint8_t module, proto::ModuleOp op);
   RequestResult provision(const Identity& id);
+  RequestResult set_rearm_policy(uint32_t max_failsafe_ms);
   RadioTrust radio_trust() const;
   /// The host's set_tick; the next table may bring its own period.
   void set_tick_period(uint32_t period_us) { ticks_.period_us = period_us; }
@@ -232,6 +240,8 @@ class Coordinator {
   CoordinatorSession session_;
   SerialEndpoint host_;
   RunState run_ = RunState::stopped;
+  /// RAM only: after a reboot the coordinator waits for the host again.
+  uint32_t rearm_max_failsafe_ms_ = 0;
   TickClock ticks_;
   TableStage tables_;
   GraphTable table_;

@@ -40,10 +40,30 @@ RunStep coordinator_run_next(RunState s, RunEvent e, RadioTrust trust);
 struct RunOutputs {
   bool law;           ///< comparators come from the law (else every node gets 0)
   bool estop_frames;  ///< an estop control frame is broadcast every tick
-  bool rearm;         ///< modules that report not armed (or stopped) are sent arm
+  /// The host's last arm is sent again to a module that still reports not
+  /// armed: one burst can miss a module on a lossy radio, and the host asked.
+  bool resend_host_arm;
+  /// The coordinator may arm on its own: a module that boots into the running
+  /// collective, and one back from a fail-safe short enough for the host's
+  /// re-arm policy. Never a module that reports an estop.
+  bool arm_by_policy;
   bool learner;       ///< the edge learner may step
   uint8_t state_flags;  ///< proto::StateFlag running / estop bits
 };
 RunOutputs coordinator_run_outputs(RunState s);
+
+/// What the coordinator knows about one module when its report arrives.
+struct ArmFacts {
+  uint8_t status;            ///< proto::ModuleStatusFlag bits of the report
+  bool host_arm_pending;     ///< the host armed and the module has not reported armed since
+  uint64_t failsafe_for_us;  ///< since the coordinator first saw it in fail-safe or silent
+};
+
+/// Whether the coordinator sends arm to a module that just reported. The host
+/// decides after a fail-safe (unless max_failsafe_ms, its policy, forgives a
+/// short one) and always after an estop: a jammer that forces the fail-safe
+/// must not also get the collective restarted, and a latched stop is lifted
+/// only by a person's arm.
+bool coordinator_sends_arm(const RunOutputs& out, const ArmFacts& f, uint32_t max_failsafe_ms);
 
 }  // namespace sg

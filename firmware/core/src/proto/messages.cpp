@@ -802,6 +802,28 @@ bool operator==(const CalibData& a, const CalibData& b) {
       && a.cmp_max == b.cmp_max;
 }
 
+Status encode(const RearmPolicy& m, uint8_t* out, size_t cap, size_t* len) {
+  if (len == nullptr || (out == nullptr && cap != 0)) return Status::buffer_too_small;
+  Writer w{out, cap, 0, false};
+  put(w, m.max_failsafe_ms);
+  if (w.overflow) return Status::buffer_too_small;
+  *len = w.pos;
+  return Status::ok;
+}
+
+Status decode(const uint8_t* in, size_t len, RearmPolicy* m) {
+  if (m == nullptr || (in == nullptr && len != 0)) return Status::bad_length;
+  Reader r{in, len, 0};
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->max_failsafe_ms);
+  if (r.pos != len) return Status::bad_length;
+  return Status::ok;
+}
+
+bool operator==(const RearmPolicy& a, const RearmPolicy& b) {
+  return a.max_failsafe_ms == b.max_failsafe_ms;
+}
+
 Status encode(const LearnerConfig& m, uint8_t* out, size_t cap, size_t* len) {
   if (len == nullptr || (out == nullptr && cap != 0)) return Status::buffer_too_small;
   Writer w{out, cap, 0, false};
@@ -1673,6 +1695,10 @@ Status check_serial(uint8_t msg_id, const uint8_t* payload, size_t len) {
       CalibData m;
       return decode(payload, len, &m);
     }
+    case RearmPolicy::kId: {
+      RearmPolicy m;
+      return decode(payload, len, &m);
+    }
     case LearnerConfig::kId: {
       LearnerConfig m;
       return decode(payload, len, &m);
@@ -1771,6 +1797,7 @@ const char* serial_message_name(uint8_t msg_id) {
     case 0x27: return "calib_set";
     case 0x28: return "calib_get";
     case 0x29: return "calib_data";
+    case 0x2C: return "rearm_policy";
     case 0x30: return "learner_config";
     case 0x31: return "learner_candidates";
     case 0x32: return "learner_control";

@@ -17,7 +17,7 @@ inline constexpr uint8_t kProtocolVersion = 1;
 inline constexpr uint8_t kRadioVersion = 1;
 inline constexpr size_t kMaxBody = 1280;  ///< serial body limit, version..crc
 inline constexpr size_t kMaxRadio = 250;  ///< radio frame limit (ESP-NOW payload)
-inline constexpr uint32_t kFingerprint = 0x14031A9Bu;  ///< CRC-32C of the canonical schema
+inline constexpr uint32_t kFingerprint = 0x085EB75Du;  ///< CRC-32C of the canonical schema
 inline constexpr size_t kSerialHeaderSize = 4;  ///< version, msg_id, seq
 inline constexpr size_t kCrcSize = 4;
 inline constexpr size_t kMaxSerialPayload = 1272;
@@ -42,6 +42,7 @@ inline constexpr uint32_t kBroadcastId = 255u;  ///< radio target id meaning eve
 inline constexpr uint32_t kRadioCmpPerFrame = 64u;  ///< comparators in one radio command frame
 inline constexpr uint32_t kTableFormat = 1u;  ///< graph-table blob format byte
 inline constexpr uint32_t kKeyBytes = 16u;  ///< network key length (SipHash-2-4 key)
+inline constexpr uint32_t kRearmMaxFailsafeMs = 600000u;  ///< longest fail-safe a re-arm policy may forgive
 inline constexpr size_t kStatCount = 21;  ///< counters a device keeps (Stat runs 0..kStatCount-1)
 
 /// what answers the handshake
@@ -381,7 +382,7 @@ struct String {
 struct Hello {
   static constexpr uint8_t kId = 0x01;
   static constexpr const char* kName = "hello";
-  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = true;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 13;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 5;
   static constexpr size_t kMinSize = 5;
@@ -398,7 +399,7 @@ inline bool operator!=(const Hello& a, const Hello& b) { return !(a == b); }
 struct Info {
   static constexpr uint8_t kId = 0x02;
   static constexpr const char* kName = "info";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 40;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 32;
   static constexpr size_t kMaxSize = 56;
@@ -425,7 +426,7 @@ inline bool operator!=(const Info& a, const Info& b) { return !(a == b); }
 struct Ack {
   static constexpr uint8_t kId = 0x03;
   static constexpr const char* kName = "ack";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
@@ -440,7 +441,7 @@ inline bool operator!=(const Ack& a, const Ack& b) { return !(a == b); }
 struct Nack {
   static constexpr uint8_t kId = 0x04;
   static constexpr const char* kName = "nack";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 4;
   static constexpr size_t kMaxSize = 68;
@@ -457,7 +458,7 @@ inline bool operator!=(const Nack& a, const Nack& b) { return !(a == b); }
 struct TableBegin {
   static constexpr uint8_t kId = 0x10;
   static constexpr const char* kName = "table_begin";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 16;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 8;
   static constexpr size_t kMinSize = 8;
@@ -474,7 +475,7 @@ inline bool operator!=(const TableBegin& a, const TableBegin& b) { return !(a ==
 struct TableChunk {
   static constexpr uint8_t kId = 0x11;
   static constexpr const char* kName = "table_chunk";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 6;
   static constexpr size_t kMaxSize = 1030;
@@ -490,7 +491,7 @@ inline bool operator!=(const TableChunk& a, const TableChunk& b) { return !(a ==
 struct TableCommit {
   static constexpr uint8_t kId = 0x12;
   static constexpr const char* kName = "table_commit";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 4;
   static constexpr size_t kMinSize = 4;
@@ -506,7 +507,7 @@ inline bool operator!=(const TableCommit& a, const TableCommit& b) { return !(a 
 struct TableAbort {
   static constexpr uint8_t kId = 0x13;
   static constexpr const char* kName = "table_abort";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
@@ -521,7 +522,7 @@ inline bool operator!=(const TableAbort& a, const TableAbort& b) { return !(a ==
 struct TableRead {
   static constexpr uint8_t kId = 0x14;
   static constexpr const char* kName = "table_read";
-  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = true;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
@@ -538,7 +539,7 @@ inline bool operator!=(const TableRead& a, const TableRead& b) { return !(a == b
 struct TableData {
   static constexpr uint8_t kId = 0x15;
   static constexpr const char* kName = "table_data";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 22;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 14;
   static constexpr size_t kMaxSize = 1038;
@@ -556,7 +557,7 @@ inline bool operator!=(const TableData& a, const TableData& b) { return !(a == b
 struct SetBases {
   static constexpr uint8_t kId = 0x20;
   static constexpr const char* kName = "set_bases";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 10;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 2;
   static constexpr size_t kMaxSize = 258;
@@ -572,7 +573,7 @@ inline bool operator!=(const SetBases& a, const SetBases& b) { return !(a == b);
 struct SetTick {
   static constexpr uint8_t kId = 0x21;
   static constexpr const char* kName = "set_tick";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 4;
   static constexpr size_t kMinSize = 4;
@@ -588,7 +589,7 @@ inline bool operator!=(const SetTick& a, const SetTick& b) { return !(a == b); }
 struct RunControl {
   static constexpr uint8_t kId = 0x22;
   static constexpr const char* kName = "run_control";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 1;
   static constexpr size_t kMinSize = 1;
@@ -604,7 +605,7 @@ inline bool operator!=(const RunControl& a, const RunControl& b) { return !(a ==
 struct ModuleControl {
   static constexpr uint8_t kId = 0x23;
   static constexpr const char* kName = "module_control";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 10;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 2;
   static constexpr size_t kMinSize = 2;
@@ -621,7 +622,7 @@ inline bool operator!=(const ModuleControl& a, const ModuleControl& b) { return 
 struct Provision {
   static constexpr uint8_t kId = 0x24;
   static constexpr const char* kName = "provision";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 27;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 19;
   static constexpr size_t kMinSize = 19;
@@ -639,7 +640,7 @@ inline bool operator!=(const Provision& a, const Provision& b) { return !(a == b
 struct GetStats {
   static constexpr uint8_t kId = 0x25;
   static constexpr const char* kName = "get_stats";
-  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = true;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
@@ -654,7 +655,7 @@ inline bool operator!=(const GetStats& a, const GetStats& b) { return !(a == b);
 struct Stats {
   static constexpr uint8_t kId = 0x26;
   static constexpr const char* kName = "stats";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 1;
   static constexpr size_t kMaxSize = 129;
@@ -669,7 +670,7 @@ inline bool operator!=(const Stats& a, const Stats& b) { return !(a == b); }
 struct CalibSet {
   static constexpr uint8_t kId = 0x27;
   static constexpr const char* kName = "calib_set";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 25;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 17;
   static constexpr size_t kMinSize = 17;
@@ -690,7 +691,7 @@ inline bool operator!=(const CalibSet& a, const CalibSet& b) { return !(a == b);
 struct CalibGet {
   static constexpr uint8_t kId = 0x28;
   static constexpr const char* kName = "calib_get";
-  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = true;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 1;
   static constexpr size_t kMinSize = 1;
@@ -706,7 +707,7 @@ inline bool operator!=(const CalibGet& a, const CalibGet& b) { return !(a == b);
 struct CalibData {
   static constexpr uint8_t kId = 0x29;
   static constexpr const char* kName = "calib_data";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 26;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 18;
   static constexpr size_t kMinSize = 18;
@@ -724,11 +725,27 @@ struct CalibData {
 bool operator==(const CalibData& a, const CalibData& b);
 inline bool operator!=(const CalibData& a, const CalibData& b) { return !(a == b); }
 
+/// rearm_policy (serial request, id 0x2C): how a running coordinator may re-arm a module after its fail-safe without the host's arm; never after an estop
+struct RearmPolicy {
+  static constexpr uint8_t kId = 0x2C;
+  static constexpr const char* kName = "rearm_policy";
+  static constexpr bool kIdempotent = true;  ///< only reads or sets what it carries: safe to resend after a lost reply
+  static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
+  static constexpr size_t kSize = 4;
+  static constexpr size_t kMinSize = 4;
+  static constexpr size_t kMaxSize = 4;
+  uint32_t max_failsafe_ms = {};  ///< re-arm a module whose fail-safe lasted at most this long; 0 (the default) never, at most REARM_MAX_FAILSAFE_MS [ms]
+};
+[[nodiscard]] Status encode(const RearmPolicy& m, uint8_t* out, size_t cap, size_t* len);
+[[nodiscard]] Status decode(const uint8_t* in, size_t len, RearmPolicy* m);
+bool operator==(const RearmPolicy& a, const RearmPolicy& b);
+inline bool operator!=(const RearmPolicy& a, const RearmPolicy& b) { return !(a == b); }
+
 /// learner_config (serial request, id 0x30): configure the onboard edge learner (the paper's CBE)
 struct LearnerConfig {
   static constexpr uint8_t kId = 0x30;
   static constexpr const char* kName = "learner_config";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 27;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 19;
   static constexpr size_t kMinSize = 19;
@@ -749,7 +766,7 @@ inline bool operator!=(const LearnerConfig& a, const LearnerConfig& b) { return 
 struct LearnerCandidates {
   static constexpr uint8_t kId = 0x31;
   static constexpr const char* kName = "learner_candidates";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 4;
   static constexpr size_t kMaxSize = 196;
@@ -767,7 +784,7 @@ inline bool operator!=(const LearnerCandidates& a, const LearnerCandidates& b) {
 struct LearnerControl {
   static constexpr uint8_t kId = 0x32;
   static constexpr const char* kName = "learner_control";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 9;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 1;
   static constexpr size_t kMinSize = 1;
@@ -783,7 +800,7 @@ inline bool operator!=(const LearnerControl& a, const LearnerControl& b) { retur
 struct LearnerStatus {
   static constexpr uint8_t kId = 0x33;
   static constexpr const char* kName = "learner_status";
-  static constexpr bool kIdempotent = true;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = true;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 8;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 0;
   static constexpr size_t kMinSize = 0;
@@ -798,7 +815,7 @@ inline bool operator!=(const LearnerStatus& a, const LearnerStatus& b) { return 
 struct LearnerState {
   static constexpr uint8_t kId = 0x34;
   static constexpr const char* kName = "learner_state";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 19;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 11;
   static constexpr size_t kMinSize = 11;
@@ -820,7 +837,7 @@ inline bool operator!=(const LearnerState& a, const LearnerState& b) { return !(
 struct Telemetry {
   static constexpr uint8_t kId = 0x40;
   static constexpr const char* kName = "telemetry";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 36;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 28;
   static constexpr size_t kMaxSize = 668;
@@ -845,7 +862,7 @@ inline bool operator!=(const Telemetry& a, const Telemetry& b) { return !(a == b
 struct LearnerEvent {
   static constexpr uint8_t kId = 0x41;
   static constexpr const char* kName = "learner_event";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 30;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 22;
   static constexpr size_t kMinSize = 22;
@@ -869,7 +886,7 @@ inline bool operator!=(const LearnerEvent& a, const LearnerEvent& b) { return !(
 struct Log {
   static constexpr uint8_t kId = 0x42;
   static constexpr const char* kName = "log";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 10;  ///< serial body with every variable field empty
   static constexpr size_t kMinSize = 2;
   static constexpr size_t kMaxSize = 98;
@@ -885,7 +902,7 @@ inline bool operator!=(const Log& a, const Log& b) { return !(a == b); }
 struct SimStep {
   static constexpr uint8_t kId = 0x50;
   static constexpr const char* kName = "sim_step";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 12;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 4;
   static constexpr size_t kMinSize = 4;
@@ -901,7 +918,7 @@ inline bool operator!=(const SimStep& a, const SimStep& b) { return !(a == b); }
 struct SimFault {
   static constexpr uint8_t kId = 0x51;
   static constexpr const char* kName = "sim_fault";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
@@ -919,7 +936,7 @@ inline bool operator!=(const SimFault& a, const SimFault& b) { return !(a == b);
 struct SimPlant {
   static constexpr uint8_t kId = 0x52;
   static constexpr const char* kName = "sim_plant";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 14;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
@@ -937,7 +954,7 @@ inline bool operator!=(const SimPlant& a, const SimPlant& b) { return !(a == b);
 struct SimRadio {
   static constexpr uint8_t kId = 0x53;
   static constexpr const char* kName = "sim_radio";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinBody = 32;  ///< serial body with every variable field empty
   static constexpr size_t kSize = 24;
   static constexpr size_t kMinSize = 24;
@@ -958,7 +975,7 @@ inline bool operator!=(const SimRadio& a, const SimRadio& b) { return !(a == b);
 struct RadioCommand {
   static constexpr uint8_t kId = 0x01;
   static constexpr const char* kName = "radio_command";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kMinSize = 11;
   static constexpr size_t kMaxSize = 139;
   uint32_t tick = {};  ///< coordinator tick index
@@ -976,7 +993,7 @@ inline bool operator!=(const RadioCommand& a, const RadioCommand& b) { return !(
 struct RadioReport {
   static constexpr uint8_t kId = 0x02;
   static constexpr const char* kName = "radio_report";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kSize = 13;
   static constexpr size_t kMinSize = 13;
   static constexpr size_t kMaxSize = 13;
@@ -995,7 +1012,7 @@ inline bool operator!=(const RadioReport& a, const RadioReport& b) { return !(a 
 struct RadioControl {
   static constexpr uint8_t kId = 0x03;
   static constexpr const char* kName = "radio_control";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kSize = 6;
   static constexpr size_t kMinSize = 6;
   static constexpr size_t kMaxSize = 6;
@@ -1013,7 +1030,7 @@ inline bool operator!=(const RadioControl& a, const RadioControl& b) { return !(
 struct RadioHeartbeat {
   static constexpr uint8_t kId = 0x04;
   static constexpr const char* kName = "radio_heartbeat";
-  static constexpr bool kIdempotent = false;  ///< only reads: safe to resend after a lost reply
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
   static constexpr size_t kSize = 5;
   static constexpr size_t kMinSize = 5;
   static constexpr size_t kMaxSize = 5;
@@ -1169,6 +1186,12 @@ template <class Handler>
       const Status st = decode(payload, len, &m);
       if (st != Status::ok) return st;
       return h.on(static_cast<const CalibGet&>(m), seq);
+    }
+    case RearmPolicy::kId: {
+      RearmPolicy m;
+      const Status st = decode(payload, len, &m);
+      if (st != Status::ok) return st;
+      return h.on(static_cast<const RearmPolicy&>(m), seq);
     }
     case LearnerConfig::kId: {
       LearnerConfig m;
@@ -1400,6 +1423,13 @@ template <class Visitor>
       const Status st = decode(data, len, &m);
       if (st != Status::ok) return st;
       v(static_cast<const CalibData&>(m));
+      return Status::ok;
+    }
+    case RearmPolicy::kId: {
+      RearmPolicy m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RearmPolicy&>(m));
       return Status::ok;
     }
     case LearnerConfig::kId: {
