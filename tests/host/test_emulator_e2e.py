@@ -109,6 +109,31 @@ def test_estop_zeroes_outputs_and_latches_until_arm() -> None:
     assert not (after.state[-1] & int(g.StateFlag.estop)) and after.comparators[-1].max() > 0
 
 
+def test_after_a_cut_link_a_module_moves_again_only_by_the_hosts_arm_or_its_policy() -> None:
+    fs = int(g.NodeFlag.failsafe)
+
+    def cut_for(dev, seconds: float) -> np.ndarray:  # noqa: ANN001
+        dev.sim_fault("cut_link", 1)
+        dev.run_for(seconds)
+        dev.sim_fault("restore_link", 1)
+        return dev.run_for(2.0).flags[-5:, 2:4]  # module 1's legs, well after the link came back
+
+    with connect("emu://?modules=2&seed=4") as dev:
+        dev.push(build_family("complete", modules=2, k=50.0))
+        dev.start()
+        dev.run_for(1.0)
+        assert (cut_for(dev, 1.0) & fs).all()  # the default: it waits at 0 for the host
+        dev.arm()
+        assert not (dev.run_for(1.0).flags[-5:, 2:4] & fs).any()
+        dev.set_rearm_policy(1.5)
+        assert not (cut_for(dev, 0.8) & fs).any()  # shorter than the policy: resumed by itself
+        assert (cut_for(dev, 3.0) & fs).all()  # longer: waits again
+        with pytest.raises(ValueError, match="above the device's limit"):
+            dev.set_rearm_policy(g.REARM_MAX_FAILSAFE_MS / 1000 + 1)
+        with pytest.raises(ValueError, match=">= 0"):
+            dev.set_rearm_policy(-1)
+
+
 def test_calibrate_stores_rising_curves(tmp_path: Path) -> None:
     from syncgraph.calibrate import calibrate, save_calibration
 

@@ -162,6 +162,12 @@ class Rig {
     rc.op = op;
     return request(rc);
   }
+  /// The host's re-arm policy (RAM only on the coordinator: set it again after its reboot).
+  Status set_rearm_policy(uint32_t max_failsafe_ms) {
+    proto::RearmPolicy p;
+    p.max_failsafe_ms = max_failsafe_ms;
+    return request(p);
+  }
   /// Pushes the two-subgraph table, starts, and runs until every module is armed.
   void start_default(float k = 300.0f, uint16_t base = 1000) {
     REQUIRE(push_table(complete_two_subgraph_table(opt.modules, k, base, opt.tick_us)) == Status::ok);

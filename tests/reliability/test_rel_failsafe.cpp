@@ -11,6 +11,8 @@ using namespace rel;
 
 namespace {
 
+constexpr uint32_t kLossyRearmMs = 2000;
+
 bool legs_at_zero(const SimPwm& pwm) { return pwm.comparator(sg::Side::left) == 0 && pwm.comparator(sg::Side::right) == 0; }
 
 bool is_control(const RadioFrame& f) { return f.len > 1 && f.data[1] == static_cast<uint8_t>(proto::RadioKind::control); }
@@ -134,6 +136,11 @@ TEST_CASE("an emergency stop under 30 % loss reaches all 9 modules and stays lat
     RadioParams lossy = clean_channel();
     lossy.loss = 0.3;
     r.bus().set_params(lossy);
+    // At 30 % loss a module now and then misses 4 ticks in a row and trips
+    // its fail-safe. This check is about the estop, so the rig forgives
+    // fail-safes of up to 2 s as a host in a lossy room would; the stop
+    // must stay latched with that policy in force (the policy never lifts one).
+    REQUIRE(r.set_rearm_policy(kLossyRearmMs) == Status::ok);
     r.start_default();
     for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
     REQUIRE(r.all_armed());
@@ -161,6 +168,7 @@ TEST_CASE("an emergency stop under 30 % loss reaches all 9 modules and stays lat
     // The coordinator reboots (store kept) and a module reboots: the stop holds.
     REQUIRE(r.boot_coordinator() == Status::ok);
     REQUIRE(r.boot_module(rng.below(static_cast<uint32_t>(m_count))) == Status::ok);
+    REQUIRE(r.set_rearm_policy(kLossyRearmMs) == Status::ok);  // the reboot forgot it
     REQUIRE(r.push_table(complete_two_subgraph_table(m_count, 300.0f, 1000, o.tick_us)) == Status::ok);
     if (r.run_op(proto::RunOp::start) == Status::ok) ++start_accepted_while_latched;
     r.run_us(1000000);
@@ -189,6 +197,8 @@ TEST_CASE("an emergency stop under 30 % loss reaches all 9 modules and stays lat
          "devices", "0", unlatched_after_reboot == 0, n);
   figure("start accepted while the stop was latched", static_cast<double>(start_accepted_while_latched), "requests", "0",
          start_accepted_while_latched == 0, n);
+  figure("re-arm policy the rig set for the 30 % loss (fail-safes forgiven up to)", kLossyRearmMs, "ms", "(choice)",
+         true, n);
   figure("modules not running 1 s after the host armed and started and all modules reported armed",
          static_cast<double>(not_running_after_arm), "modules",
          "0", not_running_after_arm == 0, n);

@@ -164,6 +164,8 @@ TEST_CASE("9 modules synchronise under 30 % independent and 20 % bursty loss; a 
   figure("slowest of those", worst_indep, "s", "<= 10", worst_indep <= 10.0, seeds);
   figure("seeds reaching r > 0.8 within 20 s at 20 % bursty loss (mean burst 5 frames)", 100.0 * frac_bursty, "%",
          ">= 95", frac_bursty >= 0.95, seeds);
+  figure("re-arm policy the rig set for the lossy radio (fail-safes forgiven up to)", kRearmPolicyMs, "ms", "(choice)",
+         true, seeds);
   figure("slowest bursty-loss seed", worst_bursty, "s", "<= 20", worst_bursty <= 20.0, seeds);
   figure("latest stale flag after a module was silenced", worst_stale_ms, "ms", "<= 300", stale_late == 0, seeds);
   figure("seeds in which the other 8 kept r > 0.9 (both sides, every tick, true leg angles) for 3 s after the cut (quiet-room radio)",
