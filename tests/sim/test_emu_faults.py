@@ -153,10 +153,12 @@ def test_realistic_plant_with_floor_and_backbone_still_synchronises() -> None:
     assert order_r(theta[:, 1::2]).mean() > 0.9
 
 
-def failsafe_ticks(*args: str) -> tuple[int, np.ndarray]:
+def failsafe_ticks(*args: str, rearm_ms: int = 0) -> tuple[int, np.ndarray]:
     with EmuClient(*args, modules=5, seed=8) as c:
         c.hello()
         c.push_table([1100] * 10, complete_subgraph_edges(5, 300))
+        if rearm_ms:
+            c.ok(g.RearmPolicy(max_failsafe_ms=rearm_ms))
         c.start()
         c.step(300)
         flags = c.flags()
@@ -169,4 +171,12 @@ def test_bursty_loss_trips_module_failsafes_that_independent_loss_does_not() -> 
     bursty, flags = failsafe_ticks("--loss", "0.05", "--burst", "4")
     assert independent == 0
     assert bursty > 0
-    assert not np.all(flags[-1] & FAILSAFE)  # the coordinator re-arms them; not all end stopped
+    # Without a re-arm policy a module whose fail-safe tripped waits for the host's arm: every
+    # leg that ever showed the fail-safe still shows it at the end.
+    tripped = (flags & FAILSAFE).any(axis=0)
+    assert tripped.any() and np.all((flags[-1] & FAILSAFE)[tripped])
+    # A host in a room this lossy forgives short fail-safes: the coordinator re-arms them, and
+    # not all end stopped.
+    bursty, flags = failsafe_ticks("--loss", "0.05", "--burst", "4", rearm_ms=2000)
+    assert bursty > 0
+    assert not np.all(flags[-1] & FAILSAFE)
