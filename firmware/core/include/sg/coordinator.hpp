@@ -153,6 +153,8 @@ class Coordinator {
     bool fresh = false;          ///< a report arrived since the last tick
     bool deactivated = false;
     bool reactivating = false;   ///< reactivate sent, no report seen yet
+    bool host_arm_pending = false; ///< the host armed; this module has not reported armed since
+    bool halted = false;           ///< seen in fail-safe or silent, not yet back to a plain report
     uint8_t status = 0;
     uint32_t last_report_tick = 0;
     uint32_t epoch_seen = 0;     ///< the module's radio epoch last accepted
@@ -160,9 +162,7 @@ class Coordinator {
     uint32_t bumped_for_epoch = 0;
     uint16_t report_tick_lag = 0;
     uint32_t last_heard_tick = 0; ///< our tick echoed in its latest report
-    bool host_arm_pending = false; ///< the host armed; this module has not reported armed since
-    bool halted = false;           ///< seen in fail-safe or silent, not yet back to a plain report
-    uint64_t halted_since_us = 0;  ///< when it went silent (its last report) or first reported fail-safe
+    uint64_t halted_since_us = 0;  ///< its last report before that (or the first, if that shows the fail-safe)
     uint64_t last_report_us = 0;   ///< device time of the tick that took its latest report
   };
 
