@@ -56,7 +56,7 @@ RunOutputs coordinator_run_outputs(RunState s);
 struct ArmFacts {
   uint8_t status;            ///< proto::ModuleStatusFlag bits of the report
   bool host_arm_pending;     ///< the host armed and the module has not reported armed since
-  uint64_t failsafe_for_us;  ///< since the coordinator first saw it in fail-safe or silent
+  uint64_t failsafe_for_us;  ///< since its last report before it fell silent or into fail-safe
 };
 
 /// Whether the coordinator sends arm to a module that just reported. The host
