@@ -1,7 +1,8 @@
 // A module that stops hearing commands must bring its legs to rest on its own
-// (fail-safe), and an emergency stop must reach every module through a lossy
-// radio and stay latched across reboots until the host arms again: the real
-// Coordinator and Modules on the emulator's radio channel.
+// (fail-safe) and wait at 0 for the host's arm, and an emergency stop must
+// reach every module through a lossy radio and stay latched across reboots
+// until the host arms again: the real Coordinator and Modules on the
+// emulator's radio channel.
 #include <doctest/doctest.h>
 
 #include "rel_rig.hpp"
@@ -10,13 +11,15 @@ using namespace rel;
 
 namespace {
 
+constexpr uint32_t kLossyRearmMs = 2000;
+
 bool legs_at_zero(const SimPwm& pwm) { return pwm.comparator(sg::Side::left) == 0 && pwm.comparator(sg::Side::right) == 0; }
 
 bool is_control(const RadioFrame& f) { return f.len > 1 && f.data[1] == static_cast<uint8_t>(proto::RadioKind::control); }
 
 }  // namespace
 
-TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks, is at 0 by 500 ms and stays at 0 until a fresh arm") {
+TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks, is at 0 by 500 ms and stays at 0 until the host arms") {
   const uint64_t n = trials(12, 1000);
   uint64_t worst_missed_ticks = 0;
   double worst_zero_ms = 0;
@@ -86,8 +89,14 @@ TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks,
     }
     for (size_t m = 0; m < m_count; ++m)
       replayed_arms += r.module(m).stat(proto::Stat::radio_replayed) - replayed_before[m];
-    // Now the coordinator's own (fresh) arm frames get through: legs run again.
+    // The rig keeps the coordinator's default re-arm policy (never): this
+    // check is about the module's fail-safe, so only the host's arm may end
+    // it. Its fresh arm frames get through and the legs run again.
     r.bus().filter = nullptr;
+    r.run_us(500000);
+    for (size_t m = 0; m < m_count; ++m)
+      if (r.module(m).armed() || !legs_at_zero(r.pwm(m))) ++woke_without_fresh_arm;
+    REQUIRE(r.run_op(proto::RunOp::arm) == Status::ok);
     r.run_us(500000);
     for (size_t m = 0; m < m_count; ++m)
       if (!r.module(m).armed() || legs_at_zero(r.pwm(m))) ++not_rearmed;
@@ -99,10 +108,10 @@ TEST_CASE("a module whose commands stop at a random phase holds them <= 3 ticks,
   figure("latest time to 0 in tick periods", worst_zero_ms / tick_ms, "ticks", "(3.5-tick hold)", true, n);
   figure("output changes to a value other than the held command or 0", static_cast<double>(held_other_value), "writes",
          "0", held_other_value == 0, n);
-  figure("module-100ms samples not at 0 or armed while only recorded arms were replayed",
+  figure("module samples not at 0 or armed while only recorded arms were replayed, or before the host armed",
          static_cast<double>(woke_without_fresh_arm), "samples", "0", woke_without_fresh_arm == 0, n);
   figure("recorded arm frames refused as replays", static_cast<double>(replayed_arms), "frames", "> 0", replayed_arms > 0, n);
-  figure("modules not running again 500 ms after fresh arms were let through", static_cast<double>(not_rearmed),
+  figure("modules not running again 500 ms after the host's arm", static_cast<double>(not_rearmed),
          "modules", "0", not_rearmed == 0, n);
   CHECK(worst_missed_ticks <= 3);
   CHECK(worst_zero_ms <= 500.0);
@@ -127,6 +136,11 @@ TEST_CASE("an emergency stop under 30 % loss reaches all 9 modules and stays lat
     RadioParams lossy = clean_channel();
     lossy.loss = 0.3;
     r.bus().set_params(lossy);
+    // At 30 % loss a module now and then misses 4 ticks in a row and trips
+    // its fail-safe. This check is about the estop, so the rig forgives
+    // fail-safes of up to 2 s as a host in a lossy room would; the stop
+    // must stay latched with that policy in force (the policy never lifts one).
+    REQUIRE(r.set_rearm_policy(kLossyRearmMs) == Status::ok);
     r.start_default();
     for (int k = 0; k < 50 && !r.all_armed(); ++k) r.run_us(100000);
     REQUIRE(r.all_armed());
@@ -154,6 +168,7 @@ TEST_CASE("an emergency stop under 30 % loss reaches all 9 modules and stays lat
     // The coordinator reboots (store kept) and a module reboots: the stop holds.
     REQUIRE(r.boot_coordinator() == Status::ok);
     REQUIRE(r.boot_module(rng.below(static_cast<uint32_t>(m_count))) == Status::ok);
+    REQUIRE(r.set_rearm_policy(kLossyRearmMs) == Status::ok);  // the reboot forgot it
     REQUIRE(r.push_table(complete_two_subgraph_table(m_count, 300.0f, 1000, o.tick_us)) == Status::ok);
     if (r.run_op(proto::RunOp::start) == Status::ok) ++start_accepted_while_latched;
     r.run_us(1000000);
@@ -182,6 +197,8 @@ TEST_CASE("an emergency stop under 30 % loss reaches all 9 modules and stays lat
          "devices", "0", unlatched_after_reboot == 0, n);
   figure("start accepted while the stop was latched", static_cast<double>(start_accepted_while_latched), "requests", "0",
          start_accepted_while_latched == 0, n);
+  figure("re-arm policy the rig set for the 30 % loss (fail-safes forgiven up to)", kLossyRearmMs, "ms", "(choice)",
+         true, n);
   figure("modules not running 1 s after the host armed and started and all modules reported armed",
          static_cast<double>(not_running_after_arm), "modules",
          "0", not_running_after_arm == 0, n);

@@ -17,6 +17,8 @@ namespace {
 constexpr size_t kModules = 9;
 constexpr float kK = 300.0f;  // coupling k (weights k/N), as the emulator sync tests
 
+constexpr uint32_t kRearmPolicyMs = 2000;
+
 struct EmuRun {
   sgtest::MemorySerial serial;
   std::unique_ptr<sg::sim::World> world;
@@ -42,6 +44,14 @@ struct EmuRun {
       request(m);
       return Status::ok;  // the replies are checked below, all at once
     });
+    // At 30 % loss (or bursts of 5 frames) a module now and then misses
+    // 4 ticks in a row and trips its fail-safe for a tick or two. This
+    // check is about synchrony in a lossy room, not about a jammer, so the
+    // rig forgives fail-safes of up to 2 s, as a host in such a room would;
+    // with the default (never) the stopped legs would wait for an arm.
+    proto::RearmPolicy policy;
+    policy.max_failsafe_ms = kRearmPolicyMs;
+    request(policy);
     proto::RunControl rc;
     rc.op = proto::RunOp::start;
     request(rc);
@@ -154,6 +164,8 @@ TEST_CASE("9 modules synchronise under 30 % independent and 20 % bursty loss; a 
   figure("slowest of those", worst_indep, "s", "<= 10", worst_indep <= 10.0, seeds);
   figure("seeds reaching r > 0.8 within 20 s at 20 % bursty loss (mean burst 5 frames)", 100.0 * frac_bursty, "%",
          ">= 95", frac_bursty >= 0.95, seeds);
+  figure("re-arm policy the rig set for the lossy radio (fail-safes forgiven up to)", kRearmPolicyMs, "ms", "(choice)",
+         true, seeds);
   figure("slowest bursty-loss seed", worst_bursty, "s", "<= 20", worst_bursty <= 20.0, seeds);
   figure("latest stale flag after a module was silenced", worst_stale_ms, "ms", "<= 300", stale_late == 0, seeds);
   figure("seeds in which the other 8 kept r > 0.9 (both sides, every tick, true leg angles) for 3 s after the cut (quiet-room radio)",
