@@ -17,28 +17,11 @@ using sg::Status;
 
 namespace {
 
-/// Three modules on an instant, lossless channel with the firmware's default
-/// configs (75 ms tick, fail-safe after 3.5 ticks, missing after 4), the
-/// legs motionless so that a leg's comparator alone shows whether it moves.
-sg::sim::WorldOptions rearm_options() {
-  sg::sim::WorldOptions o;
-  o.modules = 3;
-  o.plant = sg::sim::PlantKind::ideal;
-  o.ideal_hz = 0.0;
-  o.random_initial_angles = false;
-  o.radio.loss = 0.0;
-  o.radio.latency_us = 0;
-  o.radio.jitter_us = 0;
-  o.radio.inbox_frames = 128;
-  o.coordinator_config = sg::CoordinatorConfig{};
-  o.module_config = sg::ModuleConfig{};
-  o.identity = test_identity(0);
-  o.provision_coordinator = true;
-  o.sim_hooks = false;
-  o.device_time_is_world_time = true;
-  o.start_us = 1000000;
-  return o;
-}
+/// Three modules in the kit's rig: an instant, lossless channel, the
+/// firmware's default configs (75 ms tick, fail-safe after 3.5 ticks, missing
+/// after 4), legs motionless so that a leg's comparator alone shows whether it
+/// moves.
+sg::sim::WorldOptions rearm_options() { return rig_options(3); }
 
 constexpr uint16_t kBase = 1000;
 
