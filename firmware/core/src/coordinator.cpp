@@ -144,17 +144,6 @@ void Coordinator::tick() {
   const RunOutputs out = coordinator_run_outputs(run_);
 
   track_modules();
-  const size_t nodes = table_.nodes();
-  for (size_t i = 0; i < nodes; ++i) {
-    // A deactivated module's last angles keep driving the others (the
-    // paper's unit deactivation). A missing one's do not: its legs have
-    // stopped (fail-safe) or it is gone, and a frozen phase pulling every
-    // neighbour towards it would break the synchrony of the rest. A node
-    // never reported pulls on nobody either.
-    const ModuleTrack& t = track_[i / 2];
-    const bool missing = (nodes_.flags[i] & proto::NodeFlag::missing) != 0;
-    nodes_.known[i] = t.heard && (t.deactivated || !missing) ? 1 : 0;
-  }
   LawInputs in{nodes_.angle, nodes_.known, extra_, 0, nodes_.hold_base, nodes_.in_order, out.law};
   if (out.law) in.extra_count = learner_.extra_edges(extra_, sizeof extra_ / sizeof extra_[0]);
   law_.tick(table_, in, nodes_.cmp, &order_);
@@ -208,6 +197,12 @@ void Coordinator::track_modules() {
       nodes_.flags[2 * m + side] = flags;
       nodes_.hold_base[2 * m + side] = (t.deactivated || missing) ? 1 : 0;
       nodes_.in_order[2 * m + side] = (t.heard && !t.deactivated && !missing) ? 1 : 0;
+      // A deactivated module's last angles keep driving the others (the
+      // paper's unit deactivation). A missing one's do not: its legs have
+      // stopped (fail-safe) or it is gone, and a frozen phase pulling every
+      // neighbour towards it would break the synchrony of the rest. A node
+      // never reported pulls on nobody either.
+      nodes_.known[2 * m + side] = (t.heard && (t.deactivated || !missing)) ? 1 : 0;
     }
     if (t.fresh) {
       // A module that reports but does not echo our recent ticks cannot hear
@@ -238,6 +233,7 @@ void Coordinator::track_modules() {
   for (size_t i = 2 * modules; i < kMaxNodes; ++i) {
     nodes_.flags[i] = 0;
     nodes_.hold_base[i] = 1;
+    nodes_.known[i] = 0;
     nodes_.in_order[i] = 0;
   }
 }

@@ -73,7 +73,6 @@ class FixedLaw {
 
   /// F: weights are multiples of 2^-F.
   int fraction_bits() const { return frac_bits_; }
-  const int32_t* weights_q() const { return w_q_; }
 
  private:
   int32_t quantize(float w, float bound) const;
