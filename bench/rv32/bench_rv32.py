@@ -117,7 +117,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     print(json.dumps({
         "bench": "rv32_instructions",
-        "target": "rv32imac/ilp32 -Os freestanding, libgcc soft-float (ESP32-C6 has no FPU)",
+        "target": "rv32imac/ilp32 -O2 freestanding, libgcc soft-float (ESP32-C6 has no FPU)",
         "compiler": rv32_count.compiler_version(),
         "counter": "qemu-riscv32 TCG plugin, every executed instruction between markers",
         "clock_mhz": CLOCK_MHZ,

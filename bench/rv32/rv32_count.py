@@ -1,7 +1,8 @@
 """Build freestanding rv32imac programs and count the instructions they execute.
 
 The programs are compiled with the flags of the cross-compile check (Debian's
-riscv64-unknown-elf-g++, rv32imac, ilp32, -Os, freestanding, no C library),
+riscv64-unknown-elf-g++, rv32imac, ilp32, freestanding, no C library) but at
+-O2, the optimisation the ESP-IDF component gives the core on the chip,
 linked against the rv32imac/ilp32 libgcc for soft-float, and run under
 qemu-riscv32 with the counting plugin (insn_count_plugin.c). Counting is exact:
 every executed guest instruction between a begin and an end marker call.
@@ -11,6 +12,7 @@ name in the ELF's symbol table) are also counted apart.
 
 from __future__ import annotations
 
+import hashlib
 import re
 import shutil
 import subprocess
@@ -26,10 +28,11 @@ CROSS_NM = "riscv64-unknown-elf-nm"
 QEMU = "qemu-riscv32"
 HOST_CC = "gcc"
 
-# Same code-generation flags as tools/cross_check.sh: what we count is what
-# the cross-compile check proves builds.
+# The code-generation flags of tools/cross_check.sh (what it proves builds),
+# at the -O2 that firmware/esp32/components/sg_core gives the core in the
+# images: counting -Os code would count a tick the chip never runs.
 TARGET_FLAGS = ["-march=rv32imac_zicsr_zifencei", "-mabi=ilp32", "-ffreestanding", "-fno-exceptions",
-                "-fno-rtti", "-Os", "-std=c++17", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror"]
+                "-fno-rtti", "-O2", "-std=c++17", "-ffp-contract=off", "-Wall", "-Wextra", "-Werror"]
 # The bench's own runtime must not have its loops turned into calls to itself.
 RT_FLAGS = ["-fno-builtin", "-fno-tree-loop-distribute-patterns"]
 # The harness's fake hardware is excluded from the counts by address, so its
@@ -133,7 +136,9 @@ def build_program(build_dir: Path, name: str, sources: list[Path], with_core: bo
 
     def compile_one(src: Path, flags: list[str]) -> None:
         rel = src.relative_to(ROOT) if src.is_relative_to(ROOT) else Path(src.name)
-        obj = build_dir / "obj" / (str(rel).replace("/", "_") + ".o")
+        # The flags are part of the object's name: a change of flags is a rebuild.
+        tag = hashlib.sha256(" ".join([*TARGET_FLAGS, *flags]).encode()).hexdigest()[:10]
+        obj = build_dir / "obj" / (str(rel).replace("/", "_") + f".{tag}.o")
         obj.parent.mkdir(parents=True, exist_ok=True)
         if _stale(obj, [src] + headers):
             _run([CROSS_CXX, *TARGET_FLAGS, *flags, *include, "-c", str(src), "-o", str(obj)], f"compiling {rel}")
