@@ -5,11 +5,14 @@ namespace {
 
 inline uint64_t rotl(uint64_t x, int b) { return (x << b) | (x >> (64 - b)); }
 
-inline uint64_t load64(const uint8_t* p) {
-  uint64_t v = 0;
-  for (int i = 0; i < 8; ++i) v |= static_cast<uint64_t>(p[i]) << (8 * i);
-  return v;
+// Two 32-bit halves, each assembled from bytes: on a 32-bit core a byte loop
+// into a 64-bit word costs a 64-bit shift per byte (a libgcc call at -Os).
+inline uint32_t load32(const uint8_t* p) {
+  return static_cast<uint32_t>(p[0]) | (static_cast<uint32_t>(p[1]) << 8) | (static_cast<uint32_t>(p[2]) << 16) |
+         (static_cast<uint32_t>(p[3]) << 24);
 }
+
+inline uint64_t load64(const uint8_t* p) { return static_cast<uint64_t>(load32(p)) | (static_cast<uint64_t>(load32(p + 4)) << 32); }
 
 struct State {
   uint64_t v0, v1, v2, v3;
@@ -48,8 +51,10 @@ uint64_t siphash24(const uint8_t key[16], const uint8_t* data, size_t len) {
   const size_t whole = len - (len % 8);
   for (size_t i = 0; i < whole; i += 8) s.absorb(load64(data + i));
   // Last block: the remaining bytes, zero padded, with len mod 256 in the top byte.
-  uint64_t last = static_cast<uint64_t>(len & 0xFFu) << 56;
-  for (size_t i = whole; i < len; ++i) last |= static_cast<uint64_t>(data[i]) << (8 * (i - whole));
+  uint8_t tail[8] = {};
+  for (size_t i = whole; i < len; ++i) tail[i - whole] = data[i];
+  tail[7] = static_cast<uint8_t>(len & 0xFFu);
+  const uint64_t last = load64(tail);
   s.absorb(last);
   s.v2 ^= 0xFFu;
   for (int r = 0; r < 4; ++r) s.round();  // d = 4 finalisation rounds
