@@ -49,8 +49,7 @@ Phases phases(const std::vector<uint16_t>& counts, const std::vector<bool>& know
     p.f.sin_v[i] = sc.s;
     p.f.cos_v[i] = sc.c;
     const sg::SinCosQ14 q = sg::sincos_q14(counts[i]);
-    p.q.sin_q14[i] = q.s;
-    p.q.cos_q14[i] = q.c;
+    p.q.v[i] = q;
   }
   return p;
 }
@@ -220,4 +219,51 @@ TEST_CASE("integer order parameters agree with the float ones") {
     if (f.r_left > 0.05f) CHECK(std::fabs(sg::wrap_pi(f.psi_left_rad - q.psi_left_rad)) < 5e-3f);
     CHECK(q.n_left == 9);
   }
+}
+
+TEST_CASE("the integer order parameter (CORDIC) against a double-precision reference") {
+  // Every corner the arithmetic has: empty, aligned (r = 1), the negative x
+  // axis (the half-plane flip), angles just either side of it, the largest
+  // sums one side can hold, and random sums.
+  struct Case {
+    int32_t s, c;
+    uint16_t n;
+  };
+  std::vector<Case> cases = {{0, 0, 1},           {0, 16384, 1},       {16384, 0, 1},      {0, -16384, 1},
+                             {-16384, 0, 1},      {1, -16384, 1},      {-1, -16384, 1},    {0, 64 * 16384, 64},
+                             {0, -64 * 16384, 64}, {-64 * 16384, 0, 64}, {5, 3, 9},          {-7, -2, 3}};
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<int> count(1, 64);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int k = 0; k < 5000; ++k) {
+    const int n = count(rng);
+    // a sum of n unit vectors has length <= n: draw inside that disc
+    const double a = std::atan2(unit(rng), unit(rng));
+    const double len = std::fabs(unit(rng)) * n * 16384.0;
+    cases.push_back({static_cast<int32_t>(len * std::sin(a)), static_cast<int32_t>(len * std::cos(a)),
+                     static_cast<uint16_t>(n)});
+  }
+  for (const Case& k : cases) {
+    const sg::OrderCounts q = sg::order_counts_q14(k.s, k.c, k.n);
+    const double len = std::hypot(static_cast<double>(k.s), static_cast<double>(k.c));
+    const double r = std::min(1.0, len / (16384.0 * k.n));
+    CHECK(std::fabs(q.r_counts - r * 65535.0) <= 1.0);
+    if (len >= 16.0) {  // a direction worth a count: within one count of atan2
+      double turns = std::atan2(static_cast<double>(k.s), static_cast<double>(k.c)) / (2.0 * 3.141592653589793);
+      if (turns < 0) turns += 1.0;
+      const double want = turns * 65536.0;
+      double d = std::fabs(q.psi_counts - want);
+      d = std::min(d, 65536.0 - d);
+      CHECK(d <= 1.0);
+    }
+  }
+  CHECK(sg::order_counts_q14(123, 456, 0).r_counts == 0);
+  CHECK(sg::order_counts_q14(0, -16384, 1).psi_counts == 32768);
+  // and the float view keeps psi in (-pi, pi]: the negative x axis is +pi
+  sg::FixedPhase p{};
+  p.v[0] = sg::sincos_q14(32768);
+  const uint8_t only_left[2] = {1, 0};
+  const sg::OrderParams o = sg::compute_order_fixed(p, only_left, 2);
+  CHECK(o.psi_left_rad > 3.14f);
+  CHECK(o.r_left_counts == 65535);
 }

@@ -264,10 +264,10 @@ void Coordinator::send_telemetry() {
     t.cmp.data[i] = nodes_.cmp[i];
     t.node_flags.data[i] = nodes_.flags[i];
   }
-  t.r_left = static_cast<uint16_t>(order_.r_left * static_cast<float>(proto::kRCounts) + 0.5f);
-  t.r_right = static_cast<uint16_t>(order_.r_right * static_cast<float>(proto::kRCounts) + 0.5f);
-  t.psi_left = rad_to_counts(order_.psi_left_rad);
-  t.psi_right = rad_to_counts(order_.psi_right_rad);
+  t.r_left = order_.r_left_counts;
+  t.r_right = order_.r_right_counts;
+  t.psi_left = order_.psi_left_counts;
+  t.psi_right = order_.psi_right_counts;
   if (host_.send_event(serial_, t, stats_) == Status::ok) stats_.count(proto::Stat::telemetry_tx);
 }
 

@@ -60,12 +60,9 @@ void LawEngine::fixed_tick(const GraphTable& table, const LawInputs& in, uint16_
   const size_t nodes = table.nodes();
   for (size_t i = 0; i < nodes; ++i) {
     if (in.known[i] != 0) {
-      const SinCosQ14 sc = sincos_q14(in.angle_counts[i]);
-      fixed_phase_.sin_q14[i] = sc.s;
-      fixed_phase_.cos_q14[i] = sc.c;
+      fixed_phase_.v[i] = sincos_q14(in.angle_counts[i]);
     } else {
-      fixed_phase_.sin_q14[i] = 0;
-      fixed_phase_.cos_q14[i] = 0;
+      fixed_phase_.v[i] = SinCosQ14{0, 0};  // pulls on nobody
     }
   }
   if (in.drive) {

@@ -73,17 +73,19 @@ void FixedLaw::compute(const GraphTable& table, const FixedPhase& phase, const F
   const size_t nodes = table.nodes();
   const uint16_t* row = table.row_begin();
   const uint8_t* src = table.src();
-  const int16_t* sv = phase.sin_q14;
-  const int16_t* cv = phase.cos_q14;
+  const SinCosQ14* pv = phase.v;
   int32_t acc_s[kMaxNodes];
   int32_t acc_c[kMaxNodes];
   for (size_t i = 0; i < nodes; ++i) {
     int32_t a = 0;
     int32_t b = 0;
+    // The tick's hot loop (every edge): unrolled so the loop's own counting
+    // is paid once per four edges.
+#pragma GCC unroll 4
     for (size_t e = row[i]; e < row[i + 1]; ++e) {
-      const uint8_t j = src[e];
-      a += w_q_[e] * sv[j];
-      b += w_q_[e] * cv[j];
+      const SinCosQ14 p = pv[src[e]];
+      a += w_q_[e] * p.s;
+      b += w_q_[e] * p.c;
     }
     acc_s[i] = a;
     acc_c[i] = b;
@@ -91,8 +93,8 @@ void FixedLaw::compute(const GraphTable& table, const FixedPhase& phase, const F
   for (size_t k = 0; k < extra_count; ++k) {
     const FixedExtraEdge& x = extra[k];
     if (x.src >= nodes || x.dst >= nodes) continue;
-    acc_s[x.dst] += x.weight_q * sv[x.src];
-    acc_c[x.dst] += x.weight_q * cv[x.src];
+    acc_s[x.dst] += x.weight_q * pv[x.src].s;
+    acc_c[x.dst] += x.weight_q * pv[x.src].c;
   }
   const int shift = frac_bits_ + 28;  // Q(F) * Q14 * Q14
   for (size_t i = 0; i < nodes; ++i) {
@@ -101,21 +103,109 @@ void FixedLaw::compute(const GraphTable& table, const FixedPhase& phase, const F
       cmp_out[i] = base;
       continue;
     }
-    const int64_t coupling = int64_t{cv[i]} * acc_s[i] - int64_t{sv[i]} * acc_c[i];
+    const int64_t coupling = int64_t{pv[i].c} * acc_s[i] - int64_t{pv[i].s} * acc_c[i];
     cmp_out[i] = round_to_comparator((int64_t{base} << shift) + coupling, shift);
   }
 }
 
-OrderSumsQ14 order_sums_q14(const FixedPhase& phase, const uint8_t* include, size_t node_count) {
-  OrderSumsQ14 o{{0, 0}, {0, 0}, {0, 0}};
-  for (size_t i = 0; i < node_count && i < kMaxNodes; ++i) {
-    if (include != nullptr && include[i] == 0) continue;
-    const size_t side = i & 1u;
-    o.sin_sum[side] += phase.sin_q14[i];
-    o.cos_sum[side] += phase.cos_q14[i];
-    ++o.count[side];
+namespace {
+
+// atan(2^-i) in units of 2^-32 turn, for the CORDIC below, computed by the
+// compiler from a series in double (exact to well below one unit).
+struct AtanTable {
+  uint32_t v[kCordicSteps];
+};
+
+constexpr double atan_series(double x) {  // |x| <= 1/2 after the first entry
+  double term = x;
+  double sum = x;
+  for (int n = 1; n < 40; ++n) {
+    term *= -x * x;
+    sum += term / static_cast<double>(2 * n + 1);
   }
+  return sum;
+}
+
+constexpr AtanTable make_atan_table() {
+  AtanTable t{};
+  constexpr double kTurn = 4294967296.0;
+  constexpr double kTwoPiD = 6.28318530717958647692;
+  t.v[0] = 536870912u;  // atan(1) = 1/8 turn
+  double x = 0.5;
+  for (int i = 1; i < kCordicSteps; ++i) {
+    t.v[i] = static_cast<uint32_t>(atan_series(x) / kTwoPiD * kTurn + 0.5);
+    x *= 0.5;
+  }
+  return t;
+}
+
+constexpr AtanTable kAtan = make_atan_table();
+// 2^30 / K, K = prod sqrt(1 + 2^-2i) = 1.6467602581210654 (the CORDIC gain for
+// kCordicSteps >= 20, equal to the limit within 2^-40).
+constexpr uint32_t kInvGainQ30 = 652032874u;
+
+}  // namespace
+
+static_assert(kMaxNodes / 2 * kQ14One <= (1 << 20), "one side's Q14 sums must stay within 2^20 for the CORDIC's headroom");
+
+OrderCounts order_counts_q14(int32_t sin_sum, int32_t cos_sum, uint16_t count) {
+  if (count == 0) return {0, 0};
+  // Vectoring mode: rotate (cos_sum, sin_sum) onto the x axis; the angle
+  // turned is atan2 (kept modulo one turn in a uint32, so no wrap logic), the
+  // x left is the length times the gain K. |sums| <= 64 * 2^14 = 2^20 and
+  // the length grows by K < 2: shifting up by 9 leaves a bit of headroom.
+  int32_t x = cos_sum * 512;
+  int32_t y = sin_sum * 512;
+  uint32_t z = 0;
+  if (x < 0) {  // into the right half-plane first: the steps cover +-99 degrees
+    x = -x;
+    y = -y;
+    z = 2147483648u;
+  }
+  for (int i = 0; i < kCordicSteps; ++i) {
+    const int32_t dx = y >> i;
+    const int32_t dy = x >> i;
+    if (y > 0) {
+      x += dx;
+      y -= dy;
+      z += kAtan.v[i];
+    } else {
+      x -= dx;
+      y += dy;
+      z -= kAtan.v[i];
+    }
+  }
+  // |sum| in Q14 units is x / K / 2^9; keep 11 more bits of it (<= 2^31, since
+  // |sum| <= 2^20) so that dividing by count loses nothing that shows in r.
+  const uint32_t len_q14_x2048 = static_cast<uint32_t>((static_cast<uint64_t>(static_cast<uint32_t>(x)) * kInvGainQ30) >> 28);
+  const uint32_t per_node = len_q14_x2048 / count;
+  // r = per_node / 2^11 / 2^14 in R_COUNTS, rounded.
+  const uint64_t r = (static_cast<uint64_t>(per_node) * 65535u + (uint64_t{1} << 24)) >> 25;
+  OrderCounts o;
+  o.r_counts = static_cast<uint16_t>(r > 65535u ? 65535u : r);
+  o.psi_counts = static_cast<uint16_t>((z + 32768u) >> 16);
   return o;
+}
+
+OrderSumsQ14 order_sums_q14(const FixedPhase& phase, const uint8_t* include, size_t node_count) {
+  // Left (even) and right (odd) nodes a pair at a time: each sum stays in a
+  // register instead of being picked by the node's side on every node.
+  const size_t n = node_count < kMaxNodes ? node_count : kMaxNodes;
+  int32_t s0 = 0, c0 = 0, s1 = 0, c1 = 0;
+  uint32_t n0 = 0, n1 = 0;
+  for (size_t i = 0; i < n; i += 2) {
+    if (include == nullptr || include[i] != 0) {
+      s0 += phase.v[i].s;
+      c0 += phase.v[i].c;
+      ++n0;
+    }
+    if (i + 1 < n && (include == nullptr || include[i + 1] != 0)) {
+      s1 += phase.v[i + 1].s;
+      c1 += phase.v[i + 1].c;
+      ++n1;
+    }
+  }
+  return OrderSumsQ14{{s0, s1}, {c0, c1}, {static_cast<uint16_t>(n0), static_cast<uint16_t>(n1)}};
 }
 
 }  // namespace sg

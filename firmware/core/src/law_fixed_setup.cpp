@@ -3,6 +3,7 @@
 // Kept apart from law_fixed.cpp so that the per-edge path stays integer-only.
 #include "sg/fast_math.hpp"
 #include "sg/law_fixed.hpp"
+#include "sg/proto/messages.hpp"
 
 namespace sg {
 namespace {
@@ -71,17 +72,22 @@ OrderParams compute_order_fixed(const FixedPhase& phase, const uint8_t* include,
   o.n_right = sums.count[1];
   for (size_t side = 0; side < 2; ++side) {
     if (sums.count[side] == 0) continue;
-    const float s = static_cast<float>(sums.sin_sum[side]) * (1.0f / 16384.0f);
-    const float c = static_cast<float>(sums.cos_sum[side]) * (1.0f / 16384.0f);
-    float r = sqrt_f(s * s + c * c) / static_cast<float>(sums.count[side]);
-    if (r > 1.0f) r = 1.0f;
-    const float psi = atan2_rad(s, c);
+    const OrderCounts q = order_counts_q14(sums.sin_sum[side], sums.cos_sum[side], sums.count[side]);
+    // The float view for the learner and the tests, from the integers: two
+    // conversions and a multiply each instead of a float sqrt and atan2.
+    const float r = static_cast<float>(q.r_counts) * (1.0f / static_cast<float>(proto::kRCounts));
+    // ANGLE_COUNTS [0, 65536) onto (-pi, pi]: half a turn stays +pi.
+    const float psi = q.psi_counts > 32768u ? counts_to_rad(q.psi_counts) - kTwoPi : counts_to_rad(q.psi_counts);
     if (side == 0) {
       o.r_left = r;
       o.psi_left_rad = psi;
+      o.r_left_counts = q.r_counts;
+      o.psi_left_counts = q.psi_counts;
     } else {
       o.r_right = r;
       o.psi_right_rad = psi;
+      o.r_right_counts = q.r_counts;
+      o.psi_right_counts = q.psi_counts;
     }
   }
   return o;

@@ -2,6 +2,7 @@
 #include "sg/order.hpp"
 
 #include "sg/fast_math.hpp"
+#include "sg/proto/messages.hpp"
 
 namespace sg {
 
@@ -23,12 +24,18 @@ OrderParams compute_order(const PhaseVectors& phase, const uint8_t* include, siz
     if (n[side] == 0) continue;
     const float r = sqrt_f(s[side] * s[side] + c[side] * c[side]) / static_cast<float>(n[side]);
     const float psi = atan2_rad(s[side], c[side]);
+    const float r_clamped = r > 1.0f ? 1.0f : r;
+    const uint16_t r_counts = static_cast<uint16_t>(r_clamped * static_cast<float>(proto::kRCounts) + 0.5f);
     if (side == 0) {
-      o.r_left = r > 1.0f ? 1.0f : r;
+      o.r_left = r_clamped;
       o.psi_left_rad = psi;
+      o.r_left_counts = r_counts;
+      o.psi_left_counts = rad_to_counts(psi);
     } else {
-      o.r_right = r > 1.0f ? 1.0f : r;
+      o.r_right = r_clamped;
       o.psi_right_rad = psi;
+      o.r_right_counts = r_counts;
+      o.psi_right_counts = rad_to_counts(psi);
     }
   }
   return o;

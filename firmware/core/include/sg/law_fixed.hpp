@@ -26,6 +26,7 @@
 namespace sg {
 
 inline constexpr int32_t kQ14One = 16384;
+inline constexpr int kCordicSteps = 24;  ///< atan2 to within 2^-24 rad (far below one ANGLE_COUNT)
 
 struct SinCosQ14 {
   int16_t s;
@@ -36,10 +37,11 @@ struct SinCosQ14 {
 SinCosQ14 sincos_q14(uint16_t counts);
 
 /// Per-node sine and cosine in Q14; a node whose angle is unknown has both
-/// at 0, so it pulls on nobody (as in PhaseVectors).
+/// at 0, so it pulls on nobody (as in PhaseVectors). Each node's sin and cos
+/// side by side: the edge loop finds both at one
+/// address (on a core without scaled-index loads that is one add per edge).
 struct FixedPhase {
-  int16_t sin_q14[kMaxNodes];
-  int16_t cos_q14[kMaxNodes];
+  SinCosQ14 v[kMaxNodes];
 };
 
 /// An extra (learned) edge with its weight quantized like the table's.
@@ -89,6 +91,15 @@ struct OrderSumsQ14 {
   uint16_t count[2];
 };
 OrderSumsQ14 order_sums_q14(const FixedPhase& phase, const uint8_t* include, size_t node_count);
+
+/// One subgraph's order parameter from its Q14 sums, in integers only
+/// (CORDIC): r in R_COUNTS (|sum| / count, at most R_COUNTS) and the mean
+/// phase psi in ANGLE_COUNTS. count 0 gives 0, 0.
+struct OrderCounts {
+  uint16_t r_counts;
+  uint16_t psi_counts;
+};
+OrderCounts order_counts_q14(int32_t sin_sum, int32_t cos_sum, uint16_t count);
 
 /// Order parameters from the Q14 phase vectors: integer sums, then one square
 /// root and one atan2 per subgraph.

@@ -18,6 +18,14 @@ struct OrderParams {
   float psi_right_rad = 0.0f;
   uint16_t n_left = 0;   ///< nodes that contributed
   uint16_t n_right = 0;
+  // The same in the telemetry's units (r in R_COUNTS, psi in ANGLE_COUNTS),
+  // made by the arithmetic that computed the tick: the integer law fills
+  // them without a float operation, so sending them costs a chip without an
+  // FPU nothing, and the float fields above are derived from them there.
+  uint16_t r_left_counts = 0;
+  uint16_t r_right_counts = 0;
+  uint16_t psi_left_counts = 0;
+  uint16_t psi_right_counts = 0;
 };
 
 /// Computes both subgraphs over nodes 0..node_count-1 with include[i] != 0.
