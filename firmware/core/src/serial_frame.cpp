@@ -20,7 +20,16 @@ Status serial_encode(uint8_t msg_id, uint16_t seq, const uint8_t* payload, size_
   if (cap < shift + body_len) return Status::buffer_too_small;
   // Place the body at out + shift; the forward COBS pass then never overtakes it.
   if (len) std::memmove(out + shift + kSerialHeaderSize, payload, len);
-  uint8_t* body = out + shift;
+  return detail::serial_encode_in_place(msg_id, seq, shift, len, out, cap, out_len);
+}
+
+Status detail::serial_encode_in_place(uint8_t msg_id, uint16_t seq, size_t body_at, size_t len, uint8_t* out,
+                                      size_t cap, size_t* out_len) {
+  if (out == nullptr || out_len == nullptr) return Status::buffer_too_small;
+  if (len > proto::kMaxSerialPayload) return Status::bad_length;
+  const size_t body_len = len + kSerialHeaderSize + kCrcSize;
+  if (body_at < serial_body_shift(body_len) || cap < body_at + body_len) return Status::buffer_too_small;
+  uint8_t* body = out + body_at;
   body[0] = proto::kProtocolVersion;
   body[1] = msg_id;
   body[2] = static_cast<uint8_t>(seq);

@@ -30,6 +30,11 @@ inline constexpr size_t serial_frame_capacity(size_t payload_len) {
 
 namespace detail {
 inline constexpr size_t serial_body_shift(size_t body_len) { return body_len / 254 + 2; }
+/// Frames a payload that already sits in out at out + body_at + header size
+/// (body_at >= serial_body_shift of its body: any larger offset is as safe
+/// for the in-place COBS pass), without moving it.
+[[nodiscard]] Status serial_encode_in_place(uint8_t msg_id, uint16_t seq, size_t body_at, size_t len, uint8_t* out,
+                                            size_t cap, size_t* out_len);
 }  // namespace detail
 
 /// Encodes a message straight into out (no second buffer on the stack).
@@ -44,7 +49,7 @@ template <class M>
   size_t len = 0;
   const Status st = proto::encode(m, out + shift, cap - shift - proto::kCrcSize, &len);
   if (st != Status::ok) return st;
-  return serial_encode(M::kId, seq, out + shift, len, out, cap, out_len);
+  return detail::serial_encode_in_place(M::kId, seq, shift - proto::kSerialHeaderSize, len, out, cap, out_len);
 }
 
 /// Byte-at-a-time frame decoder with resynchronisation at every 0x00.
