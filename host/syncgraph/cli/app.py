@@ -28,6 +28,7 @@ COMMAND_MODULES: dict[str, str] = {
                                         "estop", "arm", "rearm-policy", "deactivate", "reactivate")},
     **{name: "offline_cmds" for name in ("ports", "replay", "plot")},
     **{name: "experiment_cmds" for name in ("experiment", "reproduce", "demo")},
+    "monitor": "monitor_cmds",
     "network": "network_cmds",
     "topology": "topology_cmds",
 }

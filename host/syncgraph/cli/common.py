@@ -10,7 +10,7 @@ from typing import Any, Callable, Iterator
 
 import click
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 EXIT_OK, EXIT_FAILURE, EXIT_USAGE, EXIT_INTERRUPTED = 0, 1, 2, 130
 """Exit statuses of every command; 130 is what shells report for a process ended by SIGINT."""
@@ -63,12 +63,24 @@ def emit_json(data: Any) -> None:
 
 
 @contextmanager
-def progress_bar(label: str, total: float, enabled: bool = True) -> Iterator[Callable[[float, float], None]]:
-    """A rich progress bar on stderr; yields an update(done, total) callback."""
+def progress_bar(label: str, total: float, enabled: bool = True,
+                 r_of: Callable[[], tuple[float, float] | None] | None = None
+                 ) -> Iterator[Callable[[float, float], None]]:
+    """A rich progress bar on stderr with its ETA; yields an update(done, total) callback.
+
+    ``r_of`` returns the current (r_left, r_right) of the collective (None: not known yet),
+    shown beside the bar while a recording runs.
+    """
     if not enabled or not err.is_terminal:
         yield lambda done, tot: None
         return
     with Progress(TextColumn("{task.description}"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-                  TimeElapsedColumn(), console=err, transient=True) as p:
-        task = p.add_task(label, total=total)
-        yield lambda done, tot: p.update(task, completed=done, total=tot)
+                  TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(), TextColumn("{task.fields[r]}"),
+                  console=err, transient=True) as p:
+        task = p.add_task(label, total=total, r="")
+
+        def update(done: float, tot: float) -> None:
+            r = r_of() if r_of is not None else None
+            p.update(task, completed=done, total=tot, r=f"r_L {r[0]:.3f} r_R {r[1]:.3f}" if r else "")
+
+        yield update

@@ -16,6 +16,8 @@ from syncgraph.calibrate import store_curves
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option, progress_bar
 from syncgraph.errors import DeviceError, DeviceLost, Interrupted, SyncgraphError
 from syncgraph.link.endpoints import require_local
+from syncgraph.live.feed import latest_order
+from syncgraph.live.recording_view import RecordingView
 from syncgraph.proto import generated as g
 from syncgraph.recording.files import refuse_existing_run, run_metadata, run_paths, save_run
 from syncgraph.recording.sglog import SglogWriter
@@ -77,9 +79,10 @@ def push(file: Path, port: str | None, as_json: bool) -> None:
 @click.option("--no-start", is_flag=True, help="do not send start (record a device already running)")
 @click.option("--reconnect-s", type=click.FloatRange(min=0), default=30.0, show_default=True,
               help="how long to wait for a lost device to come back (0: stop at the first loss)")
+@click.option("--live", is_flag=True, help="show the live dashboard (r, phases, module states, link) while recording")
 @json_option
 def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, force: bool, no_start: bool,
-           reconnect_s: float, as_json: bool) -> None:
+           reconnect_s: float, live: bool, as_json: bool) -> None:
     """Record SECONDS of device time to RUN.sglog / RUN.csv / RUN.json.
 
     If the link is lost (device reset, USB re-enumeration), the device is reconnected,
@@ -103,14 +106,16 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
             SglogWriter(paths["sglog"], {"url": dev.url, "started": started,
                                          "modules": (topo.modules if topo else dev.modules),
                                          "fingerprint": dev.describe()["fingerprint"]}) as log:
-        dev.set_sink(log)
+        view = RecordingView(err, source=dev.url) if live else None  # stderr, like the progress bar
+        dev.set_sink(view.sink(log) if view else log)
         if topo is not None:
             dev.push(topo)
         if not no_start:
             dev.start()
         dev.restore = _restorer(topo, start=not no_start)
         failed: str | None = None
-        with progress_bar("recording", seconds) as bar:
+        with view.progress("recording") if view else progress_bar("recording", seconds,
+                                                                    r_of=lambda: latest_order(dev)) as bar:
             try:
                 rec = dev.run_for(seconds, progress=bar, keep_earlier=True)
             except DeviceLost as e:
