@@ -352,3 +352,16 @@ def test_progress_bar_shows_eta_and_the_current_r(emulator, monkeypatch) -> None
     text = console.file.getvalue()
     assert seen[-1] == (pytest.approx(rec.r_left[-1]), pytest.approx(rec.r_right[-1]))
     assert f"r_L {seen[-1][0]:.3f} r_R {seen[-1][1]:.3f}" in text and "ETA" in text
+
+
+@needs_emulator
+def test_monitor_watches_an_emulator_it_started(tmp_path: Path) -> None:
+    topo = tmp_path / "t.toml"
+    assert run("topology", "phase", "--modules", "3", "--total", "2", "--positive", "0", "-o", str(topo)).exit_code == 0
+    res = run("monitor", "--port", emulator_url(3), "--topology", str(topo), "--start", "--seconds", "0.75",
+              "--speed", "0", "--web", "--web-port", "0", "--linger", "0", "--json")
+    assert res.exit_code == 0, res.output
+    d = json.loads(res.stdout)
+    assert d["source"] == emulator_url(3) and d["modules"] == 3 and d["states"] == {"armed": 3}
+    assert d["rates"]["ticks"] == 10 and d["counters"]["ticks_missed"] == 0 and d["run"] == ["running"]
+    assert "live view at http://127.0.0.1:" in res.stderr

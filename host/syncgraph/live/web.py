@@ -43,6 +43,9 @@ class _Stream:
         self.data = b"{}"
         self.closed = False
         self.sent = 0
+        """Snapshots written to event streams, all pages together."""
+        self.clients = 0
+        """Event streams open now."""
 
     def publish(self, data: bytes) -> None:
         with self.cond:
@@ -159,6 +162,8 @@ def _handler(view: WebView) -> type[BaseHTTPRequestHandler]:
             self.send_header("Cache-Control", "no-store")
             self.end_headers()
             stream, seen = view.stream, 0  # 0: nothing published yet, so wait for the first snapshot
+            with stream.cond:
+                stream.clients += 1
             try:
                 while True:
                     with stream.cond:
@@ -173,5 +178,8 @@ def _handler(view: WebView) -> type[BaseHTTPRequestHandler]:
                             stream.sent += 1
             except (BrokenPipeError, ConnectionResetError):
                 return  # the page was closed
+            finally:
+                with stream.cond:
+                    stream.clients -= 1
 
     return Handler
