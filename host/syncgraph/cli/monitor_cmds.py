@@ -16,6 +16,9 @@ from syncgraph.live.feed import replay, watch
 from syncgraph.live.state import LiveState
 from syncgraph.live.web import WebView
 from syncgraph.recording.files import run_paths
+from syncgraph.recording.replay import replay as decode_log
+from syncgraph.session.device import connect
+from syncgraph.topology.loader import load_topology
 
 DEFAULT_WEB_PORT = 8640
 
@@ -101,8 +104,6 @@ def _fan_out(views: list[Callable[[LiveState], None]]) -> Callable[[LiveState], 
 
 
 def _load_replay(run: Path) -> Any:
-    from syncgraph.recording.replay import replay as decode_log
-
     path = run_paths(run)["sglog"]
     if not path.exists():
         raise SyncgraphError(f"no recording {path} (give RUN as written by `syncgraph record --out RUN`)")
@@ -114,9 +115,6 @@ def _load_replay(run: Path) -> Any:
 
 def _watch_device(port: str | None, state: LiveState, update: Callable[[LiveState], None], seconds: float | None,
                   speed: float, topo_file: Path | None, start_first: bool) -> None:
-    from syncgraph.session.device import connect
-    from syncgraph.topology.loader import load_topology
-
     topo = load_topology(topo_file) if topo_file else None  # before the port opens: a bad file reaches no device
     with connect(port) as dev:
         state.source = dev.url
