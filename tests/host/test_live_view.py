@@ -179,6 +179,15 @@ def test_phase_circle_places_each_leg_on_the_circle() -> None:
     assert lines[0][CIRCLE_COLS // 2] == "R"  # pi/2: top
 
 
+def test_link_line_names_only_the_errors_that_happened() -> None:
+    from syncgraph.live.dashboard import link_line
+
+    base = {"ticks": 5, "ticks_missed": 1, "device_resets": 0, "link_gaps": 0}
+    assert link_line(base) == "ticks 5, ticks_missed 1, device_resets 0, link_gaps 0"
+    assert link_line(base | {"serial_errors": 0}).endswith("link_gaps 0, no serial or radio errors")
+    assert link_line(base | {"serial_errors": 0, "radio_bad_tag": 3}).endswith("link_gaps 0, radio_bad_tag 3")
+
+
 def test_progress_line_has_eta_and_r() -> None:
     line = progress_line("recording", 4.0, 10.0, 2.0, 0.8734, 0.12)
     assert "40%" in line and "ETA 0:00:03" in line and "r_L 0.873 r_R 0.120" in line

@@ -86,9 +86,19 @@ def order_table(snap: dict[str, Any]) -> Table:
     t.add_row("|ψL−ψR|", _num(d), "rad" + (f" ({math.degrees(d):.1f}°)" if d is not None else ""))
     loss = snap["radio_loss"]
     t.add_row("radio loss", "-" if loss is None else f"{100 * loss:.1f}", "% stale reports, last ticks")
-    c = snap["counters"]
-    t.add_row("link", "", ", ".join(f"{k} {v}" for k, v in c.items()))
+    t.add_row("link", "", link_line(snap["counters"]))
     return t
+
+
+_ALWAYS = ("ticks", "ticks_missed", "device_resets", "link_gaps")
+
+
+def link_line(counters: dict[str, int]) -> str:
+    """The counters that are always shown, then only the error counters that are not 0."""
+    shown = [f"{k} {counters[k]}" for k in _ALWAYS if k in counters]
+    errors = [f"{k} {v}" for k, v in counters.items() if k not in _ALWAYS and v]
+    read = any(k not in _ALWAYS for k in counters)
+    return ", ".join(shown + (errors or (["no serial or radio errors"] if read else [])))
 
 
 def module_table(snap: dict[str, Any]) -> Table:
