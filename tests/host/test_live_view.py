@@ -26,7 +26,7 @@ from syncgraph.live.web import WebView
 from syncgraph.proto import generated as g
 from syncgraph.recording.model import from_telemetry
 from syncgraph.recording.replay import replay as decode_log
-from syncgraph.recording.sglog import FROM_DEVICE, NOTE, TO_DEVICE
+from syncgraph.recording.sglog import FROM_DEVICE, TO_DEVICE
 from syncgraph.topology import build_family
 
 ESTOP = int(g.StateFlag.estop)
@@ -374,3 +374,17 @@ def test_monitor_watches_an_emulator_it_started(tmp_path: Path) -> None:
     assert d["source"] == emulator_url(3) and d["modules"] == 3 and d["states"] == {"armed": 3}
     assert d["rates"]["ticks"] == 10 and d["counters"]["ticks_missed"] == 0 and d["run"] == ["running"]
     assert "live view at http://127.0.0.1:" in res.stderr
+
+
+def test_experiment_steps_show_eta_and_the_last_steps_r() -> None:
+    from rich.progress import TimeRemainingColumn
+
+    from syncgraph.experiments.common import Steps
+
+    ticks = known_ticks(ticks=5)
+    steps = Steps("phase", 3)
+    assert any(isinstance(c, TimeRemainingColumn) for c in steps._progress.columns)
+    steps.advance(rec=recording(ticks))
+    task = steps._progress.tasks[0]
+    assert task.completed == 1 and task.fields["r"] == f"r_L {r(ticks[-1].r_left):.3f} r_R {r(ticks[-1].r_right):.3f}"
+    assert Steps("quiet", 3, quiet=True)._progress is None

@@ -133,7 +133,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: 
             full.extend(tr)
             full.extend(rig.run(hold_s))
             rows.append(row)
-            steps.advance()
+            steps.advance(rec=tr)
     results = {
         "experiment": NAME,
         "episodes": rows,

@@ -13,7 +13,8 @@ from urllib.parse import parse_qsl, urlencode, urlsplit
 
 import numpy as np
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                           TimeRemainingColumn)
 from rich.table import Table
 
 from .rig import Rig
@@ -183,24 +184,29 @@ def _fmt(v: Any) -> str:
 
 
 class Steps:
-    """Progress over a known number of steps: a rich bar, or nothing when quiet."""
+    """Progress over a known number of steps: a rich bar with its ETA and the r of the last
+    step's recording, or nothing when quiet."""
 
     def __init__(self, description: str, total: int, quiet: bool = False) -> None:
         self._progress: Progress | None = None
         self._task = None
         if not quiet:
             self._progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                      TimeElapsedColumn(), transient=True)
-            self._task = self._progress.add_task(description, total=total)
+                                      TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                                      TextColumn("{task.fields[r]}"), transient=True)
+            self._task = self._progress.add_task(description, total=total, r="")
 
     def __enter__(self) -> "Steps":
         if self._progress is not None:
             self._progress.start()
         return self
 
-    def advance(self, n: int = 1) -> None:
+    def advance(self, n: int = 1, rec: Any = None) -> None:
+        """``n`` steps done; ``rec`` (a Recording), if given, is the last one measured: its final r is shown."""
         if self._progress is not None:
             self._progress.advance(self._task, n)
+            if rec is not None and len(rec):
+                self._progress.update(self._task, r=f"r_L {float(rec.r_left[-1]):.3f} r_R {float(rec.r_right[-1]):.3f}")
 
     def __exit__(self, *exc: object) -> None:
         if self._progress is not None:

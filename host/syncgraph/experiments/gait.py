@@ -68,7 +68,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
                     per_mode[mode].append((mag, mt.stance_overlap(cl, cr)))
                     if trial == 0:
                         traces[mode] = _trace(tr, fine, cl, cr)
-                    steps.advance()
+                    steps.advance(rec=tr)
     for mode, vals in per_mode.items():
         modes[mode] = {"phase_diff_rad": float(np.mean([v[0] for v in vals])),
                        "stance_overlap": float(np.mean([v[1] for v in vals]))}

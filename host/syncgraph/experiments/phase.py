@@ -54,7 +54,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/phase", trials
                     mag, signed, std = pr.steady_phase(tr)
                     per_trial.append({"trial": trial, "n_positive": n, "phase_diff_rad": mag, "signed_rad": signed,
                                       "std_rad": std})
-                    steps.advance()
+                    steps.advance(rec=tr)
     points = []
     for n in range(links + 1):
         rows = [p for p in per_trial if p["n_positive"] == n]

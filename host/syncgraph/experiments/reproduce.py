@@ -15,7 +15,8 @@ from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, Sequence
 
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                           TimeRemainingColumn)
 
 from syncgraph import plots
 from . import MODULES, experiment
@@ -89,7 +90,7 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
     parts: dict[str, list[dict[str, Any]]] = {}
     walls: dict[str, float] = {}
     bar = Progress(TextColumn("reproduce{task.fields[what]}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
-                   transient=True, disable=not progress)
+                   TextColumn("ETA"), TimeRemainingColumn(), transient=True, disable=not progress)
     with bar, ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
         task = bar.add_task("", total=len(tasks), what="")
         futs = [pool.submit(_task, name, shard, quick, seed, device_url, kw) for name, shard, kw, _ in tasks]

@@ -54,7 +54,7 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sparse", trial
                 rr = float(np.mean(an.rolling_mean(sg.r_right, 50)))
                 values.append(0.5 * (rl + rr))
                 rows.append((d, trial, s, rl, rr))
-                steps.advance()
+                steps.advance(rec=tr)
             entries.append({"d": d, "r_steady": values})
     results = {
         "experiment": NAME,

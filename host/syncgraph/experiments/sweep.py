@@ -89,7 +89,7 @@ def _one_trial(rig: Any, n: int, trial: int, seed: int, ks: np.ndarray, hold_s: 
             freq_std = float(np.std(an.natural_frequencies(tr.time_s, tr.angles), ddof=1))
         rig.push(pr.topology(n, bases, []))
         rig.run(reset_s)
-        steps.advance()
+        steps.advance(rec=tr)
     kc = mt.critical_coupling(ks, np.stack([r_left, r_right], 1), threshold)
     return {"modules": n, "trial": trial, "freq_std_hz": freq_std, "k": ks.tolist(),
             "r_left": r_left, "r_right": r_right, "k_critical": kc}
