@@ -78,7 +78,7 @@ def test_page_shows_the_values_of_a_replayed_recording(browser, tmp_path: Path) 
         player = threading.Thread(target=replay, args=(rec, LiveState(source="replay known"), web.update),
                                   kwargs={"speed": 4.0}, daemon=True)
         player.start()
-        WebDriverWait(browser, 20).until(lambda d: text("status") == "replay finished")
+        WebDriverWait(browser, 20).until(lambda d: text("status") == "finished")
         player.join(5)
 
         last = len(rec) - 1

@@ -118,7 +118,7 @@ def header(snap: dict[str, Any]) -> Text:
     where = f"{snap['source']} · " if snap["source"] else ""
     tick = "-" if snap["tick"] is None else str(snap["tick"])
     time_s = "-" if snap["time_s"] is None else f"{snap['time_s']:.2f} s"
-    done = " · replay finished" if snap["finished"] else ""
+    done = " · finished" if snap["finished"] else ""
     return Text(f"syncgraph live · {where}tick {tick} · device time {time_s} · {run}{done}", style="bold")
 
 
