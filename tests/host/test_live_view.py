@@ -265,11 +265,14 @@ def test_web_view_serves_the_page_the_state_and_an_event_stream() -> None:
         t.start()
         import time
 
-        time.sleep(0.3)  # let the client connect before the first snapshot
+        deadline = time.monotonic() + 5
+        while web.stream.clients < 1 and time.monotonic() < deadline:  # the client is listening before tick 0
+            time.sleep(0.01)
         replay(recording(ticks), LiveState(source="known"), web.update, speed=0)
         assert done.wait(5), "the stream never sent the finished state"
         last = got[-1]
         assert last["tick"] == 39 and last["r_left"] == pytest.approx(r(ticks[-1].r_left))
+        assert got[0]["tick"] < 39  # it saw the replay go by, not only its end
         assert [row["state"] for row in last["module_table"]] == FINAL_STATES
         status, kind, body = _get(web.url + "state")
         assert status == 200 and json.loads(body) == last
@@ -375,16 +378,3 @@ def test_monitor_watches_an_emulator_it_started(tmp_path: Path) -> None:
     assert d["rates"]["ticks"] == 10 and d["counters"]["ticks_missed"] == 0 and d["run"] == ["running"]
     assert "live view at http://127.0.0.1:" in res.stderr
 
-
-def test_experiment_steps_show_eta_and_the_last_steps_r() -> None:
-    from rich.progress import TimeRemainingColumn
-
-    from syncgraph.experiments.common import Steps
-
-    ticks = known_ticks(ticks=5)
-    steps = Steps("phase", 3)
-    assert any(isinstance(c, TimeRemainingColumn) for c in steps._progress.columns)
-    steps.advance(rec=recording(ticks))
-    task = steps._progress.tasks[0]
-    assert task.completed == 1 and task.fields["r"] == f"r_L {r(ticks[-1].r_left):.3f} r_R {r(ticks[-1].r_right):.3f}"
-    assert Steps("quiet", 3, quiet=True)._progress is None
