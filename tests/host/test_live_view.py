@@ -268,11 +268,17 @@ def test_web_view_serves_the_page_the_state_and_an_event_stream() -> None:
         deadline = time.monotonic() + 5
         while web.stream.clients < 1 and time.monotonic() < deadline:  # the client is listening before tick 0
             time.sleep(0.01)
-        replay(recording(ticks), LiveState(source="known"), web.update, speed=0)
+        rec, state = recording(ticks), LiveState(source="known")
+        state.feed(rec, 0, 1)
+        web.update(state)
+        deadline = time.monotonic() + 5
+        while web.stream.sent < 1 and time.monotonic() < deadline:  # tick 0 is on its way to the page
+            time.sleep(0.01)
+        replay(rec.slice(1), state, web.update, speed=0)
         assert done.wait(5), "the stream never sent the finished state"
         last = got[-1]
+        assert got[0]["tick"] == 0 and got[0]["r_left"] == pytest.approx(r(ticks[0].r_left))
         assert last["tick"] == 39 and last["r_left"] == pytest.approx(r(ticks[-1].r_left))
-        assert got[0]["tick"] < 39  # it saw the replay go by, not only its end
         assert [row["state"] for row in last["module_table"]] == FINAL_STATES
         status, kind, body = _get(web.url + "state")
         assert status == 200 and json.loads(body) == last
