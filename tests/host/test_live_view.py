@@ -384,3 +384,27 @@ def test_monitor_watches_an_emulator_it_started(tmp_path: Path) -> None:
     assert d["rates"]["ticks"] == 10 and d["counters"]["ticks_missed"] == 0 and d["run"] == ["running"]
     assert "live view at http://127.0.0.1:" in res.stderr
 
+
+
+@needs_emulator
+def test_module_states_follow_what_the_core_reports(emulator) -> None:  # noqa: ANN001
+    dev = emulator(4)
+    dev.push(build_family("phase", modules=4, k=200.0, g=80.0, total=2, positive=0))
+    dev.start()
+    state, seen = LiveState(), []
+    follow = lambda s: seen.append(tuple(x.value for x in s.states))  # noqa: E731
+    watch(dev, state, follow, seconds=0.5, speed=0)
+    assert set(seen) == {("armed",) * 4} and state.radio_loss == 0  # the ideal radio loses nothing
+    dev.deactivate(2)
+    dev.sim_fault("cut_link", 1)
+    seen.clear()
+    watch(dev, state, follow, seconds=3.5, speed=0)  # longer than the 40-tick loss window
+    # Module 1's reports stop: stale at once, missing after the coordinator's limit; module 2 is off.
+    order = list(dict.fromkeys(s[1] for s in seen))
+    assert order == ["stale", "missing"] and {s[2] for s in seen} == {"deactivated"}
+    assert {s[0] for s in seen} == {s[3] for s in seen} == {"armed"}
+    # Every tick of the window: one of the three active modules unheard (the deactivated one is not due).
+    assert state.radio_loss == pytest.approx(1 / 3)
+    dev.estop()
+    watch(dev, state, lambda s: None, seconds=0.3, speed=0)
+    assert state.snapshot()["states"] == {"estop": 3, "deactivated": 1} and state.run_flags() == ["estop"]
