@@ -173,7 +173,7 @@ def test_phase_circle_places_each_leg_on_the_circle() -> None:
     snap = LiveState().snapshot()
     snap.update(module_table=[{"module": 0, "state": "armed", "theta_L": 0.0, "theta_R": math.pi / 2,
                                "cmp_L": 0, "cmp_R": 0}], r_left=None, psi_left=None, r_right=None, psi_right=None)
-    lines = phase_circle(snap).plain.splitlines()
+    lines = [line.plain for line in phase_circle(snap)]
     assert len(lines) == CIRCLE_ROWS and all(len(x) == CIRCLE_COLS for x in lines)
     assert lines[CIRCLE_ROWS // 2][-1] == "L"  # angle 0: right edge, middle row
     assert lines[0][CIRCLE_COLS // 2] == "R"  # pi/2: top

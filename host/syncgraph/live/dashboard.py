@@ -11,10 +11,8 @@ import math
 import time
 from typing import Any, Callable
 
-from rich.console import Console, Group
+from rich.console import Console
 from rich.live import Live
-from rich.panel import Panel
-from rich.table import Table
 from rich.text import Text
 
 from syncgraph.live.state import LiveState
@@ -30,9 +28,10 @@ def _num(v: Any, fmt: str = ".3f") -> str:
     return "-" if v is None else format(v, fmt)
 
 
-def phase_circle(snap: dict[str, Any], cols: int = CIRCLE_COLS, rows: int = CIRCLE_ROWS) -> Text:
+def phase_circle(snap: dict[str, Any], cols: int = CIRCLE_COLS, rows: int = CIRCLE_ROWS) -> list[Text]:
     """Every leg's angle on the unit circle (L left legs, R right legs, * both), and the
-    two mean fields r e^{i psi} as l and r inside it; angle 0 points right, counter-clockwise."""
+    two mean fields r e^{i psi} as l and r inside it; angle 0 points right, counter-clockwise.
+    One Text per row, each ``cols`` wide."""
     grid = [[" "] * cols for _ in range(rows)]
     style = [[""] * cols for _ in range(rows)]
     cx, cy = (cols - 1) / 2, (rows - 1) / 2
@@ -58,13 +57,17 @@ def phase_circle(snap: dict[str, Any], cols: int = CIRCLE_COLS, rows: int = CIRC
         r, psi = snap[f"r_{side}"], snap[f"psi_{side}"]
         if r is not None and psi is not None:
             put(psi, max(0.0, min(1.0, r)) * 0.85, ch, st)
-    text = Text()
+    lines = []
     for y in range(rows):
-        for x in range(cols):
-            text.append(grid[y][x], style=style[y][x] or None)
-        if y < rows - 1:
-            text.append("\n")
-    return text
+        line, x = Text(), 0
+        while x < cols:  # one span per run of equal style: far fewer spans to draw than cells
+            end = x
+            while end < cols and style[y][end] == style[y][x]:
+                end += 1
+            line.append("".join(grid[y][x:end]), style=style[y][x] or None)
+            x = end
+        lines.append(line)
+    return lines
 
 
 def _bar(r: float | None, width: int = 20) -> str:
@@ -74,20 +77,22 @@ def _bar(r: float | None, width: int = 20) -> str:
     return "█" * full + "░" * (width - full)
 
 
-def order_table(snap: dict[str, Any]) -> Table:
-    """r_L, r_R, |psi_L - psi_R|, the radio loss and the link counters."""
-    t = Table.grid(padding=(0, 1))
-    t.add_column(style="bold")
-    t.add_column(justify="right")
-    t.add_column()
-    t.add_row("r_L", _num(snap["r_left"]), Text(_bar(snap["r_left"]), style="cyan"))
-    t.add_row("r_R", _num(snap["r_right"]), Text(_bar(snap["r_right"]), style="yellow"))
-    d = snap["psi_diff"]
-    t.add_row("|ψL−ψR|", _num(d), "rad" + (f" ({math.degrees(d):.1f}°)" if d is not None else ""))
-    loss = snap["radio_loss"]
-    t.add_row("radio loss", "-" if loss is None else f"{100 * loss:.1f}", "% stale reports, last ticks")
-    t.add_row("link", "", link_line(snap["counters"]))
-    return t
+def _row(label: str, value: str, rest: str = "", rest_style: str | None = None) -> Text:
+    line = Text(f"{label:<10}", style="bold")
+    line.append(f" {value:>5} ")
+    line.append(rest, style=rest_style)
+    return line
+
+
+def order_lines(snap: dict[str, Any]) -> list[Text]:
+    """r_L, r_R, |psi_L - psi_R| and the radio loss."""
+    d, loss = snap["psi_diff"], snap["radio_loss"]
+    return [
+        _row("r_L", _num(snap["r_left"]), _bar(snap["r_left"]), "cyan"),
+        _row("r_R", _num(snap["r_right"]), _bar(snap["r_right"]), "yellow"),
+        _row("|ψL−ψR|", _num(d), "rad" + (f" ({math.degrees(d):.1f}°)" if d is not None else "")),
+        _row("radio loss", "-" if loss is None else f"{100 * loss:.1f}", "% stale reports, last 40 ticks"),
+    ]
 
 
 _ALWAYS = ("ticks", "ticks_missed", "device_resets", "link_gaps")
@@ -101,16 +106,16 @@ def link_line(counters: dict[str, int]) -> str:
     return ", ".join(shown + (errors or (["no serial or radio errors"] if read else [])))
 
 
-def module_table(snap: dict[str, Any]) -> Table:
+def module_lines(snap: dict[str, Any]) -> list[Text]:
     """One row per module: its state, both legs' angles and comparators."""
-    t = Table(box=None, pad_edge=False, header_style="bold")
-    for name, justify in (("module", "right"), ("state", "left"), ("θL rad", "right"), ("θR rad", "right"),
-                          ("cmpL", "right"), ("cmpR", "right")):
-        t.add_column(name, justify=justify)  # type: ignore[arg-type]
+    lines = [Text(f"{'module':>6}  {'state':<11}  {'θL rad':>6}  {'θR rad':>6}  {'cmpL':>4}  {'cmpR':>4}",
+                  style="bold")]
     for row in snap["module_table"]:
-        t.add_row(str(row["module"]), Text(row["state"] or "-", style=STATE_STYLES.get(row["state"], "")),
-                  _num(row["theta_L"]), _num(row["theta_R"]), str(row["cmp_L"]), str(row["cmp_R"]))
-    return t
+        line = Text(f"{row['module']:>6}  ")
+        line.append(f"{row['state'] or '-':<11}", style=STATE_STYLES.get(row["state"], ""))
+        line.append(f"  {_num(row['theta_L']):>6}  {_num(row['theta_R']):>6}  {row['cmp_L']:>4}  {row['cmp_R']:>4}")
+        lines.append(line)
+    return lines
 
 
 def header(snap: dict[str, Any]) -> Text:
@@ -122,17 +127,26 @@ def header(snap: dict[str, Any]) -> Text:
     return Text(f"syncgraph live · {where}tick {tick} · device time {time_s} · {run}{done}", style="bold")
 
 
-def render(snap: dict[str, Any], progress: str | None = None) -> Group:
-    """The whole dashboard for one snapshot (``LiveState.snapshot()``)."""
-    top = Table.grid(padding=(0, 2))
-    top.add_column()
-    top.add_column()
-    top.add_row(Panel(phase_circle(snap), title="phases", expand=False),
-                Group(order_table(snap), Text(""), module_table(snap)))
-    parts: list[Any] = [header(snap), top]
+def render(snap: dict[str, Any], progress: str | None = None) -> Text:
+    """The whole dashboard for one snapshot (``LiveState.snapshot()``), laid out here line by line:
+    rich's table layout costs tens of milliseconds a frame, more than a tick leaves."""
+    circle = phase_circle(snap)
+    width = (len(circle[0]) if circle else 0) + 2  # a space either side inside the frame
+    left = [Text("╭" + " phases ".center(width, "─") + "╮", style="dim")]
+    left += [Text("│ ", style="dim") + line + Text(" │", style="dim") for line in circle]
+    left.append(Text("╰" + "─" * width + "╯", style="dim"))
+    right = order_lines(snap) + [Text("")] + module_lines(snap)
+    out = header(snap)
+    for i in range(max(len(left), len(right))):
+        out.append("\n")
+        out.append_text(left[i] if i < len(left) else Text(" " * (width + 2)))
+        if i < len(right):
+            out.append("  ")
+            out.append_text(right[i])
+    out.append("\nlink  " + link_line(snap["counters"]))
     if progress:
-        parts.append(Text(progress))
-    return Group(*parts)
+        out.append("\n" + progress)
+    return out
 
 
 def progress_line(label: str, done: float, total: float, elapsed_s: float, r_left: float | None,
