@@ -160,11 +160,13 @@ def test_dashboard_shows_the_numbers_of_the_last_tick() -> None:
     assert f"|ψL−ψR|    {diff:.3f} rad ({math.degrees(diff):.1f}°)" in text
     assert "tick 39" in text and "replay known" in text and "running" in text
     assert f"radio loss {100 * state.radio_loss:5.1f}" in text and "ticks_missed 0" in text
-    rows = [line for line in text.splitlines() if line.rstrip().endswith(f"{last.cmp[2 * 4 + 1]}")]
-    assert rows and "failsafe" in rows[0] and f"{rad(last.angle[8]):.3f}" in rows[0]
+    # The module table: the last six words of a line are module, state, θL, θR, cmpL, cmpR.
+    head = next(i for i, line in enumerate(text.splitlines()) if "module state" in " ".join(line.split()))
+    rows = [line.split()[-6:] for line in text.splitlines()[head + 1:head + 6]]
     for m, want in enumerate(FINAL_STATES):
-        row = next(line for line in text.splitlines() if f" {last.cmp[2 * m]}  " in line)
-        assert want in row, (m, row)
+        assert rows[m] == [str(m), want, f"{rad(last.angle[2 * m]):.3f}", f"{rad(last.angle[2 * m + 1]):.3f}",
+                           str(last.cmp[2 * m]), str(last.cmp[2 * m + 1])], (m, rows[m])
+    assert all(len(line) <= 80 for line in text.splitlines() if not line.startswith(("syncgraph", "link")))
 
 
 def test_phase_circle_places_each_leg_on_the_circle() -> None:

@@ -91,7 +91,7 @@ def order_lines(snap: dict[str, Any]) -> list[Text]:
         _row("r_L", _num(snap["r_left"]), _bar(snap["r_left"]), "cyan"),
         _row("r_R", _num(snap["r_right"]), _bar(snap["r_right"]), "yellow"),
         _row("|ψL−ψR|", _num(d), "rad" + (f" ({math.degrees(d):.1f}°)" if d is not None else "")),
-        _row("radio loss", "-" if loss is None else f"{100 * loss:.1f}", "% stale reports, last 40 ticks"),
+        _row("radio loss", "-" if loss is None else f"{100 * loss:.1f}", "% stale, last 40 ticks"),
     ]
 
 
@@ -108,12 +108,11 @@ def link_line(counters: dict[str, int]) -> str:
 
 def module_lines(snap: dict[str, Any]) -> list[Text]:
     """One row per module: its state, both legs' angles and comparators."""
-    lines = [Text(f"{'module':>6}  {'state':<11}  {'θL rad':>6}  {'θR rad':>6}  {'cmpL':>4}  {'cmpR':>4}",
-                  style="bold")]
+    lines = [Text(f"{'module':>6} {'state':<11} {'θL rad':>6} {'θR rad':>6} {'cmpL':>4} {'cmpR':>4}", style="bold")]
     for row in snap["module_table"]:
-        line = Text(f"{row['module']:>6}  ")
+        line = Text(f"{row['module']:>6} ")
         line.append(f"{row['state'] or '-':<11}", style=STATE_STYLES.get(row["state"], ""))
-        line.append(f"  {_num(row['theta_L']):>6}  {_num(row['theta_R']):>6}  {row['cmp_L']:>4}  {row['cmp_R']:>4}")
+        line.append(f" {_num(row['theta_L']):>6} {_num(row['theta_R']):>6} {row['cmp_L']:>4} {row['cmp_R']:>4}")
         lines.append(line)
     return lines
 
