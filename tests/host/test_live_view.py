@@ -287,6 +287,25 @@ def test_web_view_serves_the_page_the_state_and_an_event_stream() -> None:
     assert web.published == 41 and web.stream.sent >= 1
 
 
+def test_web_view_answers_only_to_its_loopback_names() -> None:
+    import http.client
+
+    with WebView(0) as web:
+        port = web.server.server_address[1]
+        for host, want in ((f"127.0.0.1:{port}", 200), (f"localhost:{port}", 200), (f"evil.example:{port}", 403),
+                           ("127.0.0.1", 403)):
+            conn = http.client.HTTPConnection("127.0.0.1", port, timeout=5)
+            conn.putrequest("GET", "/state", skip_host=True)
+            conn.putheader("Host", host)
+            conn.endheaders()
+            resp = conn.getresponse()
+            assert resp.status == want, host
+            body = resp.read()
+            conn.close()
+            if want == 403:
+                assert b"answers only to" in body
+
+
 def test_web_view_names_a_port_it_cannot_bind() -> None:
     from syncgraph.errors import SyncgraphError
 

@@ -3,8 +3,9 @@
 Standard library only. ``GET /`` is the page (``page.html`` beside this file: inline
 script and SVG, nothing fetched from elsewhere), ``GET /events`` streams each new
 :meth:`LiveState.snapshot` as one ``data:`` line of JSON, ``GET /state`` answers the
-latest snapshot once. The server binds the loopback address only: the view shows a
-collective's state and takes no commands, but it is nobody else's business.
+latest snapshot once. The server binds the loopback address only, and answers only
+requests addressed to it by that name (or localhost): the view shows a collective's
+state and takes no commands, but it is nobody else's business.
 
 A slow browser skips snapshots rather than queueing them: every event carries the
 whole state, including the recent r(t), so the newest one is all a page needs.
@@ -136,7 +137,13 @@ def _handler(view: WebView) -> type[BaseHTTPRequestHandler]:
 
         def do_GET(self) -> None:  # noqa: N802  (http.server's naming)
             path = self.path.split("?", 1)[0]
-            if path in ("/", "/index.html"):
+            port = view.server.server_address[1]
+            if self.headers.get("Host", "") not in (f"{LOOPBACK}:{port}", f"localhost:{port}"):
+                # A page from elsewhere that made its own name resolve to 127.0.0.1 (DNS rebinding)
+                # would otherwise read the collective's state through the visitor's browser.
+                self._send(HTTPStatus.FORBIDDEN, "text/plain; charset=utf-8",
+                           f"the live view answers only to {LOOPBACK}:{port} and localhost:{port}\n".encode())
+            elif path in ("/", "/index.html"):
                 self._send(HTTPStatus.OK, "text/html; charset=utf-8", view.page)
             elif path == "/state":
                 with view.stream.cond:
