@@ -5,9 +5,10 @@ from __future__ import annotations
 import contextlib
 import time
 from pathlib import Path
-from typing import Any, Callable
+from typing import Callable
 
 import click
+import numpy as np
 
 from syncgraph.cli.common import emit_json, err, json_option, out, port_option
 from syncgraph.errors import SyncgraphError
@@ -16,6 +17,7 @@ from syncgraph.live.feed import replay, watch
 from syncgraph.live.state import LiveState
 from syncgraph.live.web import WebView
 from syncgraph.recording.files import run_paths
+from syncgraph.recording.model import Recording
 from syncgraph.recording.replay import replay as decode_log
 from syncgraph.session.device import connect
 from syncgraph.topology.loader import load_topology
@@ -75,8 +77,9 @@ def monitor(port: str | None, replay_run: Path | None, web: bool, web_port: int,
         update = _fan_out(views)
         if replay_run is not None:
             rec = _load_replay(replay_run)
-            if seconds is not None:
-                rec = rec.slice(0, int((rec.time_s < rec.time_s[0] + seconds).sum()) if len(rec) else 0)
+            if seconds is not None:  # the samples before the first one `seconds` after the start
+                later = np.flatnonzero(rec.time_s >= rec.time_s[0] + seconds)
+                rec = rec.slice(0, int(later[0]) if len(later) else None)
             replay(rec, state, update, speed=speed)
         else:
             _watch_device(port, state, update, seconds, speed, topo_file, start_first)
@@ -103,7 +106,7 @@ def _fan_out(views: list[Callable[[LiveState], None]]) -> Callable[[LiveState], 
     return update
 
 
-def _load_replay(run: Path) -> Any:
+def _load_replay(run: Path) -> Recording:
     path = run_paths(run)["sglog"]
     if not path.exists():
         raise SyncgraphError(f"no recording {path} (give RUN as written by `syncgraph record --out RUN`)")
