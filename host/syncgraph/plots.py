@@ -1,8 +1,12 @@
-"""Every figure the package draws (PNG, matplotlib Agg, files only).
+"""Every figure the package draws (matplotlib Agg, files only).
 
 :func:`plot_run` draws one recording (phases, order parameters, left-right
 phase difference); the ``plot_<experiment>`` functions draw the paper's
-figures from an experiment's results dictionary.
+figures from an experiment's results dictionary, each as a vector PDF and
+SVG for print and a 300 dpi PNG for the HTML report (the PNG's path is the
+one returned). The same symbols everywhere (θ for a leg's angle, ψ for a
+subgraph's mean phase, π), every reference line in a legend, integer axes
+where the quantity is an integer.
 """
 
 from __future__ import annotations
@@ -16,19 +20,37 @@ matplotlib.use("Agg")  # files only; never needs a display
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+
 from syncgraph import phases
 from syncgraph.recording.model import Recording
 
 COLORS = {7: "#1f77b4", 8: "#ff7f0e", 9: "#2ca02c"}
 LEFT, RIGHT = "#c0392b", "#2471a3"
+PNG_DPI = 300
+#: Formats written beside each experiment figure's PNG.
+VECTOR_FORMATS = ("pdf", "svg")
+PHASE_DIFF_LABEL = "|ψ_L − ψ_R| (rad)"
+PI_TICKS = ([0, np.pi / 2, np.pi], ["0", "π/2", "π"])
 
 
 def _save(fig: Any, path: Path) -> Path:
+    """Write path (a .png, at PNG_DPI) and the same figure in every VECTOR_FORMATS; return path."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=PNG_DPI)
+    # Text stays text: an SVG whose labels can be edited and searched, a PDF
+    # with TrueType fonts (journals refuse Type 3).
+    with matplotlib.rc_context({"svg.fonttype": "none", "pdf.fonttype": 42}):
+        for fmt in VECTOR_FORMATS:
+            fig.savefig(path.with_suffix("." + fmt))
     plt.close(fig)
     return path
+
+
+def _integer_axis(axis: Any) -> None:
+    """Ticks only at whole numbers (degrees, link counts, robots)."""
+    axis.set_major_locator(MaxNLocator(integer=True))
 
 
 def plot_sweep(out: Path, results: dict[str, Any]) -> list[Path]:
@@ -43,11 +65,11 @@ def plot_sweep(out: Path, results: dict[str, Any]) -> list[Path]:
         ax.plot(k, r.mean(0), "-o", ms=3, color=c, label=f"N = {n}")
         if len(rs) > 1:
             ax.fill_between(k, r.min(0), r.max(0), color=c, alpha=0.15)
-        ax.axhline(1 / np.sqrt(n), ls="--", lw=0.8, color=c)
-    ax.axhline(0.9, ls=":", color="grey", lw=0.8)
+        ax.axhline(1 / np.sqrt(n), ls="--", lw=0.8, color=c, label=f"1/√N, N = {n} (incoherent)")
+    ax.axhline(0.9, ls=":", color="grey", lw=0.8, label="r = 0.9 (synchronised)")
     ax.set(xlabel="intra-subgraph coupling k", ylabel="order parameter r (mean of L and R)", ylim=(0, 1.02),
            title="Fig. 2A: synchronisation against coupling")
-    ax.legend()
+    ax.legend(fontsize=7, ncol=2)
     paths = [_save(fig, out / "fig2a_sweep.png")]
 
     fig, ax = plt.subplots(figsize=(5, 4))
@@ -68,9 +90,10 @@ def plot_phase(out: Path, results: dict[str, Any]) -> Path:
     fig, ax = plt.subplots(figsize=(5, 4))
     ax.errorbar(n, [p["phase_diff_rad"] for p in pts], yerr=[p["phase_diff_std_rad"] for p in pts], fmt="o-",
                 capsize=3, color="#8e44ad")
-    ax.set(xlabel="positive inter links n (of 6)", ylabel="|psi_L - psi_R| (rad)", ylim=(-0.1, np.pi + 0.2),
+    ax.set(xlabel="positive inter links n (of 6)", ylabel=PHASE_DIFF_LABEL, ylim=(-0.1, np.pi + 0.2),
            title="Fig. 2B: programmed phase difference")
-    ax.set_yticks([0, np.pi / 2, np.pi], ["0", "pi/2", "pi"])
+    ax.set_yticks(*PI_TICKS)
+    _integer_axis(ax.xaxis)
     return _save(fig, out / "fig2b_phase.png")
 
 
@@ -80,9 +103,13 @@ def plot_sparse(out: Path, results: dict[str, Any]) -> Path:
     for e in results["degrees"]:
         r = np.asarray(e["r_steady"], dtype=float)
         ax.plot(np.full(r.size, e["d"]) + np.linspace(-0.12, 0.12, r.size), r, "o", ms=4, color="#16a085", alpha=0.7)
-        ax.plot([e["d"] - 0.25, e["d"] + 0.25], [r.mean()] * 2, "k-", lw=2)
+        ax.plot([e["d"] - 0.25, e["d"] + 0.25], [r.mean()] * 2, "k-", lw=2,
+                label="mean over graphs" if e is results["degrees"][0] else None)
     ax.set(xlabel="degree d of the subgraphs (N = 8; 7 = all-to-all)", ylabel="steady-state r", ylim=(0, 1.02),
            title="Fig. S3: sparse d-regular subgraphs")
+    _integer_axis(ax.xaxis)
+    if results["degrees"]:
+        ax.legend(loc="lower right", fontsize=8)
     return _save(fig, out / "figS3_sparse.png")
 
 
@@ -93,15 +120,15 @@ def plot_faults(out: Path, results: dict[str, Any]) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6.5, 3.2))
         ax.plot(tr["t_s"], tr["r_left"], color=LEFT, label="left")
         ax.plot(tr["t_s"], tr["r_right"], color=RIGHT, label="right")
-        for t, m in zip(tr["deactivation_s"], tr["modules"]):
-            ax.axvline(t, ls="--", color="grey", lw=0.8)
-            ax.text(t, 1.02, f"-{m}", fontsize=7, ha="center")
+        for i, (t, m) in enumerate(zip(tr["deactivation_s"], tr["modules"])):
+            ax.axvline(t, ls="--", color="grey", lw=0.8, label="a unit deactivated (its number above)" if i == 0 else None)
+            ax.text(t, 1.02, f"−{m}", fontsize=7, ha="center")
         if tr.get("failure_s") is not None:
-            ax.axvline(tr["failure_s"], color="k", lw=1.2)
-        ax.axhline(0.6, ls=":", color="k", lw=0.6)
+            ax.axvline(tr["failure_s"], color="k", lw=1.2, label="failure detected")
+        ax.axhline(0.6, ls=":", color="k", lw=0.6, label="r = 0.6 (failure threshold)")
         ax.set(xlabel="time (s)", ylabel="r (band-passed, active nodes)", ylim=(0, 1.08),
                title=f"Fig. 4: {tr['d']}-regular network, N = 8, units lost one at a time")
-        ax.legend(loc="lower left")
+        ax.legend(loc="lower left", fontsize=7)
         paths.append(_save(fig, out / f"fig4_trace_{key}.png"))
     fig, ax = plt.subplots(figsize=(4.5, 3.5))
     ds = [e["d"] for e in results["degrees"]]
@@ -111,6 +138,7 @@ def plot_faults(out: Path, results: dict[str, Any]) -> list[Path]:
     yerr = np.nan_to_num(np.vstack([means - lo, hi - means]))
     ax.errorbar(ds, means, yerr=yerr, fmt="s-", capsize=4, color="#d35400")
     ax.set(xlabel="degree d", ylabel="deactivations to failure", title="Fig. 4 inset: onset of failure")
+    _integer_axis(ax.xaxis)
     paths.append(_save(fig, out / "fig4_inset.png"))
     return paths
 
@@ -131,9 +159,9 @@ def plot_gait(out: Path, results: dict[str, Any]) -> list[Path]:
                            color=LEFT if i < n else RIGHT, lw=0)
         a.set_yticks(range(rows.shape[0]), [f"L{m}" for m in range(n)] + [f"R{m}" for m in range(n)])
         a.set(title=f"Fig. 3: {mode} gait diagram (bars: stance; shade: legs on the ground)")
-        b.plot(t, tr["sin_left"], color=LEFT, label="left, mean sin(theta)")
-        b.plot(t, tr["sin_right"], color=RIGHT, label="right, mean sin(theta)")
-        b.set(xlabel="time (s)", ylabel="sin(theta)", ylim=(-1.1, 1.1))
+        b.plot(t, tr["sin_left"], color=LEFT, label="left, mean sin θ")
+        b.plot(t, tr["sin_right"], color=RIGHT, label="right, mean sin θ")
+        b.set(xlabel="time (s)", ylabel="sin θ", ylim=(-1.1, 1.1))
         b.legend(loc="upper right", fontsize=8)
         paths.append(_save(fig, out / f"fig3_{mode}.png"))
     return paths
@@ -148,14 +176,15 @@ def plot_cbe(out: Path, results: dict[str, Any]) -> Path:
         a.plot(t, np.abs(row), lw=0.5, alpha=0.35, color="grey")
     a.plot(t, np.abs(tr["phase_diff_rad"]), lw=2.2, color="k", label="|mean phase difference| (0.9 Hz low-pass)")
     for ax in (a, b, c):
-        for tt, _ in tr["targets"]:
-            ax.axvline(tt, ls="--", color="#2471a3", lw=1)
-        for tt, _ in tr["locks"]:
-            ax.axvline(tt, ls="--", color="#27ae60", lw=1)
+        for i, (tt, _) in enumerate(tr["targets"]):
+            ax.axvline(tt, ls="--", color="#2471a3", lw=1, label="new target (value above)" if ax is a and i == 0 else None)
+        for i, (tt, _) in enumerate(tr["locks"]):
+            ax.axvline(tt, ls="--", color="#27ae60", lw=1, label="links locked" if ax is a and i == 0 else None)
     for tt, v in tr["targets"]:
-        a.text(tt, np.pi + 0.15, "pi" if v else "0", color="#2471a3", fontsize=8)
-    a.set(ylabel="|psi_L - psi_R| (rad)", ylim=(0, np.pi + 0.4), title="Fig. 5: CBE learning alternating targets")
-    a.set_yticks([0, np.pi / 2, np.pi], ["0", "pi/2", "pi"])
+        a.text(tt, np.pi + 0.15, "π" if v else "0", color="#2471a3", fontsize=8)
+    a.set(ylabel=PHASE_DIFF_LABEL, ylim=(0, np.pi + 0.4), title="Fig. 5: CBE learning alternating targets")
+    a.set_yticks(*PI_TICKS)
+    a.legend(loc="lower right", fontsize=7)
     links = tr["links"]
     if links:
         lt = np.asarray([x[0] for x in links])
@@ -167,6 +196,8 @@ def plot_cbe(out: Path, results: dict[str, Any]) -> Path:
     b.set(ylabel="active links")
     b.legend(loc="upper right", fontsize=8)
     c.set(xlabel="time (s)", ylabel="net links")
+    _integer_axis(b.yaxis)
+    _integer_axis(c.yaxis)
     return _save(fig, out / "fig5_cbe.png")
 
 
@@ -183,12 +214,20 @@ def plot_lf(out: Path, results: dict[str, Any]) -> list[Path]:
         ax = fig.add_subplot(projection="polar")
         base = results.get("details", {}).get(name, {}).get("baseline_m")
         if base is not None:
-            ax.plot(close(ang), close(np.full(m.size, base)), "r--", lw=1.2, label="all active")
+            ax.plot(close(ang), close(np.full(m.size, base)), "r--", lw=1.2, label="all active (baseline)")
         ax.fill(close(ang), close(m), alpha=0.35, color="#2471a3" if name == "cbe" else "#d35400")
         ax.plot(close(ang), close(m), color="k", lw=0.8)
-        ax.set_xticks(ang, [f"robot {i + 1}" for i in range(m.size)])
+        # Robot numbers only, set off the rim, so that nine labels never overlap the trace or each other.
+        ax.set_xticks(ang, [str(i + 1) for i in range(m.size)], fontsize=9)
+        ax.tick_params(axis="x", pad=6)
         ax.set_ylim(0, 2)
-        ax.set_title(f"Fig. 6{tag.upper()}: m_i, {name}", fontsize=10)
+        # Radial labels halfway between two robots' spokes, at four values only.
+        ax.set_rlabel_position(180 / max(m.size, 1))
+        ax.set_yticks([0.5, 1.0, 1.5, 2.0], ["0.5", "1", "1.5", "2"])
+        ax.tick_params(axis="y", labelsize=7)
+        ax.set_title(f"Fig. 6{tag.upper()}: m_i per robot, {name}", fontsize=10, pad=14)
+        if base is not None:
+            ax.legend(loc="lower left", bbox_to_anchor=(-0.15, -0.15), fontsize=7)
         paths.append(_save(fig, out / f"fig6{tag}_star_{name}.png"))
     fig, ax = plt.subplots(figsize=(5.5, 3.5))
     n = len(ctrls["cbe"]["rmse"])
@@ -196,8 +235,8 @@ def plot_lf(out: Path, results: dict[str, Any]) -> list[Path]:
     for off, (name, col) in zip((-0.2, 0.2), (("leader-follower", "#d35400"), ("cbe", "#2471a3"))):
         ax.bar(x + off, ctrls[name]["rmse"], width=0.4, color=col,
                label=f"{name}: worst {ctrls[name]['worst_rmse']:.2f}, mean {ctrls[name]['mean_rmse']:.2f} rad")
-    ax.set_xticks(x, [f"robot {i + 1}" for i in range(n)])
-    ax.set(ylabel="phase-error RMSE (rad)", title="Fig. 6C: error while a robot is deactivated")
+    ax.set_xticks(x, [str(i + 1) for i in range(n)])
+    ax.set(xlabel="deactivated robot", ylabel="phase-error RMSE (rad)", title="Fig. 6C: error while a robot is deactivated")
     ax.legend(fontsize=8)
     paths.append(_save(fig, out / "fig6c_rmse.png"))
     return paths
