@@ -5,7 +5,9 @@ set(SG_SIM_MODEL_SOURCES
   src/leg_plant.cpp
   src/encoder.cpp
   src/sim_devices.cpp
-  src/radio_channel.cpp)
+  src/radio_channel.cpp
+  src/airtime.cpp
+  src/air_medium.cpp)
 set(SG_SIM_WORLD_SOURCES
   src/world.cpp
   src/fd_serial.cpp

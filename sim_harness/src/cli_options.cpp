@@ -1,5 +1,7 @@
 #include "sg/sim/cli_options.hpp"
 
+#include "sg/sim/airtime.hpp"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
@@ -86,6 +88,11 @@ const char* emu_usage() {
          "  --floor                  floor contact: stance-arc load on every leg\n"
          "  --backbone NM            torsion spring between neighbouring modules' same-side legs\n"
          "  --clock-offset-us US     devices power on at random clock offsets up to US (default 20000)\n"
+         "  --phy-mbps R             airtime model on: ESP-NOW frames at R Mbit/s (1, 2, 5.5, 11 DSSS;\n"
+         "                           6, 9, 12, 18, 24, 36, 48, 54 OFDM) on one shared channel with carrier\n"
+         "                           sense, random backoff and collisions (default off: no airtime)\n"
+         "  --clock-ppm P            device clocks run fast or slow by up to P ppm, drawn per device\n"
+         "                           (0..500; default 50 with --phy-mbps, else 0)\n"
          "  --law float|fixed        the coordinator's law: float (default) or the integer law of FPU-less chips\n"
          "  --law-compare            also run the other law each tick; stats count ticks and the largest difference\n"
          "  --fault TICK:NAME:TARGET[:VALUE]  inject a fault (schema fault name) when TICK ticks have run\n"
@@ -100,6 +107,7 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
   EmuOptions o;
   bool have_modules = false;
   bool bind_given = false;
+  bool clock_ppm_given = false;
   double spread_scale = 1.0;
   auto fail = [&](const std::string& msg) {
     *error = msg;
@@ -226,6 +234,17 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
       if (!need("microseconds")) return false;
       if (!parse_u64(v, 0, 10000000, &u)) return bad("0..10000000 us");
       o.world.max_clock_offset_us = static_cast<uint32_t>(u);
+    } else if (a == "--phy-mbps") {
+      if (!need("a rate in Mbit/s")) return false;
+      if (!parse_double(v, 0, 1000, &d) || !phy_rate_from_mbps(d, &o.world.air.phy)) {
+        return bad("1, 2, 5.5, 11, 6, 9, 12, 18, 24, 36, 48 or 54");
+      }
+      o.world.air.enabled = true;
+    } else if (a == "--clock-ppm") {
+      if (!need("parts per million")) return false;
+      if (!parse_u64(v, 0, 500, &u)) return bad("0..500 ppm");
+      o.world.clock_drift_ppm = static_cast<uint32_t>(u);
+      clock_ppm_given = true;
     } else if (a == "--fault") {
       if (!need("TICK:NAME:TARGET[:VALUE]")) return false;
       const auto parts = split(v, ':');
@@ -263,6 +282,12 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
   if (!have_modules) return fail("--modules N is required");
   if (o.io == IoMode::none) return fail("choose one of --stdio, --pty, --tcp PORT");
   if (bind_given && o.io != IoMode::tcp) return fail("--bind only applies to --tcp");
+  if (o.world.air.enabled && o.world.radio.ideal) {
+    return fail("--phy-mbps needs the realistic radio (--radio ideal is instant and has no airtime)");
+  }
+  // The airtime model is the physical channel, and brings physical clocks
+  // with it; without it the clocks stay exact so today's runs are unchanged.
+  if (o.world.air.enabled && !clock_ppm_given) o.world.clock_drift_ppm = 50;
   o.world.spread.resistance *= spread_scale;
   o.world.spread.ke *= spread_scale;
   o.world.spread.coulomb *= spread_scale;

@@ -7,15 +7,17 @@ namespace sg::sim {
 
 Status SimRadio::send(const uint8_t* frame, size_t len) { return channel_->transmit(endpoint_, frame, len); }
 
-RadioDriverStats SimRadio::driver_stats() const {
-  RadioDriverStats s;
-  s.rx_overflow = channel_->inbox_overflow(endpoint_);
-  return s;
-}
+RadioDriverStats SimRadio::driver_stats() const { return channel_->driver_stats(endpoint_); }
 
 Status SimRadio::receive(uint8_t* buf, size_t cap, size_t* len) { return channel_->take(endpoint_, buf, cap, len); }
 
 RadioChannel::RadioChannel(size_t modules, const RadioParams& params, uint64_t seed, const uint64_t* now_us)
+    : RadioChannel(modules, params, AirParams{}, seed, now_us) {}
+
+RadioChannel::~RadioChannel() = default;
+
+RadioChannel::RadioChannel(size_t modules, const RadioParams& params, const AirParams& air, uint64_t seed,
+                           const uint64_t* now_us)
     : params_{params, params},
       now_us_(now_us),
       inbox_(modules + 1),
@@ -30,7 +32,11 @@ RadioChannel::RadioChannel(size_t modules, const RadioParams& params, uint64_t s
   heap_capacity_ = kInFlightPerLink * links_.size();
   heap_.reserve(heap_capacity_);
   // A frame occupies one slot however many inboxes and deliveries point at it.
-  const size_t slots = params.inbox_frames * inbox_.size() + heap_capacity_ + links_.size() + 1;
+  size_t slots = params.inbox_frames * inbox_.size() + heap_capacity_ + links_.size() + 1;
+  if (air.enabled) {
+    air_ = std::make_unique<AirMedium>(modules + 1, air, seed, *now_us);
+    slots += std::max<size_t>(1, air.queue_frames) * (modules + 1);
+  }
   pool_.resize(slots);
   free_.reserve(slots);
   for (size_t i = slots; i > 0; --i) free_.push_back(static_cast<uint32_t>(i - 1));
@@ -57,7 +63,24 @@ void RadioChannel::set_cut(size_t module, Direction d, bool c) {
 }
 
 void RadioChannel::set_silent(uint32_t endpoint, bool s) {
-  if (endpoint < silent_.size()) silent_[endpoint] = s;
+  if (endpoint >= silent_.size()) return;
+  silent_[endpoint] = s;
+  if (s && air_ != nullptr) air_->flush(endpoint, *this);  // a dead device's transmit queue is gone
+}
+
+RadioDriverStats RadioChannel::driver_stats(uint32_t endpoint) const {
+  RadioDriverStats s;
+  s.rx_overflow = inbox_overflow_[endpoint];
+  if (air_ == nullptr) return s;
+  const AirStats& a = air_->stats(endpoint);
+  s.tx_dropped = static_cast<uint32_t>(a.refused);
+  s.air_tx_us = static_cast<uint32_t>(a.tx_us);  // wraps, as every u32 counter does
+  s.air_collisions = static_cast<uint32_t>(a.collisions);
+  s.air_deferrals = static_cast<uint32_t>(a.deferrals);
+  s.air_queue_max_us = a.queue_max_us;
+  s.air_queue_mean_us = a.started == 0 ? 0 : static_cast<uint32_t>(a.queue_total_us / a.started);
+  s.air_busy_ppm = air_->busy_ppm(*now_us_);
+  return s;
 }
 
 void RadioChannel::clear_inbox(uint32_t endpoint) {
@@ -99,14 +122,36 @@ Status RadioChannel::transmit(uint32_t src, const uint8_t* frame, size_t len) {
     ++stats_.overflow;
     return Status::ok;  // lost in the air, as far as the sender can tell
   }
-  pool_[f].refs = 1;  // held by this call until every link has taken its reference
-  if (src == 0) {
-    for (uint32_t m = 0; m < cut_down_.size(); ++m) send_on_link(2 * m, m + 1, f);
-  } else {
-    send_on_link(2 * (src - 1) + 1, 0, f);
+  pool_[f].refs = 1;  // held by this call (or the sender's queue) until every link has taken its reference
+  if (air_ != nullptr) {
+    air_->advance(*now_us_, *this);
+    if (!air_->enqueue(src, f, len, *now_us_)) {
+      ++stats_.refused;
+      unref(f);
+      return Status::busy;  // as esp_now_send refuses when its buffers are full
+    }
+    return Status::ok;
   }
+  fan_out(src, f, *now_us_);
   unref(f);
   return Status::ok;
+}
+
+void RadioChannel::fan_out(uint32_t src, uint32_t f, uint64_t at_us) {
+  if (src == 0) {
+    for (uint32_t m = 0; m < cut_down_.size(); ++m) send_on_link(2 * m, m + 1, f, at_us);
+  } else {
+    send_on_link(2 * (src - 1) + 1, 0, f, at_us);
+  }
+}
+
+void RadioChannel::on_air_end(uint32_t src, uint32_t frame, uint64_t end_us, bool collided) {
+  if (collided) {
+    ++stats_.collided;
+  } else {
+    fan_out(src, frame, end_us);
+  }
+  unref(frame);  // the sender's queue entry
 }
 
 bool RadioChannel::lose(Link& l, const RadioParams& p) {
@@ -121,7 +166,7 @@ bool RadioChannel::lose(Link& l, const RadioParams& p) {
   return l.bad;
 }
 
-void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
+void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame, uint64_t at_us) {
   const size_t module = link / 2;
   const Direction dir = direction_of_link(link);
   const bool link_cut = dir == Direction::down ? cut_down_[module] : cut_up_[module];
@@ -146,7 +191,7 @@ void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
     return;
   }
   const double lat = std::max(0.0, static_cast<double>(p.latency_us) + jitter);
-  Delivery d{*now_us_ + static_cast<uint64_t>(lat), order_++, dst, frame};
+  Delivery d{at_us + static_cast<uint64_t>(lat), order_++, dst, frame};
   if (l.has_held) {
     // The held frame is overtaken by this one: deliver it just after.
     l.has_held = false;
@@ -168,7 +213,7 @@ void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
     ++stats_.reordered;
     l.has_held = true;
     ++held_count_;
-    l.held_since_us = *now_us_;
+    l.held_since_us = at_us;
     l.held = d;
     held_release_us_ = std::min(held_release_us_, l.held_since_us + hold_timeout_of(link));
     return;
@@ -227,6 +272,7 @@ void RadioChannel::inject(uint32_t dst, const uint8_t* frame, size_t len) {
 
 void RadioChannel::deliver_due() {
   const uint64_t now = *now_us_;
+  if (air_ != nullptr) air_->advance(now, *this);
   // Held frames are looked at only once the earliest of their timeouts has
   // come (the scan over every link on every physics step was a tenth of the
   // emulator's time); the scan itself is unchanged, in link order.
@@ -259,6 +305,7 @@ void RadioChannel::deliver_due() {
 
 uint64_t RadioChannel::next_due_us() const {
   uint64_t t = heap_.empty() ? UINT64_MAX : heap_.front().due_us;
+  if (air_ != nullptr) t = std::min(t, air_->next_event_us());
   if (held_count_ > 0) {
     for (uint32_t i = 0; i < links_.size(); ++i) {
       if (links_[i].has_held) t = std::min(t, links_[i].held_since_us + hold_timeout_of(i));

@@ -6,6 +6,21 @@
 
 namespace sg::sim {
 
+uint64_t SimClock::to_world_us(uint64_t device_us) const {
+  const int64_t since_power_on = static_cast<int64_t>(device_us) - static_cast<int64_t>(power_on_us_);
+  if (drift_ppb_ == 0 || since_power_on <= 0) {
+    const int64_t w = static_cast<int64_t>(device_us) - offset_us_;
+    return w > 0 ? static_cast<uint64_t>(w) : 0;
+  }
+  // The clock is monotonic in world time: start from the real-valued inverse
+  // and move to the first world microsecond that shows device_us or more.
+  const uint64_t x = static_cast<uint64_t>(since_power_on);
+  uint64_t e = static_cast<uint64_t>(static_cast<long double>(x) * 1e9L / (1e9L + drift_ppb_));
+  while (drifted(e) < x) ++e;
+  while (e > 0 && drifted(e - 1) >= x) --e;
+  return boot_world_us_ + e;
+}
+
 Status SimPwm::set_comparator(Side side, uint16_t cmp) {
   if (cmp > proto::kTop) {
     ++rejected_;

@@ -23,7 +23,15 @@ World::~World() {
 
 std::unique_ptr<SimClock> World::device_clock(uint32_t device) {
   if (opt_.device_time_is_world_time) return std::make_unique<SimClock>(&now_us_, 0, 0);
-  return std::make_unique<SimClock>(&now_us_, now_us_, power_on_offset(device));
+  return std::make_unique<SimClock>(&now_us_, now_us_, power_on_offset(device), clock_drift_ppb(device));
+}
+
+int32_t World::clock_drift_ppb(uint32_t device) const {
+  // A crystal's error belongs to the device: the same through every reboot.
+  if (opt_.clock_drift_ppm == 0) return 0;
+  const int64_t range = static_cast<int64_t>(opt_.clock_drift_ppm) * 1000;
+  Rng rng(opt_.seed, RngStream::clock_drift, device);
+  return static_cast<int32_t>(static_cast<int64_t>(rng.below(static_cast<uint32_t>(2 * range + 1))) - range);
 }
 
 uint64_t World::power_on_offset(uint32_t device) {
@@ -64,7 +72,9 @@ Status World::begin() {
   EncoderSpec enc = opt_.encoder;
   if (opt_.plant == PlantKind::ideal && !opt_.encoder_given) enc = EncoderSpec{EncoderKind::ideal, 0, 0.0};
 
-  radio_ = std::make_unique<RadioChannel>(n, opt_.radio, opt_.seed, &now_us_);
+  AirParams air = opt_.air;
+  air.send_spread_us = opt_.physics_step_us;
+  radio_ = std::make_unique<RadioChannel>(n, opt_.radio, air, opt_.seed, &now_us_);
 
   module_cfg_ = ModuleConfig{};
   module_cfg_.default_period_us = opt_.tick_us;

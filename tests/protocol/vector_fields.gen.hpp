@@ -206,10 +206,36 @@ inline Stat enum_from(const json::Value& v, Stat*) {
   if (n == "law_compare_ticks") return Stat::law_compare_ticks;
   if (n == "law_compare_differing") return Stat::law_compare_differing;
   if (n == "law_compare_max_diff") return Stat::law_compare_max_diff;
+  if (n == "radio_air_tx_us") return Stat::radio_air_tx_us;
+  if (n == "radio_air_collisions") return Stat::radio_air_collisions;
+  if (n == "radio_air_deferrals") return Stat::radio_air_deferrals;
+  if (n == "radio_air_queue_max_us") return Stat::radio_air_queue_max_us;
+  if (n == "radio_air_queue_mean_us") return Stat::radio_air_queue_mean_us;
+  if (n == "radio_air_busy_ppm") return Stat::radio_air_busy_ppm;
   throw std::runtime_error("not a stat: " + n);
 }
 inline Stat random_enum(Rng& rng, Stat*) {
-  static const Stat all[] = {Stat::serial_frames_rx, Stat::serial_frames_tx, Stat::serial_errors, Stat::telemetry_tx, Stat::radio_tx, Stat::radio_rx, Stat::radio_bad_tag, Stat::radio_replayed, Stat::radio_malformed, Stat::ticks, Stat::tick_overruns, Stat::tables_applied, Stat::tables_rejected, Stat::radio_rx_overflow, Stat::radio_rx_oversize, Stat::radio_tx_dropped, Stat::radio_tx_failed, Stat::radio_tx_timeouts, Stat::law_compare_ticks, Stat::law_compare_differing, Stat::law_compare_max_diff};
+  static const Stat all[] = {Stat::serial_frames_rx, Stat::serial_frames_tx, Stat::serial_errors, Stat::telemetry_tx, Stat::radio_tx, Stat::radio_rx, Stat::radio_bad_tag, Stat::radio_replayed, Stat::radio_malformed, Stat::ticks, Stat::tick_overruns, Stat::tables_applied, Stat::tables_rejected, Stat::radio_rx_overflow, Stat::radio_rx_oversize, Stat::radio_tx_dropped, Stat::radio_tx_failed, Stat::radio_tx_timeouts, Stat::law_compare_ticks, Stat::law_compare_differing, Stat::law_compare_max_diff, Stat::radio_air_tx_us, Stat::radio_air_collisions, Stat::radio_air_deferrals, Stat::radio_air_queue_max_us, Stat::radio_air_queue_mean_us, Stat::radio_air_busy_ppm};
+  return all[rng() % (sizeof all / sizeof all[0])];
+}
+inline PhyRate enum_from(const json::Value& v, PhyRate*) {
+  const std::string& n = v.str();
+  if (n == "dsss_1m") return PhyRate::dsss_1m;
+  if (n == "dsss_2m") return PhyRate::dsss_2m;
+  if (n == "dsss_5m5") return PhyRate::dsss_5m5;
+  if (n == "ofdm_6m") return PhyRate::ofdm_6m;
+  if (n == "ofdm_9m") return PhyRate::ofdm_9m;
+  if (n == "dsss_11m") return PhyRate::dsss_11m;
+  if (n == "ofdm_12m") return PhyRate::ofdm_12m;
+  if (n == "ofdm_18m") return PhyRate::ofdm_18m;
+  if (n == "ofdm_24m") return PhyRate::ofdm_24m;
+  if (n == "ofdm_36m") return PhyRate::ofdm_36m;
+  if (n == "ofdm_48m") return PhyRate::ofdm_48m;
+  if (n == "ofdm_54m") return PhyRate::ofdm_54m;
+  throw std::runtime_error("not a phy_rate: " + n);
+}
+inline PhyRate random_enum(Rng& rng, PhyRate*) {
+  static const PhyRate all[] = {PhyRate::dsss_1m, PhyRate::dsss_2m, PhyRate::dsss_5m5, PhyRate::ofdm_6m, PhyRate::ofdm_9m, PhyRate::dsss_11m, PhyRate::ofdm_12m, PhyRate::ofdm_18m, PhyRate::ofdm_24m, PhyRate::ofdm_36m, PhyRate::ofdm_48m, PhyRate::ofdm_54m};
   return all[rng() % (sizeof all / sizeof all[0])];
 }
 

@@ -20,7 +20,7 @@ PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
 MAX_BODY = 1280
 MAX_RADIO = 250
-FINGERPRINT = 0x085EB75D
+FINGERPRINT = 0x1E0A8F20
 SERIAL_HEADER_SIZE = 4
 CRC_SIZE = 4
 MAX_SERIAL_PAYLOAD = 1272
@@ -47,7 +47,22 @@ RADIO_CMP_PER_FRAME = 64  # comparators in one radio command frame
 TABLE_FORMAT = 1  # graph-table blob format byte
 KEY_BYTES = 16  # network key length (SipHash-2-4 key)
 REARM_MAX_FAILSAFE_MS = 600000  # longest fail-safe a re-arm policy may forgive
-STAT_COUNT = 21  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
+AIR_MAC_HEADER_BYTES = 24  # 802.11 management (action) frame MAC header
+AIR_FCS_BYTES = 4  # 802.11 frame check sequence
+AIR_ESPNOW_VENDOR_BYTES = 15  # ESP-NOW action-frame framing: category 1, OUI 3, random 4, vendor element id 1, length 1, OUI 3, type 1, version 1
+AIR_DSSS_LONG_PREAMBLE_US = 144  # DSSS long PLCP preamble (128 sync + 16 SFD bits at 1 Mbit/s)
+AIR_DSSS_LONG_HEADER_US = 48  # DSSS PLCP header after a long preamble (48 bits at 1 Mbit/s)
+AIR_DSSS_SLOT_US = 20  # DSSS slot time
+AIR_DSSS_CW_MIN = 31  # DSSS minimum contention window, slots (backoff drawn 0..CW)
+AIR_OFDM_PREAMBLE_US = 16  # OFDM PLCP preamble (short + long training)
+AIR_OFDM_SIGNAL_US = 4  # OFDM SIGNAL field, one symbol
+AIR_OFDM_SYMBOL_US = 4  # OFDM data symbol
+AIR_OFDM_SERVICE_TAIL_BITS = 22  # OFDM SERVICE (16) and tail (6) bits coded with the payload
+AIR_OFDM_SIGNAL_EXTENSION_US = 6  # ERP-OFDM signal extension at 2.4 GHz
+AIR_OFDM_SLOT_US = 9  # ERP-OFDM short slot time
+AIR_OFDM_CW_MIN = 15  # OFDM minimum contention window, slots (backoff drawn 0..CW)
+AIR_SIFS_US = 10  # short interframe space at 2.4 GHz; DIFS = SIFS + 2 slots
+STAT_COUNT = 27  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
 
 
 class Role(IntEnum):
@@ -168,6 +183,29 @@ class Stat(IntEnum):
     law_compare_ticks = 18  # ticks the law ran in both arithmetics (comparison mode)
     law_compare_differing = 19  # of those, ticks where some comparator differed
     law_compare_max_diff = 20  # largest comparator difference between the two arithmetics
+    radio_air_tx_us = 21  # airtime of this device's own frames, us (emulator's airtime model; wraps)
+    radio_air_collisions = 22  # frames this device sent that overlapped another sender's and were lost
+    radio_air_deferrals = 23  # frames this device held back because the medium was busy
+    radio_air_queue_max_us = 24  # longest wait of one of this device's frames for the medium, us
+    radio_air_queue_mean_us = 25  # mean wait of this device's frames for the medium, us
+    radio_air_busy_ppm = 26  # fraction of time the medium was busy since power-on, parts per million
+
+
+class PhyRate(IntEnum):
+    """802.11 PHY rate of ESP-NOW frames, in 500 kbit/s units as in the Supported Rates element"""
+
+    dsss_1m = 2  # 1 Mbit/s DBPSK, long preamble
+    dsss_2m = 4  # 2 Mbit/s DQPSK, long preamble
+    dsss_5m5 = 11  # 5.5 Mbit/s CCK, long preamble
+    ofdm_6m = 12  # 6 Mbit/s OFDM BPSK 1/2
+    ofdm_9m = 18  # 9 Mbit/s OFDM BPSK 3/4
+    dsss_11m = 22  # 11 Mbit/s CCK, long preamble
+    ofdm_12m = 24  # 12 Mbit/s OFDM QPSK 1/2
+    ofdm_18m = 36  # 18 Mbit/s OFDM QPSK 3/4
+    ofdm_24m = 48  # 24 Mbit/s OFDM 16-QAM 1/2
+    ofdm_36m = 72  # 36 Mbit/s OFDM 16-QAM 3/4
+    ofdm_48m = 96  # 48 Mbit/s OFDM 64-QAM 2/3
+    ofdm_54m = 108  # 54 Mbit/s OFDM 64-QAM 3/4
 
 
 class NodeFlag(IntFlag):
@@ -2266,6 +2304,7 @@ ENUMS: dict[str, type] = {
     "radio_op": RadioOp,
     "log_level": LogLevel,
     "stat": Stat,
+    "phy_rate": PhyRate,
 }
 FIELD_MAX: dict[str, dict[str, int]] = {  # max count of each variable-length field
     "hello": {},

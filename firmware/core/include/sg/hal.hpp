@@ -55,6 +55,14 @@ struct RadioDriverStats {
   uint32_t tx_dropped = 0;   ///< frames not queued (ring full) or refused by the radio
   uint32_t tx_failed = 0;    ///< sends whose completion reported failure
   uint32_t tx_timeouts = 0;  ///< sends whose completion never came
+  // What a driver that models the air counts (the emulator's airtime model;
+  // hardware drivers leave them zero).
+  uint32_t air_tx_us = 0;          ///< airtime of this device's frames, us (wraps)
+  uint32_t air_collisions = 0;     ///< frames of this device lost in an overlap
+  uint32_t air_deferrals = 0;      ///< frames held back: the medium was busy
+  uint32_t air_queue_max_us = 0;   ///< longest wait of a frame for the medium
+  uint32_t air_queue_mean_us = 0;  ///< mean wait of a frame for the medium
+  uint32_t air_busy_ppm = 0;       ///< medium busy fraction, parts per million
 };
 
 class Radio {

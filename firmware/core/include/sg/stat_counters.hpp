@@ -28,6 +28,12 @@ class StatCounters {
     put(st, proto::Stat::radio_tx_dropped, radio.tx_dropped);
     put(st, proto::Stat::radio_tx_failed, radio.tx_failed);
     put(st, proto::Stat::radio_tx_timeouts, radio.tx_timeouts);
+    put(st, proto::Stat::radio_air_tx_us, radio.air_tx_us);
+    put(st, proto::Stat::radio_air_collisions, radio.air_collisions);
+    put(st, proto::Stat::radio_air_deferrals, radio.air_deferrals);
+    put(st, proto::Stat::radio_air_queue_max_us, radio.air_queue_max_us);
+    put(st, proto::Stat::radio_air_queue_mean_us, radio.air_queue_mean_us);
+    put(st, proto::Stat::radio_air_busy_ppm, radio.air_busy_ppm);
   }
   /// Sets one entry of a filled reply (a value the core does not count itself).
   static void put(proto::Stats* st, proto::Stat s, uint32_t v) { st->counters.data[static_cast<size_t>(s)] = v; }

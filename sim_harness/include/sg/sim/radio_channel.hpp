@@ -16,6 +16,14 @@
 // link cuts per module and direction. `ideal` delivers every frame instantly
 // and losslessly. Each direction can have its own parameters.
 //
+// With the airtime model on (AirParams, see air_medium.hpp) a frame first
+// waits for the shared medium: it is queued at its sender, contends, and is
+// on air for its airtime at the PHY rate; frames that overlap are lost at
+// every receiver. What leaves the air intact then goes through the per-link
+// model above from the moment its transmission ended (latency then stands
+// for the receiving stack, loss for fading). Off (the default), nothing of
+// it runs and the channel draws exactly the numbers it always drew.
+//
 // Test hooks (the emulator's faults use the same ones): silencing an endpoint
 // (a powered-off device sends and hears nothing), a filter that drops chosen
 // frames on delivery, injecting a frame straight into an inbox (replays,
@@ -32,6 +40,7 @@
 #include <vector>
 
 #include "sg/hal.hpp"
+#include "sg/sim/air_medium.hpp"
 #include "sg/sim/rng.hpp"
 
 namespace sg::sim {
@@ -62,6 +71,8 @@ struct RadioStats {
   uint64_t oversize = 0;    ///< send() refused: longer than MAX_RADIO
   uint64_t filtered = 0;    ///< dropped by the test filter
   uint64_t silenced = 0;    ///< sends from or deliveries to a silenced endpoint
+  uint64_t refused = 0;     ///< send() refused: the sender's transmit queue was full (airtime model)
+  uint64_t collided = 0;    ///< frames lost on air in an overlap (airtime model), once per frame
 };
 
 /// One frame as it travels (MAX_RADIO in the schema is 250 bytes).
@@ -96,7 +107,7 @@ class SimRadio final : public Radio {
   uint32_t endpoint_;
 };
 
-class RadioChannel {
+class RadioChannel final : private AirSink {
  public:
   static constexpr size_t kMaxFrame = RadioFrame::kMax;
   /// Deliveries that may be scheduled at once, per directed link.
@@ -105,6 +116,10 @@ class RadioChannel {
   /// `now_us` points at the world clock (frames are stamped with world time).
   /// The inbox capacity is params.inbox_frames; a later set_params cannot grow it.
   RadioChannel(size_t modules, const RadioParams& params, uint64_t seed, const uint64_t* now_us);
+  /// The same with the airtime model as `air` says (air.enabled false: as above).
+  RadioChannel(size_t modules, const RadioParams& params, const AirParams& air, uint64_t seed,
+               const uint64_t* now_us);
+  ~RadioChannel() override;
 
   Radio& coordinator() { return *radios_[0]; }
   Radio& module(size_t m) { return *radios_[m + 1]; }
@@ -148,6 +163,12 @@ class RadioChannel {
   /// World time of the next scheduled delivery, UINT64_MAX if none.
   uint64_t next_due_us() const;
   const RadioStats& stats() const { return stats_; }
+  /// The airtime model, nullptr when it is off.
+  const AirMedium* air() const { return air_.get(); }
+  /// What endpoint's driver reports (its inbox overflow, and with the
+  /// airtime model its airtime, collisions, deferrals, waits and the
+  /// medium's busy fraction).
+  RadioDriverStats driver_stats(uint32_t endpoint) const;
 
  private:
   friend class SimRadio;
@@ -184,7 +205,10 @@ class RadioChannel {
 
   Status transmit(uint32_t src, const uint8_t* frame, size_t len);
   Status take(uint32_t endpoint, uint8_t* buf, size_t cap, size_t* len);
-  void send_on_link(uint32_t link, uint32_t dst, uint32_t frame);
+  void fan_out(uint32_t src, uint32_t frame, uint64_t at_us);
+  void send_on_link(uint32_t link, uint32_t dst, uint32_t frame, uint64_t at_us);
+  void on_air_end(uint32_t src, uint32_t frame, uint64_t end_us, bool collided) override;
+  void on_air_dropped(uint32_t frame) override { unref(frame); }
   bool store_frame(const uint8_t* data, size_t len, uint32_t* index);
   void unref(uint32_t frame);
   bool lose(Link& l, const RadioParams& p);
@@ -210,6 +234,7 @@ class RadioChannel {
   size_t heap_capacity_ = 0;
   uint64_t order_ = 0;
   RadioStats stats_;
+  std::unique_ptr<AirMedium> air_;
 };
 
 }  // namespace sg::sim

@@ -21,6 +21,8 @@ enum class RngStream : uint32_t {
   clock = 4,
   initial_angle = 5,
   misc = 6,
+  air = 7,          ///< the airtime model's backoffs and send instants
+  clock_drift = 8,  ///< each device's crystal error
 };
 
 class Rng {

@@ -90,18 +90,39 @@ class SimStore final : public Store {
 /// now - b + o, so a rebooted device restarts near 0 as hardware does.
 class SimClock final : public Clock {
  public:
-  SimClock(const uint64_t* world_us, uint64_t boot_world_us, uint64_t power_on_us)
-      : world_us_(world_us), offset_us_(static_cast<int64_t>(power_on_us) - static_cast<int64_t>(boot_world_us)) {}
-  uint64_t now_us() const override { return static_cast<uint64_t>(static_cast<int64_t>(*world_us_) + offset_us_); }
-  /// World time at which this clock shows device_us (0 if before power-on).
-  uint64_t to_world_us(uint64_t device_us) const {
-    const int64_t w = static_cast<int64_t>(device_us) - offset_us_;
-    return w > 0 ? static_cast<uint64_t>(w) : 0;
+  /// Shows power_on_us at world time boot_world_us and then runs at
+  /// (1 + drift_ppb * 1e-9) of world time (a crystal's error; 0: exact).
+  SimClock(const uint64_t* world_us, uint64_t boot_world_us, uint64_t power_on_us, int32_t drift_ppb = 0)
+      : world_us_(world_us),
+        boot_world_us_(boot_world_us),
+        power_on_us_(power_on_us),
+        offset_us_(static_cast<int64_t>(power_on_us) - static_cast<int64_t>(boot_world_us)),
+        drift_ppb_(drift_ppb) {}
+  uint64_t now_us() const override {
+    if (drift_ppb_ == 0 || *world_us_ < boot_world_us_) {
+      return static_cast<uint64_t>(static_cast<int64_t>(*world_us_) + offset_us_);
+    }
+    return power_on_us_ + drifted(*world_us_ - boot_world_us_);
   }
+  /// The earliest world time at which this clock shows device_us or more
+  /// (0 if before power-on).
+  uint64_t to_world_us(uint64_t device_us) const;
+  int32_t drift_ppb() const { return drift_ppb_; }
 
  private:
+  /// Device microseconds after `elapsed_us` world microseconds since boot
+  /// (exact integers: elapsed is split at 1e9 so nothing overflows).
+  uint64_t drifted(uint64_t elapsed_us) const {
+    constexpr int64_t kBillion = 1000000000;
+    const int64_t q = static_cast<int64_t>(elapsed_us / kBillion), r = static_cast<int64_t>(elapsed_us % kBillion);
+    return static_cast<uint64_t>(static_cast<int64_t>(elapsed_us) + q * drift_ppb_ + r * drift_ppb_ / kBillion);
+  }
+
   const uint64_t* world_us_;
+  uint64_t boot_world_us_;
+  uint64_t power_on_us_;
   int64_t offset_us_;
+  int32_t drift_ppb_;
 };
 
 /// A serial link that is two byte queues in memory: what a test writes into

@@ -51,6 +51,7 @@ struct WorldOptions {
   PlantKind plant = PlantKind::realistic;
   double ideal_hz = 4.0;               ///< --plant ideal: leg rev/s at cmp = TOP
   RadioParams radio{};
+  AirParams air{};                     ///< airtime model (off by default); its send spread is the physics step
   uint32_t tick_us = 75000;            ///< coordinator's power-on tick period
   uint32_t physics_step_us = 1000;
   EncoderSpec encoder{};               ///< realistic plant; the ideal plant uses exact angles
@@ -60,6 +61,7 @@ struct WorldOptions {
   FloorContact floor{};                ///< floor.enabled: stance-arc load on every leg
   double backbone_nm = 0.0;            ///< spring between neighbouring modules' same-side legs
   uint32_t max_clock_offset_us = 20000;///< devices power on at random offsets up to this
+  uint32_t clock_drift_ppm = 0;        ///< each device clock runs fast or slow by up to this (drawn per device)
   uint32_t report_period_us = 15000;   ///< module report interval (realistic radio)
   bool random_initial_angles = true;
   bool lockstep = true;                ///< sim_step is refused in realtime mode
@@ -162,6 +164,7 @@ class World final : public SimHooks {
   void follow_provisioning();
   bool stalled() const { return now_us_ < stall_until_us_; }
   uint64_t power_on_offset(uint32_t device);
+  int32_t clock_drift_ppb(uint32_t device) const;
   std::unique_ptr<SimClock> device_clock(uint32_t device);
   void silence_cut_device();
 

@@ -17,7 +17,7 @@ inline constexpr uint8_t kProtocolVersion = 1;
 inline constexpr uint8_t kRadioVersion = 1;
 inline constexpr size_t kMaxBody = 1280;  ///< serial body limit, version..crc
 inline constexpr size_t kMaxRadio = 250;  ///< radio frame limit (ESP-NOW payload)
-inline constexpr uint32_t kFingerprint = 0x085EB75Du;  ///< CRC-32C of the canonical schema
+inline constexpr uint32_t kFingerprint = 0x1E0A8F20u;  ///< CRC-32C of the canonical schema
 inline constexpr size_t kSerialHeaderSize = 4;  ///< version, msg_id, seq
 inline constexpr size_t kCrcSize = 4;
 inline constexpr size_t kMaxSerialPayload = 1272;
@@ -43,7 +43,22 @@ inline constexpr uint32_t kRadioCmpPerFrame = 64u;  ///< comparators in one radi
 inline constexpr uint32_t kTableFormat = 1u;  ///< graph-table blob format byte
 inline constexpr uint32_t kKeyBytes = 16u;  ///< network key length (SipHash-2-4 key)
 inline constexpr uint32_t kRearmMaxFailsafeMs = 600000u;  ///< longest fail-safe a re-arm policy may forgive
-inline constexpr size_t kStatCount = 21;  ///< counters a device keeps (Stat runs 0..kStatCount-1)
+inline constexpr uint32_t kAirMacHeaderBytes = 24u;  ///< 802.11 management (action) frame MAC header
+inline constexpr uint32_t kAirFcsBytes = 4u;  ///< 802.11 frame check sequence
+inline constexpr uint32_t kAirEspnowVendorBytes = 15u;  ///< ESP-NOW action-frame framing: category 1, OUI 3, random 4, vendor element id 1, length 1, OUI 3, type 1, version 1
+inline constexpr uint32_t kAirDsssLongPreambleUs = 144u;  ///< DSSS long PLCP preamble (128 sync + 16 SFD bits at 1 Mbit/s)
+inline constexpr uint32_t kAirDsssLongHeaderUs = 48u;  ///< DSSS PLCP header after a long preamble (48 bits at 1 Mbit/s)
+inline constexpr uint32_t kAirDsssSlotUs = 20u;  ///< DSSS slot time
+inline constexpr uint32_t kAirDsssCwMin = 31u;  ///< DSSS minimum contention window, slots (backoff drawn 0..CW)
+inline constexpr uint32_t kAirOfdmPreambleUs = 16u;  ///< OFDM PLCP preamble (short + long training)
+inline constexpr uint32_t kAirOfdmSignalUs = 4u;  ///< OFDM SIGNAL field, one symbol
+inline constexpr uint32_t kAirOfdmSymbolUs = 4u;  ///< OFDM data symbol
+inline constexpr uint32_t kAirOfdmServiceTailBits = 22u;  ///< OFDM SERVICE (16) and tail (6) bits coded with the payload
+inline constexpr uint32_t kAirOfdmSignalExtensionUs = 6u;  ///< ERP-OFDM signal extension at 2.4 GHz
+inline constexpr uint32_t kAirOfdmSlotUs = 9u;  ///< ERP-OFDM short slot time
+inline constexpr uint32_t kAirOfdmCwMin = 15u;  ///< OFDM minimum contention window, slots (backoff drawn 0..CW)
+inline constexpr uint32_t kAirSifsUs = 10u;  ///< short interframe space at 2.4 GHz; DIFS = SIFS + 2 slots
+inline constexpr size_t kStatCount = 27;  ///< counters a device keeps (Stat runs 0..kStatCount-1)
 
 /// what answers the handshake
 enum class Role : uint8_t {
@@ -142,6 +157,27 @@ enum class Stat : uint8_t {
   law_compare_ticks = 18,  ///< ticks the law ran in both arithmetics (comparison mode)
   law_compare_differing = 19,  ///< of those, ticks where some comparator differed
   law_compare_max_diff = 20,  ///< largest comparator difference between the two arithmetics
+  radio_air_tx_us = 21,  ///< airtime of this device's own frames, us (emulator's airtime model; wraps)
+  radio_air_collisions = 22,  ///< frames this device sent that overlapped another sender's and were lost
+  radio_air_deferrals = 23,  ///< frames this device held back because the medium was busy
+  radio_air_queue_max_us = 24,  ///< longest wait of one of this device's frames for the medium, us
+  radio_air_queue_mean_us = 25,  ///< mean wait of this device's frames for the medium, us
+  radio_air_busy_ppm = 26,  ///< fraction of time the medium was busy since power-on, parts per million
+};
+/// 802.11 PHY rate of ESP-NOW frames, in 500 kbit/s units as in the Supported Rates element
+enum class PhyRate : uint8_t {
+  dsss_1m = 2,  ///< 1 Mbit/s DBPSK, long preamble
+  dsss_2m = 4,  ///< 2 Mbit/s DQPSK, long preamble
+  dsss_5m5 = 11,  ///< 5.5 Mbit/s CCK, long preamble
+  ofdm_6m = 12,  ///< 6 Mbit/s OFDM BPSK 1/2
+  ofdm_9m = 18,  ///< 9 Mbit/s OFDM BPSK 3/4
+  dsss_11m = 22,  ///< 11 Mbit/s CCK, long preamble
+  ofdm_12m = 24,  ///< 12 Mbit/s OFDM QPSK 1/2
+  ofdm_18m = 36,  ///< 18 Mbit/s OFDM QPSK 3/4
+  ofdm_24m = 48,  ///< 24 Mbit/s OFDM 16-QAM 1/2
+  ofdm_36m = 72,  ///< 36 Mbit/s OFDM 16-QAM 3/4
+  ofdm_48m = 96,  ///< 48 Mbit/s OFDM 64-QAM 2/3
+  ofdm_54m = 108,  ///< 54 Mbit/s OFDM 64-QAM 3/4
 };
 
 // is_valid(x): x holds a listed value. to_string(x): its schema name, or "unknown".
@@ -308,7 +344,7 @@ inline const char* to_string(LogLevel v) {
 }
 inline bool is_valid(Stat v) {
   switch (static_cast<uint8_t>(v)) {
-    case 0: case 1: case 2: case 3: case 4: case 5: case 6: case 7: case 8: case 9: case 10: case 11: case 12: case 13: case 14: case 15: case 16: case 17: case 18: case 19: case 20: return true;
+    case 0: case 1: case 2: case 3: case 4: case 5: case 6: case 7: case 8: case 9: case 10: case 11: case 12: case 13: case 14: case 15: case 16: case 17: case 18: case 19: case 20: case 21: case 22: case 23: case 24: case 25: case 26: return true;
     default: return false;
   }
 }
@@ -335,6 +371,35 @@ inline const char* to_string(Stat v) {
     case Stat::law_compare_ticks: return "law_compare_ticks";
     case Stat::law_compare_differing: return "law_compare_differing";
     case Stat::law_compare_max_diff: return "law_compare_max_diff";
+    case Stat::radio_air_tx_us: return "radio_air_tx_us";
+    case Stat::radio_air_collisions: return "radio_air_collisions";
+    case Stat::radio_air_deferrals: return "radio_air_deferrals";
+    case Stat::radio_air_queue_max_us: return "radio_air_queue_max_us";
+    case Stat::radio_air_queue_mean_us: return "radio_air_queue_mean_us";
+    case Stat::radio_air_busy_ppm: return "radio_air_busy_ppm";
+  }
+  return "unknown";
+}
+inline bool is_valid(PhyRate v) {
+  switch (static_cast<uint8_t>(v)) {
+    case 2: case 4: case 11: case 12: case 18: case 22: case 24: case 36: case 48: case 72: case 96: case 108: return true;
+    default: return false;
+  }
+}
+inline const char* to_string(PhyRate v) {
+  switch (v) {
+    case PhyRate::dsss_1m: return "dsss_1m";
+    case PhyRate::dsss_2m: return "dsss_2m";
+    case PhyRate::dsss_5m5: return "dsss_5m5";
+    case PhyRate::ofdm_6m: return "ofdm_6m";
+    case PhyRate::ofdm_9m: return "ofdm_9m";
+    case PhyRate::dsss_11m: return "dsss_11m";
+    case PhyRate::ofdm_12m: return "ofdm_12m";
+    case PhyRate::ofdm_18m: return "ofdm_18m";
+    case PhyRate::ofdm_24m: return "ofdm_24m";
+    case PhyRate::ofdm_36m: return "ofdm_36m";
+    case PhyRate::ofdm_48m: return "ofdm_48m";
+    case PhyRate::ofdm_54m: return "ofdm_54m";
   }
   return "unknown";
 }
