@@ -83,6 +83,7 @@ void AirMedium::on_event(Station& s, Event e, uint64_t t_us) {
         s.mac = Mac::empty;
       } else if (s.front().ready_us <= t_us) {
         // Back-to-back frames: a new backoff after every transmission.
+        ++s.stats.deferrals;
         s.mac = Mac::contending;
         s.backoff_slots = static_cast<uint32_t>(s.rng.below(timing_.cw_min + 1u));
       } else {
@@ -155,11 +156,15 @@ void AirMedium::end_busy(AirSink& sink) {
 }
 
 void AirMedium::advance(uint64_t t_us, AirSink& sink) {
+  // Frames handed over at t_us or later are ready at t_us or later, so only
+  // what happens before t_us is settled: a ready moment before t_us, a busy
+  // period ending by t_us, and a start whose blind slot has passed by t_us
+  // (nobody still unknown can start within it and collide).
   for (;;) {
     Station* arriving = earliest(Mac::arriving);
     const uint64_t ready = arriving != nullptr ? arriving->front().ready_us : UINT64_MAX;
     if (busy_) {
-      if (ready < busy_until_us_ && ready <= t_us) {
+      if (ready < busy_until_us_ && ready < t_us) {
         on_event(*arriving, Event::ready, ready);
         continue;
       }
@@ -168,24 +173,25 @@ void AirMedium::advance(uint64_t t_us, AirSink& sink) {
       continue;
     }
     const uint64_t start = earliest_time(Mac::contending);
-    const bool start_due = start <= t_us;
-    // Events run in time order, but a frame ready within the first slot of
-    // a start cannot sense it: it is taken first, so that it joins (and
-    // collides with) that start.
     const uint64_t blind_end = start == UINT64_MAX ? UINT64_MAX : start + timing_.slot_us;
-    if (ready < blind_end && (ready <= t_us || start_due)) {
+    // A frame ready within the blind slot of a start cannot sense it: it is
+    // taken first, so that it joins (and collides with) that start.
+    if (ready < blind_end && ready < t_us) {
       on_event(*arriving, Event::ready, ready);
       continue;
     }
-    if (!start_due) return;
+    if (blind_end > t_us) return;
     begin_busy(start);
   }
 }
 
 uint64_t AirMedium::next_event_us() const {
+  // May be early, never late: the first time advance() could settle something.
   const uint64_t ready = earliest_time(Mac::arriving);
-  if (busy_) return std::min(ready, busy_until_us_);
-  return std::min(ready, earliest_time(Mac::contending));
+  const uint64_t next_ready = ready == UINT64_MAX ? ready : ready + 1;
+  if (busy_) return std::min(next_ready, busy_until_us_);
+  const uint64_t start = earliest_time(Mac::contending);
+  return std::min(next_ready, start == UINT64_MAX ? start : start + timing_.slot_us);
 }
 
 void AirMedium::flush(uint32_t src, AirSink& sink) {

@@ -4,6 +4,7 @@ add_executable(sg_sim_tests
   test_leg_plant.cpp
   test_encoder.cpp
   test_radio_channel.cpp
+  test_air_medium.cpp
   test_devices.cpp
   test_cli_options.cpp
   test_scheduler.cpp

@@ -79,3 +79,32 @@ TEST_CASE("the TCP server binds to loopback unless --bind names another address"
   CHECK(o.tcp_bind == "0.0.0.0");
   CHECK(o.tcp_port == 5000);
 }
+
+TEST_CASE("--phy-mbps turns the airtime model on, with drifting clocks unless --clock-ppm says otherwise") {
+  EmuOptions o;
+  std::string err;
+  REQUIRE(parse({"--modules", "3", "--stdio"}, &o, &err));
+  CHECK_FALSE(o.world.air.enabled);
+  CHECK(o.world.clock_drift_ppm == 0);
+  REQUIRE(parse({"--modules", "3", "--phy-mbps", "5.5", "--stdio"}, &o, &err));
+  CHECK(o.world.air.enabled);
+  CHECK(o.world.air.phy == sg::proto::PhyRate::dsss_5m5);
+  CHECK(o.world.clock_drift_ppm == 50);
+  REQUIRE(parse({"--modules", "3", "--clock-ppm", "0", "--phy-mbps", "24", "--stdio"}, &o, &err));
+  CHECK(o.world.air.phy == sg::proto::PhyRate::ofdm_24m);
+  CHECK(o.world.clock_drift_ppm == 0);
+  REQUIRE(parse({"--modules", "3", "--clock-ppm", "20", "--stdio"}, &o, &err));
+  CHECK_FALSE(o.world.air.enabled);
+  CHECK(o.world.clock_drift_ppm == 20);
+}
+
+TEST_CASE("bad airtime options are refused with the option named") {
+  EmuOptions o;
+  std::string err;
+  CHECK_FALSE(parse({"--modules", "3", "--phy-mbps", "3", "--stdio"}, &o, &err));
+  CHECK(err.find("--phy-mbps") != std::string::npos);
+  CHECK_FALSE(parse({"--modules", "3", "--clock-ppm", "501", "--stdio"}, &o, &err));
+  CHECK(err.find("--clock-ppm") != std::string::npos);
+  CHECK_FALSE(parse({"--modules", "3", "--phy-mbps", "1", "--radio", "ideal", "--stdio"}, &o, &err));
+  CHECK(err.find("--radio ideal") != std::string::npos);
+}

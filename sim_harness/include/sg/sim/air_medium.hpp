@@ -41,7 +41,7 @@ struct AirStats {
   uint64_t tx_us = 0;           ///< airtime of its frames
   uint64_t started = 0;         ///< transmissions started
   uint64_t collisions = 0;      ///< of those, lost in an overlap
-  uint64_t deferrals = 0;       ///< frames that found the medium busy (or not idle for DIFS) and backed off
+  uint64_t deferrals = 0;       ///< frames that could not go at once (medium busy, not idle for DIFS, or behind another) and backed off
   uint64_t refused = 0;         ///< sends refused: the queue was full
   uint64_t queue_total_us = 0;  ///< sum over started frames of (start - ready)
   uint32_t queue_max_us = 0;    ///< longest (start - ready)
