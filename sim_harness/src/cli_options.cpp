@@ -93,6 +93,8 @@ const char* emu_usage() {
          "                           sense, random backoff and collisions (default off: no airtime)\n"
          "  --clock-ppm P            device clocks run fast or slow by up to P ppm, drawn per device\n"
          "                           (0..500; default 50 with --phy-mbps, else 0)\n"
+         "  --synthetic-phase F:B    each module also broadcasts F frames of B bytes every tick of its own\n"
+         "                           clock, at a random phase (stands in for coordinator-free traffic)\n"
          "  --law float|fixed        the coordinator's law: float (default) or the integer law of FPU-less chips\n"
          "  --law-compare            also run the other law each tick; stats count ticks and the largest difference\n"
          "  --fault TICK:NAME:TARGET[:VALUE]  inject a fault (schema fault name) when TICK ticks have run\n"
@@ -245,6 +247,16 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
       if (!parse_u64(v, 0, 500, &u)) return bad("0..500 ppm");
       o.world.clock_drift_ppm = static_cast<uint32_t>(u);
       clock_ppm_given = true;
+    } else if (a == "--synthetic-phase") {
+      if (!need("FRAMES:BYTES")) return false;
+      const auto parts = split(v, ':');
+      uint64_t frames = 0, bytes = 0;
+      if (parts.size() != 2 || !parse_u64(parts[0].c_str(), 0, 16, &frames) ||
+          !parse_u64(parts[1].c_str(), 1, RadioChannel::kMaxFrame, &bytes)) {
+        return bad("FRAMES:BYTES with FRAMES 0..16 and BYTES 1..250");
+      }
+      o.world.synthetic_frames = static_cast<uint32_t>(frames);
+      o.world.synthetic_bytes = static_cast<uint32_t>(bytes);
     } else if (a == "--fault") {
       if (!need("TICK:NAME:TARGET[:VALUE]")) return false;
       const auto parts = split(v, ':');

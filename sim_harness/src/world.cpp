@@ -136,6 +136,10 @@ Status World::power_on_module(size_t m) {
   s.store.set_powered(true);
   s.clock = device_clock(static_cast<uint32_t>(m));
   s.module = std::make_unique<Module>(module_cfg_, *s.clock, s.pwm, *s.encoder, radio_->module(m), s.store);
+  if (opt_.synthetic_frames > 0) {
+    Rng rng(opt_.seed, RngStream::air, 4096u + static_cast<uint32_t>(m) + 1024u * boots_);
+    s.next_synthetic_us = s.clock->now_us() + rng.below(opt_.tick_us);
+  }
   return s.module->begin();
 }
 
@@ -231,6 +235,7 @@ void World::step() {
     silence_cut_device();
     if (!ideal_radio) s->module->update();
     silence_cut_device();
+    if (opt_.synthetic_frames > 0) send_synthetic(m);
     restart_cut_device();
   }
   coordinator_->poll();
@@ -238,6 +243,19 @@ void World::step() {
   after_coordinator_poll();
   if (now_us_ >= next_tick_world_us()) run_tick();
   restart_cut_device();
+}
+
+void World::send_synthetic(size_t m) {
+  Slot& s = *slots_[m];
+  const uint64_t now = s.clock->now_us();
+  if (now < s.next_synthetic_us) return;
+  s.next_synthetic_us += opt_.tick_us;
+  if (s.next_synthetic_us <= now) s.next_synthetic_us = now + opt_.tick_us;
+  // Zero bytes: whoever hears them rejects them (the coordinator counts them
+  // as foreign frames); they are there to occupy the air.
+  uint8_t frame[RadioChannel::kMaxFrame] = {};
+  const size_t len = opt_.synthetic_bytes < sizeof frame ? opt_.synthetic_bytes : sizeof frame;
+  for (uint32_t i = 0; i < opt_.synthetic_frames; ++i) (void)radio_->module(m).send(frame, len);
 }
 
 void World::run_tick() {

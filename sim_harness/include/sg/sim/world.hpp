@@ -62,6 +62,11 @@ struct WorldOptions {
   double backbone_nm = 0.0;            ///< spring between neighbouring modules' same-side legs
   uint32_t max_clock_offset_us = 20000;///< devices power on at random offsets up to this
   uint32_t clock_drift_ppm = 0;        ///< each device clock runs fast or slow by up to this (drawn per device)
+  /// Synthetic traffic standing in for a coordinator-free mode's phase
+  /// broadcasts: each module sends this many frames of synthetic_bytes every
+  /// tick_us of its own clock, at a phase drawn per module (0: none).
+  uint32_t synthetic_frames = 0;
+  uint32_t synthetic_bytes = 34;
   uint32_t report_period_us = 15000;   ///< module report interval (realistic radio)
   bool random_initial_angles = true;
   bool lockstep = true;                ///< sim_step is refused in realtime mode
@@ -150,6 +155,7 @@ class World final : public SimHooks {
     std::unique_ptr<SimEncoderInput> encoder;
     std::unique_ptr<SimClock> clock;
     std::unique_ptr<Module> module;
+    uint64_t next_synthetic_us = 0;  // device time of its next synthetic burst
   };
   struct PendingAck {
     uint64_t at_ticks;
@@ -167,6 +173,7 @@ class World final : public SimHooks {
   int32_t clock_drift_ppb(uint32_t device) const;
   std::unique_ptr<SimClock> device_clock(uint32_t device);
   void silence_cut_device();
+  void send_synthetic(size_t m);
 
   WorldOptions opt_;
   SerialLink& serial_;
