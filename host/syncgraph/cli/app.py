@@ -30,6 +30,7 @@ COMMAND_MODULES: dict[str, str] = {
     **{name: "experiment_cmds" for name in ("experiment", "reproduce", "demo")},
     "network": "network_cmds",
     "topology": "topology_cmds",
+    "airtime": "airtime_cmds",
 }
 
 
