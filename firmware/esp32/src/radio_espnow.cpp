@@ -5,6 +5,7 @@
 #include <new>
 
 #include "esp_idf_version.h"
+#include "esp_log.h"
 #include "esp_now.h"
 #include "esp_timer.h"
 #include "sg_esp/esp_status.hpp"
@@ -110,6 +111,35 @@ void on_sent(const uint8_t* mac_addr, esp_now_send_status_t status) {
 
 }  // namespace
 
+bool wifi_rate_of(proto::PhyRate rate, wifi_phy_rate_t* wifi_rate, wifi_phy_mode_t* mode) {
+  struct Row {
+    proto::PhyRate rate;
+    wifi_phy_rate_t wifi;
+    wifi_phy_mode_t mode;
+  };
+  static constexpr Row kRows[] = {
+      {proto::PhyRate::dsss_1m, WIFI_PHY_RATE_1M_L, WIFI_PHY_MODE_11B},
+      {proto::PhyRate::dsss_2m, WIFI_PHY_RATE_2M_L, WIFI_PHY_MODE_11B},
+      {proto::PhyRate::dsss_5m5, WIFI_PHY_RATE_5M_L, WIFI_PHY_MODE_11B},
+      {proto::PhyRate::dsss_11m, WIFI_PHY_RATE_11M_L, WIFI_PHY_MODE_11B},
+      {proto::PhyRate::ofdm_6m, WIFI_PHY_RATE_6M, WIFI_PHY_MODE_11G},
+      {proto::PhyRate::ofdm_9m, WIFI_PHY_RATE_9M, WIFI_PHY_MODE_11G},
+      {proto::PhyRate::ofdm_12m, WIFI_PHY_RATE_12M, WIFI_PHY_MODE_11G},
+      {proto::PhyRate::ofdm_18m, WIFI_PHY_RATE_18M, WIFI_PHY_MODE_11G},
+      {proto::PhyRate::ofdm_24m, WIFI_PHY_RATE_24M, WIFI_PHY_MODE_11G},
+      {proto::PhyRate::ofdm_36m, WIFI_PHY_RATE_36M, WIFI_PHY_MODE_11G},
+      {proto::PhyRate::ofdm_48m, WIFI_PHY_RATE_48M, WIFI_PHY_MODE_11G},
+      {proto::PhyRate::ofdm_54m, WIFI_PHY_RATE_54M, WIFI_PHY_MODE_11G},
+  };
+  for (const Row& r : kRows) {
+    if (r.rate != rate) continue;
+    *wifi_rate = r.wifi;
+    *mode = r.mode;
+    return true;
+  }
+  return false;
+}
+
 void radio_pump(RadioHandle radio) {
   if (radio == nullptr) return;
   if (radio->in_flight.load(std::memory_order_acquire)) {
@@ -142,6 +172,11 @@ void radio_pump(RadioHandle radio) {
 esp_err_t radio_create(const RadioConfig& config, RadioHandle* ret) {
   if (ret == nullptr) return ESP_ERR_INVALID_ARG;
   if (g_radio.load() != nullptr) return ESP_ERR_INVALID_STATE;
+  esp_now_rate_config_t rate = {};
+  if (!wifi_rate_of(config.phy_rate, &rate.rate, &rate.phymode)) {
+    ESP_LOGE(kTag, "PHY rate %u is no schema phy_rate value", static_cast<unsigned>(config.phy_rate));
+    return ESP_ERR_INVALID_ARG;
+  }
   auto* radio = new (std::nothrow) EspNowRadio();
   if (radio == nullptr) return ESP_ERR_NO_MEM;
   radio->config = config;
@@ -158,6 +193,7 @@ esp_err_t radio_create(const RadioConfig& config, RadioHandle* ret) {
     peer.encrypt = false;  // broadcast cannot be encrypted; frames carry SipHash tags
     err = SG_ESP_CHECKED(kTag, esp_now_add_peer(&peer));
   }
+  if (err == ESP_OK) err = SG_ESP_CHECKED(kTag, esp_now_set_peer_rate_config(kBroadcast, &rate));
   if (err != ESP_OK) {
     (void)SG_ESP_CHECKED(kTag, esp_now_deinit());
     g_radio.store(nullptr, std::memory_order_release);

@@ -138,6 +138,7 @@ struct World {
   esp_now_recv_cb_t recv_cb = nullptr;
   esp_now_send_cb_t send_cb = nullptr;
   std::vector<esp_now_peer_info_t> peers;
+  std::vector<esp_now_rate_config_t> peer_rates;   // esp_now_set_peer_rate_config, in order (one per call)
   std::vector<std::vector<uint8_t>> sent;          // frames given to esp_now_send
   int in_wifi_callback = 0;                        // > 0 while a callback runs
   int sends_from_callback = 0;                     // esp_now_send calls made inside a callback

@@ -485,6 +485,17 @@ esp_err_t esp_now_add_peer(const esp_now_peer_info_t* peer) {
   world().peers.push_back(*peer);
   return ESP_OK;
 }
+esp_err_t esp_now_set_peer_rate_config(const uint8_t* peer_addr, esp_now_rate_config_t* config) {
+  SG_ENTER();
+  auto& w = world();
+  if (!w.espnow_init) return ESP_ERR_ESPNOW_NOT_INIT;
+  if (peer_addr == nullptr || config == nullptr) return ESP_ERR_ESPNOW_ARG;
+  bool known = false;
+  for (const auto& p : w.peers) known = known || std::memcmp(p.peer_addr, peer_addr, 6) == 0;
+  if (!known) return ESP_ERR_ESPNOW_NOT_FOUND;
+  w.peer_rates.push_back(*config);
+  return ESP_OK;
+}
 esp_err_t esp_now_send(const uint8_t* peer_addr, const uint8_t* data, size_t len) {
   auto& w = world();
   if (w.in_wifi_callback > 0) ++w.sends_from_callback;

@@ -48,6 +48,63 @@ TEST_CASE_FIXTURE(RadioFixture, "radio: ESP-NOW up with both callbacks and an un
   CHECK(radio_create(RadioConfig{}, &second) == ESP_ERR_INVALID_STATE);  // one ESP-NOW stack
 }
 
+TEST_CASE_FIXTURE(RadioFixture, "radio: the broadcast peer sends at ESP-NOW's default 1 Mbit/s unless configured") {
+  auto& w = sgfake::world();
+  REQUIRE(w.peer_rates.size() == 1);
+  CHECK(w.peer_rates[0].rate == WIFI_PHY_RATE_1M_L);
+  CHECK(w.peer_rates[0].phymode == WIFI_PHY_MODE_11B);
+  CHECK_FALSE(w.peer_rates[0].ersu);
+  CHECK_FALSE(w.peer_rates[0].dcm);
+  CHECK(sgfake::called_before("esp_now_add_peer", "esp_now_set_peer_rate_config"));
+}
+
+TEST_CASE("radio: the configured PHY rate is set on the broadcast peer, DSSS as 11b and OFDM as 11g") {
+  struct Case {
+    sg::proto::PhyRate rate;
+    wifi_phy_rate_t wifi;
+    wifi_phy_mode_t mode;
+  };
+  const Case cases[] = {{sg::proto::PhyRate::dsss_11m, WIFI_PHY_RATE_11M_L, WIFI_PHY_MODE_11B},
+                        {sg::proto::PhyRate::ofdm_6m, WIFI_PHY_RATE_6M, WIFI_PHY_MODE_11G},
+                        {sg::proto::PhyRate::ofdm_54m, WIFI_PHY_RATE_54M, WIFI_PHY_MODE_11G}};
+  for (const Case& c : cases) {
+    sgfake::reset();
+    RadioConfig config;
+    config.phy_rate = c.rate;
+    RadioHandle radio = nullptr;
+    REQUIRE(radio_create(config, &radio) == ESP_OK);
+    const auto& w = sgfake::world();
+    REQUIRE(w.peer_rates.size() == 1);
+    CHECK(w.peer_rates[0].rate == c.wifi);
+    CHECK(w.peer_rates[0].phymode == c.mode);
+    CHECK(radio_delete(radio) == ESP_OK);
+  }
+}
+
+TEST_CASE("radio: a PHY rate that is no schema rate is refused before ESP-NOW starts") {
+  sgfake::reset();
+  RadioConfig config;
+  config.phy_rate = static_cast<sg::proto::PhyRate>(3);
+  RadioHandle radio = nullptr;
+  CHECK(radio_create(config, &radio) == ESP_ERR_INVALID_ARG);
+  CHECK(radio == nullptr);
+  CHECK(sgfake::count_calls("esp_now_init") == 0);
+  RadioHandle again = nullptr;  // nothing was left behind: a good config still works
+  REQUIRE(radio_create(RadioConfig{}, &again) == ESP_OK);
+  CHECK(radio_delete(again) == ESP_OK);
+}
+
+TEST_CASE("radio: a refused rate config undoes ESP-NOW's start") {
+  sgfake::reset();
+  sgfake::fail_next("esp_now_set_peer_rate_config", ESP_ERR_ESPNOW_INTERNAL);
+  RadioHandle radio = nullptr;
+  CHECK(radio_create(RadioConfig{}, &radio) == ESP_ERR_ESPNOW_INTERNAL);
+  CHECK_FALSE(sgfake::world().espnow_init);
+  RadioHandle again = nullptr;
+  REQUIRE(radio_create(RadioConfig{}, &again) == ESP_OK);
+  CHECK(radio_delete(again) == ESP_OK);
+}
+
 TEST_CASE_FIXTURE(RadioFixture, "radio: send goes out at once, the next waits for the send callback") {
   auto& w = sgfake::world();
   const auto a = frame_of(40, 1);
