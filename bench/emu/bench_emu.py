@@ -101,10 +101,11 @@ def children_cpu_seconds() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_seconds: float) -> dict:
+def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_seconds: float,
+        emu_args: tuple[str, ...] = ()) -> dict:
     cpu_before = children_cpu_seconds()
     proc = subprocess.Popen([str(EMU), "--modules", str(modules), "--seed", "1", "--physics-us", str(PHYSICS_US),
-                             "--tick-ms", str(TICK_US / 1000), "--stdio"],
+                             "--tick-ms", str(TICK_US / 1000), *emu_args, "--stdio"],
                             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, bufsize=0)
     reader = Reader(proc.stdout)
     reader.start()
@@ -149,7 +150,7 @@ def run(name: str, modules: int, edges: list[tuple[int, int, float]], sim_second
         "modules": modules,
         "edges": len(edges),
         "plant": "realistic",
-        "radio": "realistic (defaults)",
+        "radio": "realistic (defaults)" + (" " + " ".join(emu_args) if emu_args else ""),
         "physics_step_us": PHYSICS_US,
         "tick_us": TICK_US,
         "sim_seconds": round(sim, 3),

@@ -28,6 +28,7 @@ bool AirMedium::enqueue(uint32_t src, uint32_t frame, size_t len, uint64_t now_u
   s.ring[(s.head + s.count) % s.ring.size()] = e;
   ++s.count;
   on_event(s, Event::queued, now_us);
+  settle_at_us_ = std::min(settle_at_us_, e.ready_us + 1);
   return true;
 }
 
@@ -160,6 +161,7 @@ void AirMedium::advance(uint64_t t_us, AirSink& sink) {
   // what happens before t_us is settled: a ready moment before t_us, a busy
   // period ending by t_us, and a start whose blind slot has passed by t_us
   // (nobody still unknown can start within it and collide).
+  if (t_us < settle_at_us_) return;
   for (;;) {
     Station* arriving = earliest(Mac::arriving);
     const uint64_t ready = arriving != nullptr ? arriving->front().ready_us : UINT64_MAX;
@@ -168,7 +170,7 @@ void AirMedium::advance(uint64_t t_us, AirSink& sink) {
         on_event(*arriving, Event::ready, ready);
         continue;
       }
-      if (busy_until_us_ > t_us) return;
+      if (busy_until_us_ > t_us) break;
       end_busy(sink);
       continue;
     }
@@ -180,9 +182,10 @@ void AirMedium::advance(uint64_t t_us, AirSink& sink) {
       on_event(*arriving, Event::ready, ready);
       continue;
     }
-    if (blind_end > t_us) return;
+    if (blind_end > t_us) break;
     begin_busy(start);
   }
+  settle_at_us_ = next_event_us();
 }
 
 uint64_t AirMedium::next_event_us() const {
@@ -204,6 +207,7 @@ void AirMedium::flush(uint32_t src, AirSink& sink) {
     --s.count;
   }
   if (s.count == 0) s.mac = Mac::empty;
+  settle_at_us_ = 0;  // look again at the next advance
 }
 
 uint32_t AirMedium::busy_ppm(uint64_t now_us) const {

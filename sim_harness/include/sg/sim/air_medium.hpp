@@ -121,6 +121,8 @@ class AirMedium {
   uint64_t busy_until_us_ = 0;
   uint64_t idle_from_us_ = 0;  // end of the last busy period
   uint64_t busy_us_ = 0;
+  // advance() has nothing to do before this (it runs on every physics step).
+  uint64_t settle_at_us_ = 0;
 };
 
 }  // namespace sg::sim
