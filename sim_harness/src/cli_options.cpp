@@ -93,6 +93,7 @@ const char* emu_usage() {
          "                           sense, random backoff and collisions (default off: no airtime)\n"
          "  --clock-ppm P            device clocks run fast or slow by up to P ppm, drawn per device\n"
          "                           (0..500; default 50 with --phy-mbps, else 0)\n"
+         "  --module-broadcast       a module's frames reach every other module too, not only the coordinator\n"
          "  --synthetic-phase F:B    each module also broadcasts F frames of B bytes every tick of its own\n"
          "                           clock, at a random phase (stands in for coordinator-free traffic)\n"
          "  --law float|fixed        the coordinator's law: float (default) or the integer law of FPU-less chips\n"
@@ -247,6 +248,8 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
       if (!parse_u64(v, 0, 500, &u)) return bad("0..500 ppm");
       o.world.clock_drift_ppm = static_cast<uint32_t>(u);
       clock_ppm_given = true;
+    } else if (a == "--module-broadcast") {
+      o.world.radio.module_broadcast = true;
     } else if (a == "--synthetic-phase") {
       if (!need("FRAMES:BYTES")) return false;
       const auto parts = split(v, ':');

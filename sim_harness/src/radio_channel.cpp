@@ -27,6 +27,13 @@ RadioChannel::RadioChannel(size_t modules, const RadioParams& params, const AirP
       silent_(modules + 1, false) {
   for (size_t e = 0; e <= modules; ++e) radios_.push_back(std::make_unique<SimRadio>(this, static_cast<uint32_t>(e)));
   for (size_t l = 0; l < 2 * modules; ++l) links_.push_back(Link{Rng(seed, RngStream::radio, static_cast<uint32_t>(l))});
+  module_broadcast_ = params.module_broadcast;
+  if (module_broadcast_) {
+    // After the other links, so their streams stay the ones they always were.
+    for (size_t m = 0; m < modules; ++m) {
+      links_.push_back(Link{Rng(seed, RngStream::radio, static_cast<uint32_t>(2 * modules + m))});
+    }
+  }
   // Every capacity is taken here, once: the firmware's calls never make the channel allocate.
   for (Inbox& q : inbox_) q.ring.assign(std::max<size_t>(1, params.inbox_frames), 0);
   heap_capacity_ = kInFlightPerLink * links_.size();
@@ -142,6 +149,16 @@ void RadioChannel::fan_out(uint32_t src, uint32_t f, uint64_t at_us) {
     for (uint32_t m = 0; m < cut_down_.size(); ++m) send_on_link(2 * m, m + 1, f, at_us);
   } else {
     send_on_link(2 * (src - 1) + 1, 0, f, at_us);
+    if (!module_broadcast_) return;
+    const uint32_t n = static_cast<uint32_t>(cut_down_.size());
+    for (uint32_t m = 0; m < n; ++m) {
+      if (m + 1 == src) continue;
+      if (cut_up_[src - 1]) {
+        ++stats_.cut;  // the sender's transmit side is cut: no peer hears it either
+        continue;
+      }
+      send_on_link(2 * n + m, m + 1, f, at_us);
+    }
   }
 }
 
@@ -167,10 +184,11 @@ bool RadioChannel::lose(Link& l, const RadioParams& p) {
 }
 
 void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame, uint64_t at_us) {
-  const size_t module = link / 2;
+  const size_t module = module_of_link(link);
   const Direction dir = direction_of_link(link);
   const bool link_cut = dir == Direction::down ? cut_down_[module] : cut_up_[module];
-  if (link_cut || coordinator_cut_) {
+  const bool peer_link = link >= 2 * cut_down_.size();  // a stalled coordinator is not on it
+  if (link_cut || (coordinator_cut_ && !peer_link)) {
     ++stats_.cut;
     return;
   }

@@ -96,6 +96,14 @@ TEST_CASE("--phy-mbps turns the airtime model on, with drifting clocks unless --
   REQUIRE(parse({"--modules", "3", "--clock-ppm", "20", "--stdio"}, &o, &err));
   CHECK_FALSE(o.world.air.enabled);
   CHECK(o.world.clock_drift_ppm == 20);
+  CHECK_FALSE(o.world.radio.module_broadcast);
+  CHECK(o.world.synthetic_frames == 0);
+  REQUIRE(parse({"--modules", "3", "--module-broadcast", "--synthetic-phase", "2:100", "--stdio"}, &o, &err));
+  CHECK(o.world.radio.module_broadcast);
+  CHECK(o.world.synthetic_frames == 2);
+  CHECK(o.world.synthetic_bytes == 100);
+  CHECK_FALSE(parse({"--modules", "3", "--synthetic-phase", "2:251", "--stdio"}, &o, &err));
+  CHECK(err.find("--synthetic-phase") != std::string::npos);
 }
 
 TEST_CASE("bad airtime options are refused with the option named") {

@@ -317,3 +317,54 @@ TEST_CASE("a held frame with no successor is released after its direction's hold
   ch.deliver_due();
   CHECK(ch.inbox_size(0) == 1);
 }
+
+TEST_CASE("with module_broadcast a module's frame reaches the coordinator and every other module") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.loss = 0;
+  p.latency_us = 100;
+  p.jitter_us = 0;
+  p.module_broadcast = true;
+  RadioChannel ch(4, p, 1, &now);
+  const uint8_t f[3] = {9, 8, 7};
+  REQUIRE(ch.module(1).send(f, sizeof f) == Status::ok);
+  now = 100;
+  ch.deliver_due();
+  CHECK(ch.inbox_size(0) == 1);
+  CHECK(ch.inbox_size(1) == 1);
+  CHECK(ch.inbox_size(2) == 0);  // not back to the sender
+  CHECK(ch.inbox_size(3) == 1);
+  CHECK(ch.inbox_size(4) == 1);
+  // A receiver's cut downlink keeps its peers' frames out; a sender's cut uplink keeps them in.
+  ch.set_cut(3, Direction::down, true);
+  REQUIRE(ch.module(0).send(f, sizeof f) == Status::ok);
+  ch.set_cut(2, Direction::up, true);
+  REQUIRE(ch.module(2).send(f, sizeof f) == Status::ok);
+  now = 200;
+  ch.deliver_due();
+  CHECK(ch.inbox_size(2) == 1);  // module 1 heard module 0, not module 2
+  CHECK(ch.inbox_size(3) == 2);  // module 2 heard module 0 (and module 1 before)
+  CHECK(ch.inbox_size(4) == 1);  // module 3's downlink is cut
+  CHECK(ch.inbox_size(0) == 2);  // the coordinator heard module 0 only
+  // A stalled coordinator does not silence the modules among themselves.
+  ch.set_cut(2, Direction::up, false);
+  ch.set_coordinator_cut(true);
+  REQUIRE(ch.module(2).send(f, sizeof f) == Status::ok);
+  now = 300;
+  ch.deliver_due();
+  CHECK(ch.inbox_size(0) == 2);
+  CHECK(ch.inbox_size(1) == 2);
+  CHECK(ch.inbox_size(2) == 2);
+}
+
+TEST_CASE("without module_broadcast module frames go to the coordinator only") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.ideal = true;
+  RadioChannel ch(3, p, 1, &now);
+  const uint8_t f[3] = {1, 2, 3};
+  REQUIRE(ch.module(0).send(f, sizeof f) == Status::ok);
+  CHECK(ch.inbox_size(0) == 1);
+  CHECK(ch.inbox_size(2) == 0);
+  CHECK(ch.inbox_size(3) == 0);
+}

@@ -3,11 +3,14 @@
 // tests and the reliability checks all run the firmware on it.
 //
 // Frames from the coordinator are broadcast to every module; frames from a
-// module go to the coordinator only (on ESP-NOW they would be unicast to its
-// MAC, and modules ignore each other's reports anyway; not copying them to 63
-// other modules is what keeps 64-module runs fast). Each directed link
-// (coordinator->module m, module m->coordinator) has its own random stream
-// and its own loss state, so the links are independent and reproducible.
+// module go to the coordinator only (modules ignore each other's reports;
+// not copying them to 63 other modules is what keeps 64-module runs fast),
+// unless module_broadcast is chosen at construction: then a module's frame
+// also reaches every other module, as an ESP-NOW broadcast does (a
+// coordinator-free collective needs it). Each directed link
+// (coordinator->module m, module m->coordinator, and with module_broadcast
+// the peers->module m link of each receiver) has its own random stream and
+// its own loss state, so the links are independent and reproducible.
 //
 // Per frame: latency + uniform jitter, loss (independent, or Gilbert-Elliott
 // bursts when burst_len exceeds what independent loss would give),
@@ -58,6 +61,7 @@ struct RadioParams {
   double reorder = 0.0;        ///< probability a frame is overtaken by the next one
   uint32_t hold_timeout_us = 200000;  ///< a held frame with no successor is delivered after this
   size_t inbox_frames = 64;    ///< receive queue per endpoint; overflow is dropped
+  bool module_broadcast = false;  ///< module frames reach every module too (taken at construction only)
 };
 
 struct RadioStats {
@@ -212,11 +216,19 @@ class RadioChannel final : private AirSink {
   bool store_frame(const uint8_t* data, size_t len, uint32_t* index);
   void unref(uint32_t frame);
   bool lose(Link& l, const RadioParams& p);
-  static Direction direction_of_link(uint32_t link) { return link % 2 == 0 ? Direction::down : Direction::up; }
+  // Links 2m and 2m+1: coordinator -> module m and back; 2N + m: peers -> module m (a module receiving).
+  Direction direction_of_link(uint32_t link) const {
+    return link >= 2 * cut_down_.size() || link % 2 == 0 ? Direction::down : Direction::up;
+  }
+  size_t module_of_link(uint32_t link) const {
+    return link >= 2 * cut_down_.size() ? link - 2 * cut_down_.size() : link / 2;
+  }
   bool delivery_cut(uint32_t dst) const { return dst == 0 ? coordinator_cut_ : cut_down_[dst - 1]; }
   void push_inbox(uint32_t dst, uint32_t frame, bool filtered_path);
   bool schedule(Delivery d);
-  uint32_t hold_timeout_of(uint32_t link) const { return params_[link % 2].hold_timeout_us; }
+  uint32_t hold_timeout_of(uint32_t link) const {
+    return params_[static_cast<size_t>(direction_of_link(link))].hold_timeout_us;
+  }
 
   RadioParams params_[2];
   const uint64_t* now_us_;
@@ -227,7 +239,8 @@ class RadioChannel final : private AirSink {
   std::vector<uint32_t> free_;
   size_t held_count_ = 0;
   uint64_t held_release_us_ = UINT64_MAX;  // no held frame is due before this (may be early, never late)
-  std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator
+  std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator, 2*N+m: peers -> module m
+  bool module_broadcast_ = false;
   std::vector<bool> cut_down_, cut_up_, silent_;
   bool coordinator_cut_ = false;
   std::vector<Delivery> heap_;
