@@ -43,7 +43,7 @@ struct AirStats {
   uint64_t collisions = 0;      ///< of those, lost in an overlap
   uint64_t deferrals = 0;       ///< frames that could not go at once (medium busy, not idle for DIFS, or behind another) and backed off
   uint64_t refused = 0;         ///< sends refused: the queue was full
-  uint64_t queue_total_us = 0;  ///< sum over started frames of (start - ready)
+  uint64_t queue_total_us = 0;  ///< sum over started frames of (start - ready), ready: the frame entered the queue
   uint32_t queue_max_us = 0;    ///< longest (start - ready)
 };
 
@@ -66,7 +66,8 @@ class AirMedium {
   bool enqueue(uint32_t src, uint32_t frame, size_t len, uint64_t now_us);
   /// Runs every event at or before t_us.
   void advance(uint64_t t_us, AirSink& sink);
-  /// Time of the next event, UINT64_MAX if the medium is idle and every queue empty.
+  /// The first time at which advance() may settle something (early, never
+  /// late); UINT64_MAX if the medium is idle and every queue empty.
   uint64_t next_event_us() const;
   /// Drops the queued frames of `src` that are not on air yet.
   void flush(uint32_t src, AirSink& sink);
