@@ -23,7 +23,15 @@ World::~World() {
 
 std::unique_ptr<SimClock> World::device_clock(uint32_t device) {
   if (opt_.device_time_is_world_time) return std::make_unique<SimClock>(&now_us_, 0, 0);
-  return std::make_unique<SimClock>(&now_us_, now_us_, power_on_offset(device));
+  return std::make_unique<SimClock>(&now_us_, now_us_, power_on_offset(device), clock_drift_ppb(device));
+}
+
+int32_t World::clock_drift_ppb(uint32_t device) const {
+  // A crystal's error belongs to the device: the same through every reboot.
+  if (opt_.clock_drift_ppm == 0) return 0;
+  const int64_t range = static_cast<int64_t>(opt_.clock_drift_ppm) * 1000;
+  Rng rng(opt_.seed, RngStream::clock_drift, device);
+  return static_cast<int32_t>(static_cast<int64_t>(rng.below(static_cast<uint32_t>(2 * range + 1))) - range);
 }
 
 uint64_t World::power_on_offset(uint32_t device) {
@@ -64,7 +72,9 @@ Status World::begin() {
   EncoderSpec enc = opt_.encoder;
   if (opt_.plant == PlantKind::ideal && !opt_.encoder_given) enc = EncoderSpec{EncoderKind::ideal, 0, 0.0};
 
-  radio_ = std::make_unique<RadioChannel>(n, opt_.radio, opt_.seed, &now_us_);
+  AirParams air = opt_.air;
+  air.send_spread_us = opt_.physics_step_us;
+  radio_ = std::make_unique<RadioChannel>(n, opt_.radio, air, opt_.seed, &now_us_);
 
   module_cfg_ = ModuleConfig{};
   module_cfg_.default_period_us = opt_.tick_us;
@@ -126,6 +136,10 @@ Status World::power_on_module(size_t m) {
   s.store.set_powered(true);
   s.clock = device_clock(static_cast<uint32_t>(m));
   s.module = std::make_unique<Module>(module_cfg_, *s.clock, s.pwm, *s.encoder, radio_->module(m), s.store);
+  if (opt_.synthetic_frames > 0) {
+    Rng rng(opt_.seed, RngStream::air, 4096u + static_cast<uint32_t>(m) + 1024u * boots_);
+    s.next_synthetic_us = s.clock->now_us() + rng.below(opt_.tick_us);
+  }
   return s.module->begin();
 }
 
@@ -221,6 +235,7 @@ void World::step() {
     silence_cut_device();
     if (!ideal_radio) s->module->update();
     silence_cut_device();
+    if (opt_.synthetic_frames > 0) send_synthetic(m);
     restart_cut_device();
   }
   coordinator_->poll();
@@ -228,6 +243,19 @@ void World::step() {
   after_coordinator_poll();
   if (now_us_ >= next_tick_world_us()) run_tick();
   restart_cut_device();
+}
+
+void World::send_synthetic(size_t m) {
+  Slot& s = *slots_[m];
+  const uint64_t now = s.clock->now_us();
+  if (now < s.next_synthetic_us) return;
+  s.next_synthetic_us += opt_.tick_us;
+  if (s.next_synthetic_us <= now) s.next_synthetic_us = now + opt_.tick_us;
+  // Zero bytes: whoever hears them rejects them (the coordinator counts them
+  // as foreign frames); they are there to occupy the air.
+  uint8_t frame[RadioChannel::kMaxFrame] = {};
+  const size_t len = opt_.synthetic_bytes < sizeof frame ? opt_.synthetic_bytes : sizeof frame;
+  for (uint32_t i = 0; i < opt_.synthetic_frames; ++i) (void)radio_->module(m).send(frame, len);
 }
 
 void World::run_tick() {

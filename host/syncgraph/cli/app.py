@@ -31,6 +31,7 @@ COMMAND_MODULES: dict[str, str] = {
     "monitor": "monitor_cmds",
     "network": "network_cmds",
     "topology": "topology_cmds",
+    "airtime": "airtime_cmds",
 }
 
 

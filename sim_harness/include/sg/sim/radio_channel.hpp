@@ -3,11 +3,14 @@
 // tests and the reliability checks all run the firmware on it.
 //
 // Frames from the coordinator are broadcast to every module; frames from a
-// module go to the coordinator only (on ESP-NOW they would be unicast to its
-// MAC, and modules ignore each other's reports anyway; not copying them to 63
-// other modules is what keeps 64-module runs fast). Each directed link
-// (coordinator->module m, module m->coordinator) has its own random stream
-// and its own loss state, so the links are independent and reproducible.
+// module go to the coordinator only (modules ignore each other's reports;
+// not copying them to 63 other modules is what keeps 64-module runs fast),
+// unless module_broadcast is chosen at construction: then a module's frame
+// also reaches every other module, as an ESP-NOW broadcast does (a
+// coordinator-free collective needs it). Each directed link
+// (coordinator->module m, module m->coordinator, and with module_broadcast
+// the peers->module m link of each receiver) has its own random stream and
+// its own loss state, so the links are independent and reproducible.
 //
 // Per frame: latency + uniform jitter, loss (independent, or Gilbert-Elliott
 // bursts when burst_len exceeds what independent loss would give),
@@ -15,6 +18,14 @@
 // the next frame on its link, or after hold_timeout_us if none follows), and
 // link cuts per module and direction. `ideal` delivers every frame instantly
 // and losslessly. Each direction can have its own parameters.
+//
+// With the airtime model on (AirParams, see air_medium.hpp) a frame first
+// waits for the shared medium: it is queued at its sender, contends, and is
+// on air for its airtime at the PHY rate; frames that overlap are lost at
+// every receiver. What leaves the air intact then goes through the per-link
+// model above from the moment its transmission ended (latency then stands
+// for the receiving stack, loss for fading). Off (the default), nothing of
+// it runs and the channel draws exactly the numbers it always drew.
 //
 // Test hooks (the emulator's faults use the same ones): silencing an endpoint
 // (a powered-off device sends and hears nothing), a filter that drops chosen
@@ -32,6 +43,7 @@
 #include <vector>
 
 #include "sg/hal.hpp"
+#include "sg/sim/air_medium.hpp"
 #include "sg/sim/rng.hpp"
 
 namespace sg::sim {
@@ -49,6 +61,7 @@ struct RadioParams {
   double reorder = 0.0;        ///< probability a frame is overtaken by the next one
   uint32_t hold_timeout_us = 200000;  ///< a held frame with no successor is delivered after this
   size_t inbox_frames = 64;    ///< receive queue per endpoint; overflow is dropped
+  bool module_broadcast = false;  ///< module frames reach every module too (taken at construction only)
 };
 
 struct RadioStats {
@@ -62,6 +75,8 @@ struct RadioStats {
   uint64_t oversize = 0;    ///< send() refused: longer than MAX_RADIO
   uint64_t filtered = 0;    ///< dropped by the test filter
   uint64_t silenced = 0;    ///< sends from or deliveries to a silenced endpoint
+  uint64_t refused = 0;     ///< send() refused: the sender's transmit queue was full (airtime model)
+  uint64_t collided = 0;    ///< frames lost on air in an overlap (airtime model), once per frame
 };
 
 /// One frame as it travels (MAX_RADIO in the schema is 250 bytes).
@@ -96,7 +111,7 @@ class SimRadio final : public Radio {
   uint32_t endpoint_;
 };
 
-class RadioChannel {
+class RadioChannel final : private AirSink {
  public:
   static constexpr size_t kMaxFrame = RadioFrame::kMax;
   /// Deliveries that may be scheduled at once, per directed link.
@@ -105,6 +120,10 @@ class RadioChannel {
   /// `now_us` points at the world clock (frames are stamped with world time).
   /// The inbox capacity is params.inbox_frames; a later set_params cannot grow it.
   RadioChannel(size_t modules, const RadioParams& params, uint64_t seed, const uint64_t* now_us);
+  /// The same with the airtime model as `air` says (air.enabled false: as above).
+  RadioChannel(size_t modules, const RadioParams& params, const AirParams& air, uint64_t seed,
+               const uint64_t* now_us);
+  ~RadioChannel() override;
 
   Radio& coordinator() { return *radios_[0]; }
   Radio& module(size_t m) { return *radios_[m + 1]; }
@@ -148,6 +167,12 @@ class RadioChannel {
   /// World time of the next scheduled delivery, UINT64_MAX if none.
   uint64_t next_due_us() const;
   const RadioStats& stats() const { return stats_; }
+  /// The airtime model, nullptr when it is off.
+  const AirMedium* air() const { return air_.get(); }
+  /// What endpoint's driver reports (its inbox overflow, and with the
+  /// airtime model its airtime, collisions, deferrals, waits and the
+  /// medium's busy fraction).
+  RadioDriverStats driver_stats(uint32_t endpoint) const;
 
  private:
   friend class SimRadio;
@@ -184,15 +209,26 @@ class RadioChannel {
 
   Status transmit(uint32_t src, const uint8_t* frame, size_t len);
   Status take(uint32_t endpoint, uint8_t* buf, size_t cap, size_t* len);
-  void send_on_link(uint32_t link, uint32_t dst, uint32_t frame);
+  void fan_out(uint32_t src, uint32_t frame, uint64_t at_us);
+  void send_on_link(uint32_t link, uint32_t dst, uint32_t frame, uint64_t at_us);
+  void on_air_end(uint32_t src, uint32_t frame, uint64_t end_us, bool collided) override;
+  void on_air_dropped(uint32_t frame) override { unref(frame); }
   bool store_frame(const uint8_t* data, size_t len, uint32_t* index);
   void unref(uint32_t frame);
   bool lose(Link& l, const RadioParams& p);
-  static Direction direction_of_link(uint32_t link) { return link % 2 == 0 ? Direction::down : Direction::up; }
+  // Links 2m and 2m+1: coordinator -> module m and back; 2N + m: peers -> module m (a module receiving).
+  Direction direction_of_link(uint32_t link) const {
+    return link >= 2 * cut_down_.size() || link % 2 == 0 ? Direction::down : Direction::up;
+  }
+  size_t module_of_link(uint32_t link) const {
+    return link >= 2 * cut_down_.size() ? link - 2 * cut_down_.size() : link / 2;
+  }
   bool delivery_cut(uint32_t dst) const { return dst == 0 ? coordinator_cut_ : cut_down_[dst - 1]; }
   void push_inbox(uint32_t dst, uint32_t frame, bool filtered_path);
   bool schedule(Delivery d);
-  uint32_t hold_timeout_of(uint32_t link) const { return params_[link % 2].hold_timeout_us; }
+  uint32_t hold_timeout_of(uint32_t link) const {
+    return params_[static_cast<size_t>(direction_of_link(link))].hold_timeout_us;
+  }
 
   RadioParams params_[2];
   const uint64_t* now_us_;
@@ -203,13 +239,15 @@ class RadioChannel {
   std::vector<uint32_t> free_;
   size_t held_count_ = 0;
   uint64_t held_release_us_ = UINT64_MAX;  // no held frame is due before this (may be early, never late)
-  std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator
+  std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator, 2*N+m: peers -> module m
+  bool module_broadcast_ = false;
   std::vector<bool> cut_down_, cut_up_, silent_;
   bool coordinator_cut_ = false;
   std::vector<Delivery> heap_;
   size_t heap_capacity_ = 0;
   uint64_t order_ = 0;
   RadioStats stats_;
+  std::unique_ptr<AirMedium> air_;
 };
 
 }  // namespace sg::sim
