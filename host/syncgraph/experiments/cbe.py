@@ -12,23 +12,89 @@ coordinator; the host only configures it and reads its decisions.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from syncgraph import analysis as an
 from syncgraph.plots import plot_cbe
 from syncgraph.recording.model import Recording
+from syncgraph.errors import SyncgraphError
+from . import frequencies as fq
 from . import procedures as pr
-from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
+from . import rules
+from .common import DEFAULT_URL, Meter, Steps, header, print_table, rig_for, trial_seed, write_csv, write_results
+from .protocol import Choice, Trials, resolve
 from .rig import Candidate, LearnerSettings, Rig
 
 NAME = "cbe"
 PAPER = "Fig. 5"
-K_DEFAULT = 200.0
-WEIGHT_DEFAULT = 60.0
-"""|g| of a learned link as an edge weight (comparator units), unstated in the paper. 15..60 all lock
-to both targets on the emulator; 60 also gives the lf-compare network the lowest worst-case error."""
+TRIALS = Trials(10, 2, "the paper shows a representative learning sequence; 10 fresh starts (each one "
+                       "out-of-phase and one in-phase episode), the count of its Fig. 6 tests of this learner")
+LEARNED_WEIGHT_RULE = Choice(rules.G_RULE.value / 5, "paper: the learned links have 'a fixed strength |g|' 'as "
+                                                     "earlier', i.e. Fig. 2B's inter links: weight g/N (eq. 3) with "
+                                                     "N = 5 and g = k", "paper")
+PROTOCOL: dict[str, Choice] = {
+    "modules": Choice(5, "paper: a five-module network", "paper"),
+    "k": rules.K_RULE,
+    "weight": LEARNED_WEIGHT_RULE,
+    "period_ms": Choice(1350, "paper: decision cycle with a period of 1.35 s", "paper"),
+    "epsilon_rad": Choice(0.5, "paper: allowable error 0.50 rad", "paper"),
+    "ucb_c": Choice(0.5, "paper: exploration constant 0.5", "paper"),
+    "lock_cycles": Choice(2, "paper: within tolerance for two consecutive decision cycles", "paper"),
+    "verify_s": Choice(0.0, "the paper's lock rule alone; a host-side check that the lock holds for this long "
+                            "is a named variant", "paper"),
+    "settle_s": Choice(5.0, "internal synchrony before the first episode (the paper starts from synchronised "
+                            "subgraphs); a few seconds at k = 200", "default"),
+    "hold_s": Choice(5.0, "time shown after a lock before the next target", "default"),
+    "timeout_s": Choice(90.0, "an episode that has not locked after 90 s (about 66 decisions, more than the 40 "
+                              "candidates) is reported as not locked", "default"),
+    "lowpass_hz": Choice(0.9, "paper, Materials and Methods: Fig. 5A low-passed at 0.9 Hz", "paper"),
+    "frequencies": rules.FREQUENCIES_RULE,
+    "mean_hz": rules.MEAN_HZ_RULE,
+    "std_hz": rules.STD_HZ_RULE,
+}
+ALLOWED = {"frequencies": rules.FREQUENCY_VARIANTS}
+TARGETS = (np.pi, 0.0)
+"""Each trial: an out-of-phase episode, then an in-phase one (Fig. 5 alternates its targets)."""
+
+
+def settings_from(p: Mapping[str, Any], target_rad: float) -> LearnerSettings:
+    return LearnerSettings(target_rad=float(target_rad), weight=float(p["weight"]), period_ms=int(p["period_ms"]),
+                           epsilon_rad=float(p["epsilon_rad"]), ucb_c=float(p["ucb_c"]),
+                           lock_cycles=int(p["lock_cycles"]))
+
+
+def learned_links(events: Sequence[dict[str, Any]], cands: Sequence[Candidate]) -> list[Candidate]:
+    """The links the learner holds after ``events`` (kept after a try, not removed since).
+
+    Raises:
+        SyncgraphError: the reconstruction disagrees with the learner's own link counts.
+    """
+    active: dict[int, Candidate] = {}
+    pending: int | None = None
+    for e in events:
+        act = str(e["action"]).split(".")[-1]
+        c = int(e["candidate"])
+        if act == "try_link":
+            pending = c
+        elif act == "keep" and pending is not None:
+            active[pending] = cands[pending]
+            pending = None
+        elif act == "remove":
+            active.pop(c, None)
+            pending = None
+    kept = [c for c in active.values()]
+    if events:
+        last = events[-1]
+        pos, neg = sum(c.sign > 0 for c in kept), sum(c.sign < 0 for c in kept)
+        held = pending is not None and str(last["action"]).split(".")[-1] == "try_link"
+        want_pos = int(last["positive"]) - (1 if held and cands[pending].sign > 0 else 0)
+        want_neg = int(last["negative"]) - (1 if held and cands[pending].sign < 0 else 0)
+        if (pos, neg) != (want_pos, want_neg):
+            raise SyncgraphError(f"learned links rebuilt from the events ({pos}+, {neg}-) differ from the learner's "
+                                 f"counts ({want_pos}+, {want_neg}-)")
+    return kept
 
 
 def candidates(modules: int, target_rad: float, rng: np.random.Generator, n_major: int = 25,
@@ -105,69 +171,80 @@ def _holds(seg: Recording, target_rad: float, epsilon_rad: float) -> bool:
 
 
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/cbe", trials: int | None = None,
-        seed: int = 1, quick: bool = False, *, modules: int = 5, k: float = K_DEFAULT,
-        weight: float = WEIGHT_DEFAULT, settle_s: float = 5.0, hold_s: float | None = None,
-        timeout_s: float | None = None, verify_s: float = 5.0, frequencies: str = "plant", quiet: bool = False,
-        plots: bool = True) -> dict[str, Any]:
-    """``trials`` episodes (default 6) alternating pi, 0, pi, ...; results.json, cbe.csv and Fig. 5."""
-    out = Path(out_dir)
-    episodes = trials if trials is not None else (2 if quick else 6)
-    hold_s = hold_s if hold_s is not None else (2.0 if quick else 5.0)
-    timeout_s = timeout_s if timeout_s is not None else (40.0 if quick else 90.0)
+        seed: int = 1, quick: bool = False, *, params: Mapping[str, Any] | None = None,
+        quiet: bool = False, plots: bool = True) -> dict[str, Any]:
+    """``trials`` fresh emulators, each an out-of-phase then an in-phase episode; results.json, cbe.csv, Fig. 5."""
+    p, table = resolve(PROTOCOL, params, ALLOWED)
+    n_trials = TRIALS.count(quick, trials)
+    modules = p["modules"]
     meter = Meter()
-    s = trial_seed(seed, modules)
-    rng = np.random.default_rng(s)
-    targets = [np.pi if i % 2 == 0 else 0.0 for i in range(episodes)]
     rows: list[dict[str, Any]] = []
     false_locks: list[int] = []
-    with Steps("cbe", episodes, quiet) as steps, rig_for(device_url, modules, s, meter) as rig:
-        rig.push(pr.topology(modules, pr.bases_for(modules, frequencies, s), pr.complete_both(modules, k)))
-        full = rig.run(settle_s)
-        for target in targets:
-            full.mark("target", float(target))
-            settings = LearnerSettings(target_rad=float(target), weight=weight)
-            tr, row = learn(rig, target, settings, candidates(modules, target, rng), timeout_s, verify_s=verify_s)
-            false_locks.append(row.pop("false_locks"))
-            if row["locked"]:
-                full.mark("lock", float(target), t_s=float(tr.time_s[0]) + row["time_to_lock_s"])
-            full.extend(tr)
-            full.extend(rig.run(hold_s))
-            rows.append(row)
-            steps.advance()
-    results = {
-        "experiment": NAME,
-        "episodes": rows,
-        "traces": _traces(full),
-        "false_locks": false_locks,
-        "choices": {**meter.rig_choices(), "k": k, "weight": weight, "period_ms": 1350, "epsilon_rad": 0.5, "ucb_c": 0.5, "lock_cycles": 2,
-                    "candidates": "25 with the target's sign (every pair) + 15 random pairs with the other, per episode",
-                    "verify_s": verify_s,
-                    "lock_rule": "the learner's lock (2 decisions within epsilon); with verify_s > 0 the lock must "
-                                 "also hold for verify_s (0.9 Hz low-passed error within epsilon), else the learner "
-                                 "resumes with its links kept (false_locks counts these)",
-                    "hold_after_lock_s": hold_s, "timeout_s": timeout_s, "frequencies": frequencies,
-                    "lowpass_hz": 0.9},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
-    }
-    write_results(out, results)
-    write_csv(out / "cbe.csv", ["episode", "target_rad", "locked", "time_to_lock_s", "decisions", "positive_links",
-                                "negative_links"],
-              [(i, r["target_rad"], r["locked"], r["time_to_lock_s"], r["decisions"], r["positive_links"],
-                r["negative_links"]) for i, r in enumerate(rows)])
-    if plots:
-        plot_cbe(out, results)
-    print_table("cbe (Fig. 5)", ["episode", "target", "locked", "time to lock s", "decisions", "+links", "-links"],
-                [(i, "pi" if r["target_rad"] else "0", r["locked"], r["time_to_lock_s"], r["decisions"],
-                  r["positive_links"], r["negative_links"]) for i, r in enumerate(rows)], quiet)
+    shown: Recording | None = None
+    with Steps("cbe", n_trials * len(TARGETS), quiet) as steps:
+        for trial in range(n_trials):
+            s = trial_seed(seed, modules, trial)
+            rng = np.random.default_rng(s)
+            with rig_for(device_url, modules, s, meter) as rig:
+                bases = fq.assign(rig, modules, p["frequencies"], p["mean_hz"], p["std_hz"], s).bases
+                rig.push(pr.topology(modules, bases, pr.complete_both(modules, p["k"])))
+                full = rig.run(p["settle_s"])
+                for target in TARGETS:
+                    full.mark("target", float(target))
+                    tr, row = learn(rig, target, settings_from(p, target), candidates(modules, target, rng),
+                                    p["timeout_s"], verify_s=p["verify_s"])
+                    false_locks.append(row.pop("false_locks"))
+                    if row["locked"]:
+                        full.mark("lock", float(target), t_s=float(tr.time_s[0]) + row["time_to_lock_s"])
+                    full.extend(tr)
+                    full.extend(rig.run(p["hold_s"]))
+                    rows.append({"trial": trial, "seed": s, **row})
+                    steps.advance()
+            if shown is None:
+                shown = full
+    results = header(NAME, table, n_trials, TRIALS.reason, device_url, seed, quick, meter)
+    results.update({"episodes": rows, "traces": _traces(shown, p["lowpass_hz"]), "false_locks": false_locks})
+    write_outputs(Path(out_dir), results, plots, quiet)
     return results
 
 
-def _traces(tr: Recording) -> dict[str, Any]:
+def headline(results: Mapping[str, Any]) -> tuple[str, float | None]:
+    eps = results["episodes"]
+    return "fraction of episodes locked", sum(e["locked"] for e in eps) / len(eps)
+
+
+def holds(results: Mapping[str, Any]) -> bool:
+    """The paper's conclusion: the learner locks to both targets, with net links of the target's sign."""
+    for target in TARGETS:
+        es = [e for e in results["episodes"] if abs(e["target_rad"] - target) < 1e-6]
+        net = [e["positive_links"] - e["negative_links"] for e in es if e["locked"]]
+        if not es or len(net) < len(es) or not (np.mean(net) < 0 if target else np.mean(net) > 0):
+            return False
+    return True
+
+
+def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet: bool = False) -> None:
+    """results.json, cbe.csv, Fig. 5 and the summary table."""
+    rows = results["episodes"]
+    write_results(out, results)
+    write_csv(out / "cbe.csv", ["trial", "target_rad", "locked", "time_to_lock_s", "decisions", "positive_links",
+                                "negative_links"],
+              [(r["trial"], r["target_rad"], r["locked"], r["time_to_lock_s"], r["decisions"], r["positive_links"],
+                r["negative_links"]) for r in rows])
+    if plots:
+        plot_cbe(out, results)
+    print_table(f"cbe (Fig. 5), {results['plant']} plant",
+                ["trial", "target", "locked", "time to lock s", "decisions", "+links", "-links"],
+                [(r["trial"], "pi" if r["target_rad"] else "0", r["locked"], r["time_to_lock_s"], r["decisions"],
+                  r["positive_links"], r["negative_links"]) for r in rows], quiet)
+
+
+def _traces(tr: Recording, lowpass_hz: float) -> dict[str, Any]:
     """Fig. 5A-C: low-passed mean phase difference, per-robot differences, link counts over time."""
     t0 = float(tr.time_s[0])
     fs = an.sample_rate(tr.time_s)
     d = pr.subgraphs(tr, active_only=False).delta_signed
-    smooth = an.wrap_pi(an.lowpass_angle(d, 0.9, fs))
+    smooth = an.wrap_pi(an.lowpass_angle(d, lowpass_hz, fs))
     robots = an.wrap_pi(tr.left - tr.right)
     step = max(1, len(tr) // 1500)
     return {

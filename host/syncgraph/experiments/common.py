@@ -115,6 +115,32 @@ def rig_for(url: str, modules: int, seed: int, meter: Meter | None = None) -> It
         rig.close()
 
 
+def plant_of(url: str) -> str:
+    """The plant behind a device URL: the emulator's ``plant`` option (realistic by default), or robots."""
+    parts = urlsplit(url)
+    if parts.scheme != "emu":
+        return "robots"
+    return dict(parse_qsl(parts.query, keep_blank_values=True)).get("plant", "realistic")
+
+
+def with_query(url: str, **options: Any) -> str:
+    """``url`` with these query options set (replacing any given), e.g. ``plant="ideal"``."""
+    parts = urlsplit(url)
+    query = dict(parse_qsl(parts.query, keep_blank_values=True))
+    query.update({k.replace("_", "-"): str(v) for k, v in options.items()})
+    frag = f"#{parts.fragment}" if parts.fragment else ""
+    return f"{parts.scheme}://{parts.netloc}{parts.path}?{urlencode(query)}{frag}"
+
+
+def header(name: str, protocol: Mapping[str, Any], trials: int, trials_reason: str, url: str, seed: int,
+           quick: bool, meter: "Meter") -> dict[str, Any]:
+    """The keys every results.json starts with: the protocol, the trial count behind each headline
+    number and why, the plant, and the run's bookkeeping."""
+    return {"experiment": name, "protocol": dict(protocol), "trials": trials, "trials_reason": trials_reason,
+            "plant": plant_of(url), "quick": quick, "seed": seed, "device": url,
+            "device_seconds": meter.device_seconds, "choices": meter.rig_choices(), **meter.law_summary()}
+
+
 def trial_seed(seed: int, *parts: int) -> int:
     """A reproducible 31-bit seed for one trial, distinct for every (seed, parts) combination."""
     ss = np.random.SeedSequence([int(seed), *[int(p) for p in parts]])

@@ -9,7 +9,7 @@ side's five legs after a 3rd-order 6 Hz low-pass (Materials and Methods).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -17,48 +17,66 @@ from syncgraph import analysis as an
 from syncgraph.plots import plot_gait
 from syncgraph.topology import families
 from . import metrics as mt
+from . import frequencies as fq
 from . import procedures as pr
-from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
+from . import rules
+from .common import DEFAULT_URL, Meter, Steps, header, print_table, rig_for, trial_seed, write_csv, write_results
+from .protocol import Choice, Trials, resolve
 
 
 NAME = "gait"
 PAPER = "Fig. 3"
-K_DEFAULT = 200.0
-G_DEFAULT = 100.0
-"""g of each inter link (weight g/N); with 25 links this is dense coupling, as the paper used."""
+TRIALS = Trials(10, 2, "the paper shows one representative run per mode for Fig. 3; 10 fresh starts, its count "
+                       "for the other experiments")
 STANCE_CENTER_RAD = np.pi
 """The emulator's stance arc: a C-shaped leg touches the floor within +-60 degrees of pointing down."""
 STANCE_WIDTH_RAD = 2 * np.pi / 3
 MODES = {"in-phase": 1, "out-of-phase": -1}
+END_TOLERANCE_RAD = 0.5
+PROTOCOL: dict[str, Choice] = {
+    "modules": Choice(5, "paper: five coupled robot modules on the floor", "paper"),
+    "k": rules.K_RULE,
+    "g": rules.G_RULE,
+    "inter_links": Choice("all 25 left-right pairs", "paper: 'these demonstrations used dense inter-subgraph "
+                                                     "coupling'", "paper"),
+    "settle_s": Choice(8.0, "the 8 s the paper gave each setting to settle in Fig. 2A", "paper"),
+    "measure_s": Choice(8.0, "a steady window as long as the settle", "default"),
+    "lowpass_hz": Choice(6.0, "paper, Materials and Methods: Fig. 3 angles low-passed at 6 Hz (3rd order)", "paper"),
+    "stance_arc_rad": Choice((float(STANCE_CENTER_RAD - STANCE_WIDTH_RAD / 2), float(STANCE_CENTER_RAD + STANCE_WIDTH_RAD / 2)),
+                             "the emulator's floor contact: a leg is in stance within 60 degrees of pointing down",
+                             "physics"),
+    "frequencies": rules.FREQUENCIES_RULE,
+    "mean_hz": rules.MEAN_HZ_RULE,
+    "std_hz": rules.STD_HZ_RULE,
+}
+ALLOWED = {"frequencies": rules.FREQUENCY_VARIANTS}
 
 
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials: int | None = None,
-        seed: int = 1, quick: bool = False, *, modules: int = 5, k: float = K_DEFAULT, g: float = G_DEFAULT,
-        settle_s: float | None = None, measure_s: float | None = None, frequencies: str = "plant",
-        stance_center_rad: float = STANCE_CENTER_RAD, stance_width_rad: float = STANCE_WIDTH_RAD,
+        seed: int = 1, quick: bool = False, *, params: Mapping[str, Any] | None = None,
         quiet: bool = False, plots: bool = True) -> dict[str, Any]:
-    """Both modes on one collective (``trials`` repetitions, default 1); results.json, gait.csv, Fig. 3."""
-    out = Path(out_dir)
-    trials = trials if trials is not None else 1
-    settle_s = settle_s if settle_s is not None else (4.0 if quick else 10.0)
-    measure_s = measure_s if measure_s is not None else (4.0 if quick else 10.0)
-    a0, a1 = stance_center_rad - stance_width_rad / 2, stance_center_rad + stance_width_rad / 2
+    """Both modes on ``trials`` fresh emulators; results.json, gait.csv, Fig. 3."""
+    p, table = resolve(PROTOCOL, params, ALLOWED)
+    n_trials = TRIALS.count(quick, trials)
+    modules = p["modules"]
+    a0, a1 = p["stance_arc_rad"]
     meter = Meter()
     modes: dict[str, Any] = {}
     traces: dict[str, Any] = {}
     pairs = [(a, b) for a in range(modules) for b in range(modules)]
-    with Steps("gait", trials * len(MODES), quiet) as steps:
-        per_mode: dict[str, list[tuple[float, float]]] = {m: [] for m in MODES}
-        for trial in range(trials):
+    per_mode: dict[str, list[tuple[float, float]]] = {m: [] for m in MODES}
+    with Steps("gait", n_trials * len(MODES), quiet) as steps:
+        for trial in range(n_trials):
             s = trial_seed(seed, modules, trial)
-            bases = pr.bases_for(modules, frequencies, s)
             with rig_for(device_url, modules, s, meter) as rig:
+                # Calibrated with the legs suspended, as the paper's stationary holders; then on the floor.
+                bases = fq.assign(rig, modules, p["frequencies"], p["mean_hz"], p["std_hz"], s).bases
                 rig.set_floor_contact(True)
                 for mode, sign in MODES.items():
-                    edges = pr.complete_both(modules, k) + families.inter_links(modules, pairs, g, sign)
+                    edges = pr.complete_both(modules, p["k"]) + families.inter_links(modules, pairs, p["g"], sign)
                     rig.push(pr.topology(modules, bases, edges))
-                    rig.run(settle_s)
-                    tr = rig.run(measure_s)
+                    rig.run(p["settle_s"])
+                    tr = rig.run(p["measure_s"])
                     mag, _, _ = pr.steady_phase(tr)
                     # Ticks (75 ms) are coarse next to a 1/3-cycle stance at 2 Hz: read contact on a
                     # 100 Hz grid of the interpolated (unwrapped) angles.
@@ -67,35 +85,50 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/gait", trials:
                     cr = mt.in_stance(an.resample_angles(tr.time_s, tr.right, fine), a0, a1)
                     per_mode[mode].append((mag, mt.stance_overlap(cl, cr)))
                     if trial == 0:
-                        traces[mode] = _trace(tr, fine, cl, cr)
+                        traces[mode] = _trace(tr, fine, cl, cr, p["lowpass_hz"])
                     steps.advance()
     for mode, vals in per_mode.items():
-        modes[mode] = {"phase_diff_rad": float(np.mean([v[0] for v in vals])),
-                       "stance_overlap": float(np.mean([v[1] for v in vals]))}
-    results = {
-        "experiment": NAME,
-        "modes": modes,
-        "traces": traces,
-        "choices": {**meter.rig_choices(), "k": k, "g": g, "inter_links": "all 25 left-right pairs (dense), weight +-g/N",
-                    "floor_contact": True, "stance_arc_rad": [a0, a1], "settle_s": settle_s, "measure_s": measure_s,
-                    "lowpass_hz": 6.0, "frequencies": frequencies,
-                    "stance_overlap": "|L and R in stance| / |L or R in stance| over legs and time"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
-    }
+        ph = np.asarray([v[0] for v in vals])
+        ov = np.asarray([v[1] for v in vals])
+        modes[mode] = {"phase_diff_rad": float(ph.mean()), "stance_overlap": float(ov.mean()),
+                       "phase_diff_std_rad": float(ph.std(ddof=1)) if len(ph) > 1 else None,
+                       "stance_overlap_std": float(ov.std(ddof=1)) if len(ov) > 1 else None,
+                       "per_trial": [list(v) for v in vals]}
+    results = header(NAME, table, n_trials, TRIALS.reason, device_url, seed, quick, meter)
+    results.update({"modes": modes, "traces": traces})
+    write_outputs(Path(out_dir), results, plots, quiet)
+    return results
+
+
+def headline(results: Mapping[str, Any]) -> tuple[str, float | None]:
+    m = results["modes"]
+    return "stance overlap in-phase minus out-of-phase", m["in-phase"]["stance_overlap"] - m["out-of-phase"]["stance_overlap"]
+
+
+def holds(results: Mapping[str, Any]) -> bool:
+    """The paper's conclusion: positive coupling gives in-phase, negative out-of-phase coordination."""
+    m = results["modes"]
+    return bool(m["in-phase"]["phase_diff_rad"] < END_TOLERANCE_RAD
+                and m["out-of-phase"]["phase_diff_rad"] > np.pi - END_TOLERANCE_RAD
+                and m["in-phase"]["stance_overlap"] > m["out-of-phase"]["stance_overlap"])
+
+
+def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet: bool = False) -> None:
+    """results.json, gait.csv, Fig. 3 and the summary table."""
+    modes = results["modes"]
     write_results(out, results)
     write_csv(out / "gait.csv", ["mode", "phase_diff_rad", "stance_overlap"],
               [(m, v["phase_diff_rad"], v["stance_overlap"]) for m, v in modes.items()])
     if plots:
         plot_gait(out, results)
-    print_table("gait (Fig. 3)", ["mode", "phase diff rad", "stance overlap"],
+    print_table(f"gait (Fig. 3), {results['plant']} plant", ["mode", "phase diff rad", "stance overlap"],
                 [(m, v["phase_diff_rad"], v["stance_overlap"]) for m, v in modes.items()], quiet)
-    return results
 
 
-def _trace(tr: Any, fine: np.ndarray, cl: np.ndarray, cr: np.ndarray) -> dict[str, Any]:
+def _trace(tr: Any, fine: np.ndarray, cl: np.ndarray, cr: np.ndarray, lowpass_hz: float) -> dict[str, Any]:
     """Fig. 3 panels: stance per leg, legs on the ground (100 Hz grid), low-passed mean sin(angle) per side."""
     fs = an.sample_rate(tr.time_s)
-    cutoff = min(6.0, 0.45 * fs)  # 6 Hz needs fs > 12 Hz; a slower tick keeps what it can
+    cutoff = min(lowpass_hz, 0.45 * fs)  # 6 Hz needs fs > 12 Hz; a slower tick keeps what it can
     sl = np.interp(fine, tr.time_s, an.butter_lowpass(np.sin(tr.left), cutoff, fs).mean(axis=1))
     sr = np.interp(fine, tr.time_s, an.butter_lowpass(np.sin(tr.right), cutoff, fs).mean(axis=1))
     return {"t_s": (fine - fine[0]).tolist(), "stance_left": cl.astype(int).T.tolist(),

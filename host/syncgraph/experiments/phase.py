@@ -3,82 +3,115 @@
 Protocol (paper, Results): N = 9, all-to-all subgraphs, six fixed inter links between
 predefined left-right pairs, switched from all negative (n = 0) to all positive (n = 6) one by
 one in the same run; the steady-state phase difference after a rolling average of 10 samples.
+Every trial is its own fresh emulator with its own frequency draw.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
+from scipy import stats
 
 from syncgraph.plots import plot_phase
 from syncgraph.topology import families
+from . import frequencies as fq
 from . import procedures as pr
-from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
-
+from . import rules
+from .common import DEFAULT_URL, Meter, Steps, header, print_table, rig_for, trial_seed, write_csv, write_results
+from .protocol import Choice, Trials, resolve
 
 NAME = "phase"
 PAPER = "Fig. 2B"
-K_DEFAULT = 300.0
-"""Intra coupling, unstated for Fig. 2B: above the sweep's critical couplings so both sides stay
-synchronised while the inter links pull on them (k = 200 left some seeds partly drifting)."""
-G_DEFAULT = 450.0
-"""Inter-link strength g (weight g/N = 50), unstated in the paper. At g = 150 the sides of some seeds
-locked 0.5-0.8 rad away from pi and 0 (offset asin(mismatch / coupling)); g = 300-450 reaches the ends."""
+TRIALS = Trials(10, 2, "the paper gives no count for Fig. 2B; 10, its count for the other stationary experiments "
+                       "(Fig. 2A, S3)")
+END_TOLERANCE_RAD = 0.5
+"""How near pi (n = 0) and 0 (n = 6) the ends must be: the learner's epsilon, the paper's own phase tolerance."""
+PROTOCOL: dict[str, Choice] = {
+    "modules": Choice(9, "paper: the plot is shown for N = 9", "paper"),
+    "links": Choice(6, "paper: total number of inter links fixed at six", "paper"),
+    "k": rules.K_RULE,
+    "g": rules.G_RULE,
+    "settle_s": Choice(8.0, "the 8 s the paper gave each setting to settle in Fig. 2A", "paper"),
+    "measure_s": Choice(8.0, "a steady window as long as the settle", "default"),
+    "rolling_samples": rules.ROLLING_RULE,
+    "frequencies": rules.FREQUENCIES_RULE,
+    "mean_hz": rules.MEAN_HZ_RULE,
+    "std_hz": rules.STD_HZ_RULE,
+}
+ALLOWED = {"frequencies": rules.FREQUENCY_VARIANTS}
 
 
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/phase", trials: int | None = None,
-        seed: int = 1, quick: bool = False, *, modules: int = 9, links: int = 6, k: float = K_DEFAULT,
-        g: float = G_DEFAULT, settle_s: float | None = None, measure_s: float | None = None,
-        frequencies: str = "plant", quiet: bool = False, plots: bool = True) -> dict[str, Any]:
-    """Run the n = 0..links sequence ``trials`` times and write results.json, phase.csv and Fig. 2B."""
-    out = Path(out_dir)
-    trials = trials if trials is not None else (1 if quick else 3)
-    settle_s = settle_s if settle_s is not None else (4.0 if quick else 10.0)
-    measure_s = measure_s if measure_s is not None else (4.0 if quick else 10.0)
+        seed: int = 1, quick: bool = False, *, params: Mapping[str, Any] | None = None,
+        quiet: bool = False, plots: bool = True) -> dict[str, Any]:
+    """Run the n = 0..links sequence on ``trials`` fresh emulators; results.json, phase.csv and Fig. 2B."""
+    p, table = resolve(PROTOCOL, params, ALLOWED)
+    n_trials = TRIALS.count(quick, trials)
+    modules, links = p["modules"], p["links"]
     meter = Meter()
     members = families.spread_modules(modules, links)
     per_trial: list[dict[str, Any]] = []
-    with Steps("phase", trials * (links + 1), quiet) as steps:
-        for trial in range(trials):
+    with Steps("phase", n_trials * (links + 1), quiet) as steps:
+        for trial in range(n_trials):
             s = trial_seed(seed, modules, trial)
-            bases = pr.bases_for(modules, frequencies, s)
-            intra = pr.complete_both(modules, k)
+            intra = pr.complete_both(modules, p["k"])
             with rig_for(device_url, modules, s, meter) as rig:
+                bases = fq.assign(rig, modules, p["frequencies"], p["mean_hz"], p["std_hz"], s).bases
                 for n in range(links + 1):
-                    edges = intra + families.n_positive(modules, links, n, g, members)
+                    edges = intra + families.n_positive(modules, links, n, p["g"], members)
                     rig.push(pr.topology(modules, bases, edges))
-                    rig.run(settle_s)
-                    tr = rig.run(measure_s)
-                    mag, signed, std = pr.steady_phase(tr)
-                    per_trial.append({"trial": trial, "n_positive": n, "phase_diff_rad": mag, "signed_rad": signed,
-                                      "std_rad": std})
+                    rig.run(p["settle_s"])
+                    tr = rig.run(p["measure_s"])
+                    mag, signed, std = pr.steady_phase(tr, p["rolling_samples"])
+                    per_trial.append({"trial": trial, "seed": s, "n_positive": n, "phase_diff_rad": mag,
+                                      "signed_rad": signed, "std_rad": std})
                     steps.advance()
     points = []
     for n in range(links + 1):
-        rows = [p for p in per_trial if p["n_positive"] == n]
-        # Average the trials' signed means through unit vectors so a wrap near pi cannot bias the mean.
-        z = np.mean([np.exp(1j * p["signed_rad"]) for p in rows])
-        spread = [p["std_rad"] for p in rows]
-        between = np.std([p["phase_diff_rad"] for p in rows]) if len(rows) > 1 else 0.0
-        points.append({"n_positive": n, "phase_diff_rad": float(abs(np.angle(z))),
-                       "phase_diff_std_rad": float(np.sqrt(np.mean(np.square(spread)) + between**2))})
-    results = {
-        "experiment": NAME,
-        "points": points,
-        "per_trial": per_trial,
-        "choices": {**meter.rig_choices(), "k": k, "g": g, "inter_link_weight": g / modules, "links": links, "link_modules": members,
-                    "settle_s": settle_s, "measure_s": measure_s, "rolling_samples": 10, "frequencies": frequencies,
-                    "sequence": "n = 0..6 in one run per trial, as the paper switched links one by one",
-                    "std": "root of mean within-window variance plus between-trial variance"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
-    }
-    write_results(out, results)
-    write_csv(out / "phase.csv", ["n_positive", "phase_diff_rad", "phase_diff_std_rad"],
-              [(p["n_positive"], p["phase_diff_rad"], p["phase_diff_std_rad"]) for p in points])
-    if plots:
-        plot_phase(out, results)
-    print_table("phase (Fig. 2B)", ["n positive", "phase diff rad", "std rad"],
-                [(p["n_positive"], p["phase_diff_rad"], p["phase_diff_std_rad"]) for p in points], quiet)
+        vals = np.asarray([q["phase_diff_rad"] for q in per_trial if q["n_positive"] == n])
+        sd = float(vals.std(ddof=1)) if len(vals) > 1 else None
+        points.append({"n_positive": n, "phase_diff_rad": float(vals.mean()), "phase_diff_std_rad": sd,
+                       "n": int(len(vals))})
+    results = header(NAME, table, n_trials, TRIALS.reason, device_url, seed, quick, meter)
+    results.update({"points": points, "per_trial": per_trial, "link_modules": members,
+                    "inter_link_weight": p["g"] / modules})
+    results["trend"] = trend(per_trial)
+    write_outputs(Path(out_dir), results, plots, quiet)
     return results
+
+
+def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet: bool = False) -> None:
+    """results.json, phase.csv, Fig. 2B (error bars: standard deviation over trials) and the summary."""
+    points = results["points"]
+    write_results(out, results)
+    write_csv(out / "phase.csv", ["n_positive", "phase_diff_rad", "phase_diff_std_rad", "trials"],
+              [(q["n_positive"], q["phase_diff_rad"], q["phase_diff_std_rad"], q["n"]) for q in points])
+    if plots:
+        plot_phase(out, {**results, "points": [{**q, "phase_diff_std_rad": q["phase_diff_std_rad"] or 0.0}
+                                               for q in points]})
+    print_table(f"phase (Fig. 2B), {results['plant']} plant", ["n positive", "phase diff rad", "sd over trials rad"],
+                [(q["n_positive"], q["phase_diff_rad"], q["phase_diff_std_rad"]) for q in points], quiet)
+
+
+def trend(per_trial: list[dict[str, Any]]) -> dict[str, Any]:
+    """Spearman rank correlation of n with |phase difference| over every trial's points."""
+    xs = [q["n_positive"] for q in per_trial]
+    ys = [q["phase_diff_rad"] for q in per_trial]
+    if len(set(xs)) < 2 or len(set(ys)) < 2:
+        return {"rho": None, "p": None, "n": len(xs)}
+    res = stats.spearmanr(xs, ys)
+    return {"rho": float(res.statistic), "p": float(res.pvalue), "n": len(xs)}
+
+
+def headline(results: Mapping[str, Any]) -> tuple[str, float | None]:
+    return "Spearman rho of n vs phase difference", results["trend"]["rho"]
+
+
+def holds(results: Mapping[str, Any]) -> bool:
+    """The paper's conclusion: n = 0 out of phase, n = links in phase, falling with n (rank test, p < 0.05)."""
+    pts = {q["n_positive"]: q["phase_diff_rad"] for q in results["points"]}
+    t = results["trend"]
+    return bool(pts[0] > np.pi - END_TOLERANCE_RAD and pts[max(pts)] < END_TOLERANCE_RAD
+                and t["rho"] is not None and t["rho"] < 0 and t["p"] < 0.05)

@@ -2,72 +2,86 @@
 
 Protocol (paper, Results): N = 8, each subgraph a random connected d-regular graph, d = 3..7
 (7 is all-to-all), ten graphs per d, legs suspended; steady-state r after a rolling average of
-50 samples (Materials and Methods).
+50 samples (Materials and Methods). Each graph runs on its own fresh emulator.
 """
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 
 from syncgraph import analysis as an
 from syncgraph.plots import plot_sparse
-from syncgraph.topology import families
+from . import frequencies as fq
 from . import procedures as pr
-from .common import DEFAULT_URL, Meter, Steps, print_table, rig_for, trial_seed, write_csv, write_results
-
+from . import rules
+from .common import DEFAULT_URL, Meter, Steps, header, print_table, rig_for, trial_seed, write_csv, write_results
+from .faults import edges_for
+from .protocol import Choice, Trials, resolve
 
 NAME = "sparse"
 PAPER = "Fig. S3"
-K_DEFAULT = 400.0
-"""Intra coupling (weight k/N per edge), unstated for this experiment. With k/N per edge a 3-regular
-subgraph carries 3/7 of the all-to-all coupling; k = 400 is the smallest of 200/300/350/400 at which
-the emulator's 3-regular graphs synchronise (mean r 0.88; 0.60 at k = 200)."""
+TRIALS = Trials(10, 2, rules.trial_count_reason(10, "for each d, ten random graphs (connected) were tested"))
+SYNC_R = 0.9
+PROTOCOL: dict[str, Choice] = {
+    "modules": Choice(8, "paper: N = 8 robot modules", "paper"),
+    "degrees": Choice((3, 4, 5, 6, 7), "paper: d from 3 to 7 (7 is all-to-all)", "paper"),
+    "k": rules.K_RULE,
+    "weighting": rules.WEIGHTING_RULE,
+    "settle_s": Choice(8.0, "the 8 s the paper let each coupling value reach synchrony in Fig. 2A", "paper"),
+    "measure_s": Choice(8.0, "a steady window as long as the settle", "default"),
+    "rolling_samples": Choice(50, "paper, Materials and Methods: Fig. S3's order parameters rolling-averaged over "
+                                  "50 samples", "paper"),
+    "frequencies": rules.FREQUENCIES_RULE,
+    "mean_hz": rules.MEAN_HZ_RULE,
+    "std_hz": rules.STD_HZ_RULE,
+}
+ALLOWED = {"frequencies": rules.FREQUENCY_VARIANTS, "weighting": rules.WEIGHTINGS}
 
 
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/sparse", trials: int | None = None,
-        seed: int = 1, quick: bool = False, *, modules: int = 8, degrees: Sequence[int] = (3, 4, 5, 6, 7),
-        k: float = K_DEFAULT, settle_s: float | None = None, measure_s: float | None = None,
-        frequencies: str = "plant", quiet: bool = False, plots: bool = True) -> dict[str, Any]:
+        seed: int = 1, quick: bool = False, *, params: Mapping[str, Any] | None = None,
+        degrees: Sequence[int] | None = None, quiet: bool = False, plots: bool = True) -> dict[str, Any]:
     """``trials`` random graphs per degree (paper: 10); writes results.json, sparse.csv, Fig. S3."""
-    out = Path(out_dir)
-    trials = trials if trials is not None else (2 if quick else 10)
-    settle_s = settle_s if settle_s is not None else (4.0 if quick else 8.0)
-    measure_s = measure_s if measure_s is not None else (4.0 if quick else 8.0)
+    p, table = resolve(PROTOCOL, params, ALLOWED)
+    n_trials = TRIALS.count(quick, trials)
+    run_degrees = [d for d in p["degrees"] if degrees is None or d in degrees]
+    modules = p["modules"]
     meter = Meter()
-    entries = []
-    rows = []
-    with Steps("sparse", len(degrees) * trials, quiet) as steps:
-        for d in degrees:
+    entries, rows = [], []
+    with Steps("sparse", len(run_degrees) * n_trials, quiet) as steps:
+        for d in run_degrees:
             values = []
-            for trial in range(trials):
+            for trial in range(n_trials):
                 s = trial_seed(seed, modules, d, trial)
-                edges = families.regular(modules, d, k, seed=s)
                 with rig_for(device_url, modules, s, meter) as rig:
-                    rig.push(pr.topology(modules, pr.bases_for(modules, frequencies, s), edges))
-                    rig.run(settle_s)
-                    tr = rig.run(measure_s)
+                    bases = fq.assign(rig, modules, p["frequencies"], p["mean_hz"], p["std_hz"], s).bases
+                    rig.push(pr.topology(modules, bases, edges_for(modules, d, p["k"], p["weighting"], s)))
+                    rig.run(p["settle_s"])
+                    tr = rig.run(p["measure_s"])
                 sg = pr.subgraphs(tr)
-                rl = float(np.mean(an.rolling_mean(sg.r_left, 50)))
-                rr = float(np.mean(an.rolling_mean(sg.r_right, 50)))
+                rl = float(np.mean(an.rolling_mean(sg.r_left, p["rolling_samples"])))
+                rr = float(np.mean(an.rolling_mean(sg.r_right, p["rolling_samples"])))
                 values.append(0.5 * (rl + rr))
                 rows.append((d, trial, s, rl, rr))
                 steps.advance()
-            entries.append({"d": d, "r_steady": values})
-    results = {
-        "experiment": NAME,
-        "degrees": entries,
-        "choices": {**meter.rig_choices(), "k": k, "edge_weight": k / modules, "settle_s": settle_s, "measure_s": measure_s,
-                    "rolling_samples": 50, "frequencies": frequencies,
-                    "r_steady": "mean of the left and right subgraphs' window-mean r",
-                    "graphs": "left and right subgraphs drawn independently (seeds s and s+1)"},
-        "quick": quick, "seed": seed, "device": device_url, "device_seconds": meter.device_seconds, **meter.law_summary(),
-    }
-    results["rows"] = rows
-    write_outputs(out, results, plots, quiet)
+            entries.append({"d": d, "r_steady": values,
+                            "n_synchronised": int(sum(v > SYNC_R for v in values))})
+    results = header(NAME, table, n_trials, TRIALS.reason, device_url, seed, quick, meter)
+    results.update({"degrees": entries, "rows": rows})
+    write_outputs(Path(out_dir), results, plots, quiet)
     return results
+
+
+def headline(results: Mapping[str, Any]) -> tuple[str, float | None]:
+    return "smallest mean steady r over d", min(float(np.mean(e["r_steady"])) for e in results["degrees"])
+
+
+def holds(results: Mapping[str, Any]) -> bool:
+    """The paper's conclusion: every d keeps the subgraphs synchronised (mean r > 0.9 for every d)."""
+    return all(float(np.mean(e["r_steady"])) > SYNC_R for e in results["degrees"])
 
 
 def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet: bool = False) -> None:
@@ -77,6 +91,6 @@ def write_outputs(out: Path, results: dict[str, Any], plots: bool = True, quiet:
     write_csv(out / "sparse.csv", ["d", "trial", "graph_seed", "r_left", "r_right"], results["rows"])
     if plots:
         plot_sparse(out, results)
-    print_table("sparse (Fig. S3)", ["d", "graphs", "mean r", "min r"],
-                [(e["d"], len(e["r_steady"]), float(np.mean(e["r_steady"])), float(np.min(e["r_steady"])))
-                 for e in entries], quiet)
+    print_table(f"sparse (Fig. S3), {results['plant']} plant", ["d", "graphs", "mean r", "min r", "r > 0.9"],
+                [(e["d"], len(e["r_steady"]), float(np.mean(e["r_steady"])), float(np.min(e["r_steady"])),
+                  e["n_synchronised"]) for e in entries], quiet)
