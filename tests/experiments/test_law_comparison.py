@@ -29,11 +29,7 @@ def test_shards_merge_their_comparisons() -> None:
                                                                       "max_difference_counts": 1}},
              {"device_seconds": 2.0, "items": [], "law_comparison": {"ticks": 5, "ticks_differing": 0,
                                                                       "max_difference_counts": 0}}]
-    from syncgraph.experiments.reproduce import SHARDS
-
-    name = next(iter(SHARDS))
-    list_key = SHARDS[name][2]
     for p in parts:
-        p[list_key] = []
-    merged = merge(name, parts)
+        p["rows"], p["degrees"] = [], []
+    merged = merge("sparse", parts)
     assert merged["law_comparison"] == {"ticks": 15, "ticks_differing": 2, "max_difference_counts": 1}

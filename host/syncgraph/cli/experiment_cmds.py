@@ -13,6 +13,7 @@ from syncgraph.errors import SyncgraphError
 from syncgraph.experiments import MODULES, run_experiment
 from syncgraph.experiments.common import DEFAULT_URL as EXPERIMENT_URL
 from syncgraph.experiments.common import jsonable
+from syncgraph.experiments.protocol import parse_assignment, parse_vary
 from syncgraph.experiments.reproduce import reproduce
 
 
@@ -21,39 +22,80 @@ from syncgraph.experiments.reproduce import reproduce
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="output folder")
 @click.option("--port", "port", default=None,
               help="device URL: a serial port, socket://..., or emu://... (default: the emulator)")
-@click.option("--trials", type=click.IntRange(min=1), default=None, help="trials (default: the paper's)")
+@click.option("--trials", type=click.IntRange(min=1), default=None, help="independent trials (default: the paper's)")
 @click.option("--seed", type=int, default=1, show_default=True, help="seed of every random choice")
-@click.option("--quick", is_flag=True, help="fewer trials and shorter holds, same protocol")
-@click.option("--json", "as_json", is_flag=True, help="print results.json to stdout")
+@click.option("--quick", is_flag=True, help="fewer trials (and points), same windows, settle times and thresholds")
+@click.option("--set", "sets", multiple=True, metavar="PARAM=VALUE",
+              help="override one protocol parameter (repeatable); results.json 'protocol' lists them all")
+@click.option("--vary", "vary", default=None, metavar="PARAM=V1,V2,...",
+              help="run once per value into OUT/PARAM=VALUE and write OUT/sensitivity.json")
+@click.option("--json", "as_json", is_flag=True, help="print results.json (or the sensitivity entry) to stdout")
 def experiment_cmd(name: str, out_dir: str, port: str | None, trials: int | None, seed: int, quick: bool,
-                   as_json: bool) -> None:
-    """Run one of the paper's experiments (sweep, phase, gait, sparse, faults, cbe, lf-compare)."""
+                   sets: tuple[str, ...], vary: str | None, as_json: bool) -> None:
+    """Run one of the paper's experiments (sweep, phase, gait, sparse, faults, cbe, lf-compare).
+
+    Parameters: see the experiment's results.json "protocol" (every one with its rule, reason and
+    source); plant parameters dead_zone_duty and spread_scale change the emulator.
+    """
     try:
-        res = run_experiment(name, port, out_dir, trials, seed, quick, quiet=as_json)
+        params = dict(parse_assignment(x) for x in sets)
+        if vary is not None:
+            res = _vary(name, port, Path(out_dir), trials, seed, quick, params, vary)
+        else:
+            res = run_experiment(name, port, out_dir, trials, seed, quick, params=params, quiet=as_json)
     except (SyncgraphError, ValueError, OSError) as e:
         raise CommandFailed(f"experiment {name}: {e}", type(e).__name__) from None
     if as_json:
         click.echo(json.dumps(jsonable(res)))
+    elif vary is not None:
+        click.echo(f"{res['parameter']}: {res['summary']} ({Path(out_dir) / 'sensitivity.json'})")
     else:
         click.echo(f"results: {Path(out_dir) / 'results.json'}")
 
 
+def _vary(name: str, port: str | None, out: Path, trials: int | None, seed: int, quick: bool,
+          params: dict[str, str], vary: str) -> dict:
+    """--vary: one run per value, the sensitivity entry written to OUT/sensitivity.json."""
+    from syncgraph.experiments import experiment
+    from syncgraph.experiments.protocol import coerce
+    from syncgraph.experiments.sensitivity import DEVICE_PARAMETERS, entry
+
+    param, raw = parse_vary(vary)
+    if param in params:
+        raise ValueError(f"{param} is both --set and --vary")
+    mod = experiment(name)
+    like = DEVICE_PARAMETERS[param][1] if param in DEVICE_PARAMETERS else \
+        mod.PROTOCOL[param].value if param in mod.PROTOCOL else None
+    if like is None:
+        raise ValueError(f"unknown parameter {param}; this experiment's are: {', '.join(mod.PROTOCOL)}, "
+                         f"and the plant's: {', '.join(DEVICE_PARAMETERS)}")
+    values = [coerce(param, v, like) for v in raw]
+    runs = [run_experiment(name, port, out / f"{param}={v}", trials, seed, quick, params={**params, param: v},
+                           quiet=True) for v in values]
+    res = entry(mod, param, values, runs)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "sensitivity.json").write_text(json.dumps(jsonable(res), indent=1) + "\n", encoding="utf-8")
+    return res
+
+
 @click.command("reproduce")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="output folder")
-@click.option("--quick", is_flag=True, help="fewer trials and shorter holds, same protocols")
+@click.option("--quick", is_flag=True, help="fewer trials and points; the same windows, settle times and thresholds")
 @click.option("--jobs", type=click.IntRange(min=1), default=2, show_default=True, help="parallel processes")
 @click.option("--seed", type=int, default=1, show_default=True)
 @click.option("--only", multiple=True, type=click.Choice(list(MODULES)), help="run only these experiments")
 @click.option("--port", "device_url", default=EXPERIMENT_URL, show_default=True, metavar="URL",
               help="emulator URL whose options every trial's emulator gets; 'emu://?law-compare' also runs the "
                    "integer law beside the float law and reports their largest difference")
+@click.option("--no-scans", is_flag=True, help="skip the sensitivity scans")
 @json_option
 def reproduce_cmd(out_dir: str, quick: bool, jobs: int, seed: int, only: tuple[str, ...], device_url: str,
-                  as_json: bool) -> None:
-    """Run every experiment on the emulator and write report.md and report.html."""
+                  no_scans: bool, as_json: bool) -> None:
+    """Run every experiment on the realistic and the ideal emulated plant, the sensitivity scans, and
+    write report.md and report.html (protocol, fitted vs predicted, verdicts, sensitivity)."""
     try:
         summary = reproduce(Path(out_dir), quick=quick, jobs=jobs, seed=seed, only=list(only) or None,
-                            device_url=device_url, progress=not as_json)
+                            device_url=device_url, progress=not as_json, scans=not no_scans)
     except (SyncgraphError, ValueError, OSError) as e:
         raise CommandFailed(f"reproduce: {e}", type(e).__name__) from None
     if as_json:
@@ -85,7 +127,7 @@ def demo(out_dir: Path, port: str | None, seconds: float, k: float, g_: float, e
     with progress_bar("demo", seconds) as bar:
         res = run_demo(out_dir, url=port or DEFAULT_URL, seconds=seconds, k=k, g=g_, progress=bar)
     if experiments:
-        exp = reproduce(out_dir / "experiments", quick=True, only=["sweep", "phase", "cbe"],
+        exp = reproduce(out_dir / "experiments", quick=True, only=["sweep", "phase", "cbe"], scans=False,
                         progress=not as_json)
         res["experiments"] = {"report": str(exp["report_md"]),
                               "wall_seconds": exp.get("wall_s")}

@@ -1,9 +1,11 @@
 """The paper's experiments, runnable on robots or on the emulator with one command each.
 
-Every experiment module has ``NAME``, ``PAPER`` (the figure it reproduces) and
-``run(device_url, out_dir, trials, seed, quick) -> dict``, which writes ``out_dir/results.json``,
-CSV tables and PNG figures and prints a short summary. The command line for them is in
-:mod:`syncgraph.cli.experiment_cmds`.
+Every experiment module has ``NAME``, ``PAPER`` (the figure it reproduces), ``PROTOCOL`` (every
+open parameter with the rule that sets it, see :mod:`.protocol`), ``TRIALS`` (the paper's trial
+count), ``run(device_url, out_dir, trials, seed, quick, params=...) -> dict``, which writes
+``out_dir/results.json``, CSV tables and figures and prints a short summary, ``headline`` and
+``holds`` (the paper's conclusion, tested on a result) and ``write_outputs``. The command line
+for them is in :mod:`syncgraph.cli.experiment_cmds`.
 """
 
 from __future__ import annotations
@@ -40,6 +42,18 @@ def experiment(name: str) -> ModuleType:
 
 
 def run_experiment(name: str, device_url: str | None = None, out_dir: str | Path = "out", trials: int | None = None,
-                   seed: int = 1, quick: bool = False, **kw: Any) -> dict[str, Any]:
-    """Run one experiment by name (``device_url`` None: the emulator)."""
-    return experiment(name).run(device_url or DEFAULT_URL, Path(out_dir), trials, seed, quick, **kw)
+                   seed: int = 1, quick: bool = False, params: dict[str, Any] | None = None,
+                   **kw: Any) -> dict[str, Any]:
+    """Run one experiment by name (``device_url`` None: the emulator).
+
+    ``params`` overrides protocol parameters by name (text is converted to the rule's type); a
+    plant parameter of :data:`.sensitivity.DEVICE_PARAMETERS` changes the emulator URL instead.
+    """
+    from .sensitivity import split
+
+    url = device_url or DEFAULT_URL
+    proto: dict[str, Any] = {}
+    for k, v in (params or {}).items():
+        url, over = split(k, v, url)
+        proto.update(over)
+    return experiment(name).run(url, Path(out_dir), trials, seed, quick, params=proto, **kw)

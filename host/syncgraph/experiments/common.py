@@ -17,7 +17,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 
 from .rig import Rig
-from .session_rig import SessionRig
+from .session_rig import SessionRig, plant_of
 
 DEFAULT_URL = "emu://?plant=realistic&radio=realistic"
 """Where experiments run when no --port is given: the emulator with its realistic models."""
@@ -66,6 +66,8 @@ class Meter:
         self.device_seconds = 0.0
         self.law = LawComparison()
         self.rig_settings: dict[str, Any] = {}
+        self.plant: str | None = None
+        """The plant the trials ran on, as the rigs report it."""
 
     def rig_choices(self) -> dict[str, Any]:
         """The settings the rigs chose on the device (the re-arm policy and why), for results.json "choices"."""
@@ -108,19 +110,12 @@ def rig_for(url: str, modules: int, seed: int, meter: Meter | None = None) -> It
     finally:
         if meter is not None:
             meter.device_seconds += float(getattr(rig, "device_seconds", 0.0))
+            meter.plant = str(getattr(rig, "plant", plant_of(url)))
             meter.rig_settings.update(getattr(rig, "choices", {}))
             read = getattr(rig, "device_stats", None)
             if read is not None:
                 meter.law.add(LawComparison.from_stats(read()))
         rig.close()
-
-
-def plant_of(url: str) -> str:
-    """The plant behind a device URL: the emulator's ``plant`` option (realistic by default), or robots."""
-    parts = urlsplit(url)
-    if parts.scheme != "emu":
-        return "robots"
-    return dict(parse_qsl(parts.query, keep_blank_values=True)).get("plant", "realistic")
 
 
 def with_query(url: str, **options: Any) -> str:
@@ -137,7 +132,7 @@ def header(name: str, protocol: Mapping[str, Any], trials: int, trials_reason: s
     """The keys every results.json starts with: the protocol, the trial count behind each headline
     number and why, the plant, and the run's bookkeeping."""
     return {"experiment": name, "protocol": dict(protocol), "trials": trials, "trials_reason": trials_reason,
-            "plant": plant_of(url), "quick": quick, "seed": seed, "device": url,
+            "plant": meter.plant or plant_of(url), "quick": quick, "seed": seed, "device": url,
             "device_seconds": meter.device_seconds, "choices": meter.rig_choices(), **meter.law_summary()}
 
 

@@ -1,75 +1,128 @@
-"""``syncgraph reproduce``: every experiment on the emulator, in parallel processes, then a report.
+"""``syncgraph reproduce``: every experiment on both emulated plants, the sensitivity scans, a report.
 
-The long experiments are cut into shards that do not change their results (trial seeds depend
-only on the experiment seed and the trial's own parameters): the sweep by N, faults and sparse
-by degree. Shards run longest first in a process pool (the machine has two cores; every worker
-drives its own emulator process), then are merged and written as if run in one go.
+Every experiment runs on the realistic plant (the DC-motor legs whose dead zone and spread were
+fitted to Fig. 2A) and on the ideal linear leg, so the report shows which effects come from the
+motor model; the sensitivity scans (:mod:`.sensitivity`) run on the realistic plant. The long
+runs are cut into shards that do not change their results (trial seeds depend only on the
+experiment seed and the trial's own parameters): the sweep by N, faults and sparse by degree.
+Shards run costliest first in a process pool (every worker drives its own emulators), then are
+merged and written as if run in one go.
 """
 
 from __future__ import annotations
 
 import json
-
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Sequence
+from urllib.parse import urlsplit
 
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
-from syncgraph import plots
 from . import MODULES, experiment
-from .common import DEFAULT_URL
+from . import sensitivity as sens
+from . import faults as faults_mod
+from . import sweep as sweep_mod
+from .common import DEFAULT_URL, with_query, write_results
 from .report import write_report
+from .rules import PLANTS
+from .sensitivity_plot import plot_sensitivity
 
-SHARDS: dict[str, tuple[str, list[tuple[int, ...]], str]] = {
-    # experiment: (keyword to split, values per shard, key of the list to join)
-    "sweep": ("modules", [(9,), (8,), (7,)], "trials"),
-    "faults": ("degrees", [(7,), (6,), (5,), (4,), (3,)], "degrees"),
-    "sparse": ("degrees", [(3, 4, 5, 6, 7)], "degrees"),
+SHARDS: dict[str, tuple[str, list[tuple[int, ...]]]] = {
+    # experiment: (keyword to split, values per shard)
+    "sweep": ("modules", [(9,), (8,), (7,)]),
+    "faults": ("degrees", [(7,), (6,), (5,), (4,), (3,)]),
+    "sparse": ("degrees", [(3, 4), (5, 6, 7)]),
 }
-COST = {"sweep": 10.0, "faults": 6.0, "lf-compare": 4.0, "sparse": 2.0, "cbe": 1.5, "phase": 1.0, "gait": 0.5}
-"""Relative device time of each experiment (largest first keeps both workers busy to the end)."""
+COST = {"sweep": 10.0, "faults": 8.0, "lf-compare": 4.0, "sparse": 2.0, "cbe": 1.0, "phase": 1.5, "gait": 1.0}
+"""Relative CPU time of each experiment (largest first keeps both workers busy to the end)."""
 
 
-def _task(name: str, out_dir: str, quick: bool, seed: int, url: str, kw: dict[str, Any]) -> tuple[str, dict[str, Any], float]:
-    t = time.perf_counter()
-    res = experiment(name).run(url, Path(out_dir), None, seed, quick, quiet=True, plots=False, **kw)
-    return name, res, time.perf_counter() - t
+@dataclass(frozen=True)
+class Task:
+    """One shard of one run: which group it belongs to, where it writes, with which settings."""
+
+    group: tuple[Any, ...]
+    """(experiment, plant) for a main run, (experiment, "scan", parameter, value) for a scan point."""
+    name: str
+    folder: str
+    url: str
+    params: dict[str, Any] = field(default_factory=dict)
+    shard: dict[str, Any] = field(default_factory=dict)
+    trials: int | None = None
+    cost: float = 1.0
 
 
-def plan(out: Path, quick: bool, only: Sequence[str] | None = None) -> list[tuple[str, str, dict[str, Any], float]]:
-    """(experiment, shard folder, keyword overrides, cost) for every shard, costliest first."""
+def plant_url(url: str, plant: str) -> str:
+    """The emulator URL for a plant: the ideal leg gets the realistic plant's 12-bit encoder, so only
+    the motor model differs between the two."""
+    if plant == "ideal":
+        return with_query(url, plant="ideal", encoder="abs12")
+    return with_query(url, plant=plant)
+
+
+def _run_task(t: Task, quick: bool, seed: int) -> tuple[Task, dict[str, Any], float]:
+    t0 = time.perf_counter()
+    res = experiment(t.name).run(t.url, Path(t.folder), t.trials, seed, quick, params=t.params, quiet=True,
+                                 plots=False, **t.shard)
+    return t, res, time.perf_counter() - t0
+
+
+def _shards(group: tuple[Any, ...], name: str, folder: Path, url: str, params: dict[str, Any],
+            trials: int | None, weight: float) -> list[Task]:
+    if name not in SHARDS:
+        return [Task(group, name, str(folder), url, params, {}, trials, COST[name] * weight)]
+    key, values = SHARDS[name]
+    total = sum(len(v) for v in values)
+    return [Task(group, name, str(folder / "shards" / "-".join(map(str, v))), url, params, {key: v}, trials,
+                 COST[name] * weight * len(v) / total) for v in values]
+
+
+def plan(out: Path, quick: bool, only: Sequence[str] | None = None, device_url: str = DEFAULT_URL,
+         scans: bool = True) -> list[Task]:
+    """Every shard of every main run and scan point, costliest first."""
     names = list(only) if only else list(MODULES)
-    tasks = []
-    for name in names:
-        if name in SHARDS:
-            key, values, _ = SHARDS[name]
-            for v in values:
-                shard = out / name / "shards" / "-".join(map(str, v))
-                tasks.append((name, str(shard), {key: v}, COST[name] * len(v) / sum(len(x) for x in values)))
-        else:
-            tasks.append((name, str(out / name), {}, COST[name]))
-    return sorted(tasks, key=lambda t: -t[3])
+    tasks: list[Task] = []
+    emulated = urlsplit(device_url).scheme == "emu"
+    for plant in (PLANTS if emulated else ("robots",)):
+        url = plant_url(device_url, plant) if emulated else device_url
+        for name in names:
+            tasks += _shards((name, plant), name, out / plant / name, url, {}, None, 1.0)
+    if scans and emulated:
+        base = plant_url(device_url, "realistic")
+        for sc in sens.SCANS:
+            if sc.experiment not in names:
+                continue
+            for v in (sens.quick_values(sc.values) if quick else sc.values):
+                url, over = sens.split(sc.parameter, v, base)
+                params = {**sens.SCAN_FIXED.get((sc.experiment, sc.parameter), {}), **over}
+                folder = out / "sensitivity" / sc.experiment / f"{sc.parameter}={v}"
+                trials = None if quick else sc.trials
+                tasks += _shards((sc.experiment, "scan", sc.parameter, v), sc.experiment, folder, url, params, trials,
+                                 0.5)
+    return sorted(tasks, key=lambda t: -t.cost)
 
 
 def merge(name: str, parts: list[dict[str, Any]]) -> dict[str, Any]:
-    """Join the shards of one experiment into the results one run would have produced."""
-    if len(parts) == 1 or name not in SHARDS:
+    """Join the shards of one run into the results one run would have produced."""
+    if len(parts) == 1:
         return parts[0]
-    _, _, list_key = SHARDS[name]
     out = dict(parts[0])
-    items = [x for p in parts for x in p[list_key]]
     if name == "sweep":
-        items.sort(key=lambda r: (r["modules"], r["trial"]))
-    else:
-        items.sort(key=lambda e: e["d"])
-    out[list_key] = items
-    for key in ("traces", "censored", "unsynchronised_at_start"):
-        if key in out:
-            out[key] = {k: v for p in parts for k, v in p.get(key, {}).items()}
-    if "rows" in out:
-        out["rows"] = sorted((r for p in parts for r in p["rows"]), key=lambda r: (r[0], r[1]))
+        out["trials_rows"] = sorted((r for p in parts for r in p["trials_rows"]), key=lambda r: (r["modules"], r["trial"]))
+        out["trend"] = sweep_mod.trend(out["trials_rows"])
+    elif name in ("faults", "sparse"):
+        out["rows"] = sorted((r for p in parts for r in p["rows"]), key=lambda r: tuple(map(str, r[:3])))
+        if name == "faults":
+            out["weightings"] = {w: sorted((e for p in parts for e in p["weightings"][w]), key=lambda e: e["d"])
+                                 for w in parts[0]["weightings"]}
+            out["degrees"] = out["weightings"][out["headline_weighting"]]
+            out["traces"] = {k: v for p in parts for k, v in p.get("traces", {}).items()}
+            out["trend"] = {w: faults_mod.trend(e, out["max_deactivations"]) for w, e in out["weightings"].items()}
+        else:
+            out["degrees"] = sorted((e for p in parts for e in p["degrees"]), key=lambda e: e["d"])
     out["device_seconds"] = sum(p["device_seconds"] for p in parts)
     laws = [p["law_comparison"] for p in parts if "law_comparison" in p]
     if laws:
@@ -79,55 +132,80 @@ def merge(name: str, parts: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def sensitivity_entries(name: str, main: dict[str, Any], scans: dict[tuple[Any, ...], dict[str, Any]],
+                        quick: bool) -> list[dict[str, Any]]:
+    """The ``sensitivity`` list of one experiment: its scans, plus the weightings faults ran side by side."""
+    mod = experiment(name)
+    out = []
+    for sc in sens.SCANS:
+        if sc.experiment != name:
+            continue
+        values = sens.quick_values(sc.values) if quick else sc.values
+        runs = [scans[(name, "scan", sc.parameter, v)] for v in values if (name, "scan", sc.parameter, v) in scans]
+        if len(runs) == len(values):
+            out.append(sens.entry(mod, sc.parameter, values, runs, "" if quick else sc.note))
+    if name == "faults":
+        ws = list(main["weightings"])
+        holds = [bool(main["trend"][w]["holds"]) for w in ws]
+        out.append({"parameter": "weighting", "values": ws, "metric": "Spearman rho of d vs deactivations to failure",
+                    "results": [main["trend"][w]["rho"] for w in ws], "conclusion_holds": holds,
+                    "trials": [main["trials"]] * len(ws), "default": ws[0], "note": "the same graphs and legs",
+                    "summary": sens.describe("weighting", ws, holds, ws[0])})
+    return out
+
+
 def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only: Sequence[str] | None = None,
-              device_url: str = DEFAULT_URL, progress: bool = True) -> dict[str, Any]:
-    """Run the experiments, write every experiment folder and report.md/report.html; return a summary."""
+              device_url: str = DEFAULT_URL, progress: bool = True, scans: bool = True) -> dict[str, Any]:
+    """Run the experiments and scans, write every folder and report.md/report.html; return a summary."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    tasks = plan(out, quick, only)
+    tasks = plan(out, quick, only, device_url, scans)
     t0 = time.perf_counter()
-    parts: dict[str, list[dict[str, Any]]] = {}
-    walls: dict[str, float] = {}
+    parts: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    folders: dict[tuple[Any, ...], Path] = {}
+    cpu: dict[str, float] = {}
     bar = Progress(TextColumn("reproduce{task.fields[what]}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                    transient=True, disable=not progress)
     with bar, ProcessPoolExecutor(max_workers=max(1, jobs)) as pool:
         task = bar.add_task("", total=len(tasks), what="")
-        futs = [pool.submit(_task, name, shard, quick, seed, device_url, kw) for name, shard, kw, _ in tasks]
+        futs = [pool.submit(_run_task, t, quick, seed) for t in tasks]
         for f in as_completed(futs):
-            name, res, wall = f.result()
-            parts.setdefault(name, []).append(res)
-            walls[name] = walls.get(name, 0.0) + wall
-            bar.update(task, advance=1, what=f" (done: {name})")
-    results: dict[str, dict[str, Any]] = {}
-    for name in [n for n in MODULES if n in parts]:
-        merged = merge(name, parts[name])
-        mod = experiment(name)
-        folder = out / name
-        if hasattr(mod, "write_outputs"):
-            mod.write_outputs(folder, merged, plots=True, quiet=True)
-        else:
-            _write_plain(name, folder, merged)
-        results[name] = merged
+            t, res, wall = f.result()
+            parts.setdefault(t.group, []).append(res)
+            folders[t.group] = Path(t.folder).parent.parent if t.shard else Path(t.folder)
+            cpu[t.name] = cpu.get(t.name, 0.0) + wall
+            bar.update(task, advance=1, what=f" (done: {t.name})")
+    merged = {g: merge(g[0], p) for g, p in parts.items()}
+    by_plant: dict[str, dict[str, dict[str, Any]]] = {}
+    scan_runs = {g: r for g, r in merged.items() if len(g) == 4}
+    for g, res in merged.items():
+        if len(g) == 4:
+            write_results(folders[g], res)
+            continue
+        name, plant = g
+        res["sensitivity"] = sensitivity_entries(name, res, scan_runs, quick) if plant != "ideal" else []
+        if plant == "ideal":
+            res["sensitivity_note"] = "scans run on the realistic plant (see ../../realistic/" + name + ")"
+        experiment(name).write_outputs(folders[g], res, plots=True, quiet=True)
+        if res["sensitivity"]:
+            plot_sensitivity(folders[g], name, res["sensitivity"])
+        by_plant.setdefault(plant, {})[name] = res
+    order = {n: i for i, n in enumerate(MODULES)}
+    rank = {p: i for i, p in enumerate((*PLANTS, "robots"))}
+    by_plant = {p: dict(sorted(v.items(), key=lambda kv: order[kv[0]]))
+                for p, v in sorted(by_plant.items(), key=lambda kv: rank[kv[0]])}
     wall = time.perf_counter() - t0
-    device = sum(r.get("device_seconds", 0.0) for r in results.values())
-    laws = {name: r["law_comparison"] for name, r in results.items() if "law_comparison" in r}
-
-    md, html = write_report(out, results, {"quick": quick, "wall_s": wall, "device_s": device, "jobs": jobs,
-                                           "seed": seed, "cpu_s": walls})
-    summary = {"report_md": md, "report_html": html, "wall_s": wall, "device_s": device, "experiments": list(results),
-               "cpu_s": walls}
+    device = sum(r.get("device_seconds", 0.0) for r in merged.values())
+    md, html = write_report(out, by_plant, {"quick": quick, "wall_s": wall, "device_s": device, "jobs": jobs,
+                                            "seed": seed, "cpu_s": cpu})
+    summary: dict[str, Any] = {"report_md": md, "report_html": html, "wall_s": wall, "device_s": device,
+                               "experiments": sorted({g[0] for g in merged}), "plants": list(by_plant), "cpu_s": cpu}
+    laws = {f"{p}/{n}": r["law_comparison"] for p, rs in by_plant.items() for n, r in rs.items()
+            if "law_comparison" in r}
     if laws:
         # The integer law run beside the float law in every trial (emu://?law-compare): its accuracy
         # over the whole reproduction, in comparator counts.
-        summary["law_comparison"] = {"per_experiment": laws,
-                                     "ticks": sum(x["ticks"] for x in laws.values()),
+        summary["law_comparison"] = {"per_experiment": laws, "ticks": sum(x["ticks"] for x in laws.values()),
                                      "max_difference_counts": max(x["max_difference_counts"] for x in laws.values())}
         (out / "law_comparison.json").write_text(json.dumps(summary["law_comparison"], indent=2) + "\n")
     return summary
-
-
-def _write_plain(name: str, folder: Path, results: dict[str, Any]) -> None:
-    """Experiments without shards wrote their files in the worker; only the figures are left to draw."""
-
-    draw = {"phase": plots.plot_phase, "gait": plots.plot_gait, "cbe": plots.plot_cbe, "lf-compare": plots.plot_lf}
-    draw[name](folder, results)

@@ -7,6 +7,7 @@ simulated clock, on hardware it waits in real time, so procedures are the same o
 from __future__ import annotations
 
 from typing import Any, Sequence
+from urllib.parse import parse_qsl, urlsplit
 
 from syncgraph.errors import DeviceError, SyncgraphError
 from syncgraph.proto import generated as g
@@ -30,6 +31,14 @@ REARM_POLICY_REASON = ("lossy radio: a fail-safe of a tick or two from lost fram
                        "measures; longer ones and every estop still wait for the host")
 
 
+def plant_of(url: str) -> str:
+    """The plant behind a device URL: the emulator's ``plant`` option (realistic by default), or robots."""
+    parts = urlsplit(url)
+    if parts.scheme != "emu":
+        return "robots"
+    return dict(parse_qsl(parts.query, keep_blank_values=True)).get("plant", "realistic")
+
+
 class SessionRig:
     """One connected collective for one trial."""
 
@@ -40,6 +49,7 @@ class SessionRig:
         self.device_seconds = 0.0
         self._started = False
         self.choices: dict[str, Any] = {}
+        self.plant = "robots"
 
     @classmethod
     def open(cls, url: str, modules: int) -> "SessionRig":
@@ -52,7 +62,9 @@ class SessionRig:
         except BaseException:
             dev.close()
             raise
-        return cls(dev, modules)
+        rig = cls(dev, modules)
+        rig.plant = plant_of(url)
+        return rig
 
     def push(self, topology: Topology) -> None:
         if not self._started:
