@@ -133,7 +133,9 @@ def header(name: str, protocol: Mapping[str, Any], trials: int, trials_reason: s
     number and why, the plant, and the run's bookkeeping."""
     return {"experiment": name, "protocol": dict(protocol), "trials": trials, "trials_reason": trials_reason,
             "plant": meter.plant or plant_of(url), "quick": quick, "seed": seed, "device": url,
-            "device_seconds": meter.device_seconds, "choices": meter.rig_choices(), **meter.law_summary()}
+            "device_seconds": meter.device_seconds, "choices": meter.rig_choices(), "sensitivity": [],
+            "sensitivity_note": "filled by syncgraph reproduce; syncgraph experiment NAME --vary PARAM=... writes "
+                                "one entry to OUT/sensitivity.json", **meter.law_summary()}
 
 
 def trial_seed(seed: int, *parts: int) -> int:

@@ -71,6 +71,18 @@ def write_report(out: Path, by_plant: dict[str, dict[str, dict[str, Any]]], meta
         why = "; ".join(f"{p}: {rs[p].why}" for p in plants if p in rs and rs[p].why)
         table.append(tuple(cells + [row.test, why]))
     b.append(("table", head, table))
+    b.append(("h2", "Which of the paper's conclusions the emulator supports"))
+    concl = []
+    for name, r in main.items():
+        mod = experiment(name)
+        claim = " ".join((mod.holds.__doc__ or "").split()).replace("The paper's conclusion: ", "")
+        cells = [name, mod.PAPER, claim]
+        cells += ["supported" if mod.holds(by_plant[p][name]) else "not supported" if name in by_plant[p] else "-"
+                  for p in plants]
+        cells.append(" ".join(f"{e['parameter']}: {e['summary']}." for e in r.get("sensitivity", [])) or "-")
+        concl.append(tuple(cells))
+    b.append(("table", ["experiment", "figure", "conclusion (test)", *[f"{p} plant" for p in plants],
+                        "sensitivity (realistic plant)"], concl))
     b.append(("h2", "Sensitivity: where the paper's conclusions hold and where they flip"))
     any_scan = False
     for name, r in main.items():

@@ -184,8 +184,9 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
             continue
         name, plant = g
         res["sensitivity"] = sensitivity_entries(name, res, scan_runs, quick) if plant != "ideal" else []
-        if plant == "ideal":
-            res["sensitivity_note"] = "scans run on the realistic plant (see ../../realistic/" + name + ")"
+        res["sensitivity_note"] = ("scans run on the realistic plant (see ../../realistic/" + name + ")"
+                                   if plant == "ideal" else "this reproduction's scans, others at their rules; "
+                                   "empty where no scanned parameter can change this experiment's headline")
         experiment(name).write_outputs(folders[g], res, plots=True, quiet=True)
         if res["sensitivity"]:
             plot_sensitivity(folders[g], name, res["sensitivity"])
