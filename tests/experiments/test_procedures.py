@@ -343,6 +343,14 @@ def test_verdicts_use_the_papers_error_bars_and_say_why():
     t = verdicts.trend_row("t", 0.3, 0.2, 10, +1, "up")
     assert t.ok is False and "not significant" in t.why
     assert verdicts.trend_row("t", -0.8, 0.001, 10, +1, "up").why.startswith("rho = -0.80 has the opposite sign")
+    # the ends of Fig. 2B: the trials' 95 % interval must reach within 0.5 rad of pi (n = 0) or 0 (n = 6)
+    assert phase.end_test([3.0, 3.1, 2.9], in_phase=False)[0] is True
+    assert phase.end_test([2.0, 2.1, 2.05], in_phase=False)[0] is False
+    assert phase.end_test([0.1, 0.2], in_phase=True)[0] is True
+    # Fig. 5C: net links at lock on the target's side of 0
+    assert cbe.net_sign_test([-3, -4, -2], np.pi)[0] is True
+    assert cbe.net_sign_test([-3, 2, 1], np.pi)[0] is False
+    assert cbe.net_sign_test([3, 4, 2], 0.0)[0] is True
 
 
 def test_report_rows_follow_the_numbers():

@@ -21,6 +21,7 @@ from syncgraph.plots import plot_cbe
 from syncgraph.recording.model import Recording
 from syncgraph.errors import SyncgraphError
 from . import frequencies as fq
+from . import metrics as mt
 from . import procedures as pr
 from . import rules
 from .common import DEFAULT_URL, Meter, Steps, header, print_table, rig_for, trial_seed, write_csv, write_results
@@ -213,12 +214,25 @@ def headline(results: Mapping[str, Any]) -> tuple[str, float | None]:
     return "fraction of episodes locked", sum(e["locked"] for e in eps) / len(eps)
 
 
+def net_sign_test(net: Sequence[int], target_rad: float) -> tuple[bool, float, float, float, int]:
+    """Whether the net link counts at lock lie on the target's side of 0 (negative for pi, positive
+    for 0): the 95 % t-interval with two or more locks, the single value otherwise."""
+    want = -1 if target_rad else 1
+    if not net:
+        return False, float("nan"), float("nan"), float("nan"), 0
+    if len(net) == 1:
+        return net[0] * want > 0, float(net[0]), float(net[0]), float(net[0]), 1
+    iv = mt.t_interval(net)
+    return bool(iv.high < 0 if want < 0 else iv.low > 0), iv.mean, iv.low, iv.high, iv.n
+
+
 def holds(results: Mapping[str, Any]) -> bool:
-    """The paper's conclusion: the learner locks to both targets, with net links of the target's sign."""
+    """The paper's conclusion: the learner locks to both targets (every episode), with net links of the
+    target's sign (95 % t-interval)."""
     for target in TARGETS:
         es = [e for e in results["episodes"] if abs(e["target_rad"] - target) < 1e-6]
         net = [e["positive_links"] - e["negative_links"] for e in es if e["locked"]]
-        if not es or len(net) < len(es) or not (np.mean(net) < 0 if target else np.mean(net) > 0):
+        if not es or len(net) < len(es) or not net_sign_test(net, target)[0]:
             return False
     return True
 

@@ -9,7 +9,7 @@ Every trial is its own fresh emulator with its own frequency draw.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 from scipy import stats
@@ -17,6 +17,7 @@ from scipy import stats
 from syncgraph.plots import plot_phase
 from syncgraph.topology import families
 from . import frequencies as fq
+from . import metrics as mt
 from . import procedures as pr
 from . import rules
 from .common import DEFAULT_URL, Meter, Steps, header, print_table, rig_for, trial_seed, write_csv, write_results
@@ -109,9 +110,23 @@ def headline(results: Mapping[str, Any]) -> tuple[str, float | None]:
     return "Spearman rho of n vs phase difference", results["trend"]["rho"]
 
 
+def end_test(values: Sequence[float], in_phase: bool) -> tuple[bool, tuple[float, float, float, int]]:
+    """Whether an end of the range is where the paper puts it: the 95 % t-interval of the trials'
+    phase differences overlaps [pi - tol, pi] (n = 0) or [0, tol] (n = links). Returns (ok, (mean, low, high, n))."""
+    iv = mt.t_interval(values)
+    lo, hi = (iv.low, iv.high) if np.isfinite(iv.low) else (iv.mean, iv.mean)
+    band = (0.0, END_TOLERANCE_RAD) if in_phase else (np.pi - END_TOLERANCE_RAD, np.pi)
+    return bool(lo <= band[1] and hi >= band[0]), (iv.mean, lo, hi, iv.n)
+
+
+def end_values(results: Mapping[str, Any], n: int) -> list[float]:
+    return [q["phase_diff_rad"] for q in results["per_trial"] if q["n_positive"] == n]
+
+
 def holds(results: Mapping[str, Any]) -> bool:
-    """The paper's conclusion: n = 0 out of phase, n = links in phase, falling with n (rank test, p < 0.05)."""
-    pts = {q["n_positive"]: q["phase_diff_rad"] for q in results["points"]}
+    """The paper's conclusion: n = 0 out of phase, n = links in phase (95 % t-intervals within 0.5 rad of pi and 0),
+    falling with n (rank test, p < 0.05)."""
+    top = max(q["n_positive"] for q in results["points"])
     t = results["trend"]
-    return bool(pts[0] > np.pi - END_TOLERANCE_RAD and pts[max(pts)] < END_TOLERANCE_RAD
+    return bool(end_test(end_values(results, 0), False)[0] and end_test(end_values(results, top), True)[0]
                 and t["rho"] is not None and t["rho"] < 0 and t["p"] < 0.05)

@@ -81,6 +81,8 @@ def quick_values(values: Sequence[Any]) -> tuple[Any, ...]:
 def split(parameter: str, value: Any, url: str) -> tuple[str, dict[str, Any]]:
     """(device URL, protocol overrides) for one value of ``parameter``."""
     if parameter in DEVICE_PARAMETERS:
+        if not url.startswith("emu:"):
+            raise ValueError(f"{parameter} is a parameter of the emulated plant; {url} is not an emulator")
         return DEVICE_PARAMETERS[parameter][0](url, value), {}
     return url, {parameter: value}
 

@@ -92,7 +92,7 @@ def headline(results: Mapping[str, Any]) -> tuple[str, float | None]:
 
 
 def holds(results: Mapping[str, Any]) -> bool:
-    """The paper's Fig. 2A: every network size synchronises (r > 0.90) within the k range."""
+    """The paper's conclusion: every network size synchronises (r > 0.90) within the k range (every trial)."""
     return all(r["k_critical"] is not None for r in results["trials_rows"])
 
 

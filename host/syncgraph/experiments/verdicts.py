@@ -15,10 +15,12 @@ from typing import Any, Callable, Optional, Sequence
 import numpy as np
 
 from . import metrics as mt
+from . import cbe as cbe_mod
+from . import phase as phase_mod
 from .faults import median_outcome
 
 FIT, PREDICTION = "fit", "prediction"
-PHASE_TOL_RAD = 0.5
+PHASE_TOL_RAD = phase_mod.END_TOLERANCE_RAD
 """Tolerance of a qualitative phase claim (~pi, ~0): the learner's epsilon, the paper's own tolerance."""
 
 
@@ -99,21 +101,16 @@ def _sweep(r: dict[str, Any]) -> list[Row]:
 
 
 def _phase(r: dict[str, Any]) -> list[Row]:
-    by_n: dict[int, list[float]] = {}
-    for q in r["per_trial"]:
-        by_n.setdefault(q["n_positive"], []).append(q["phase_diff_rad"])
-    top = max(by_n)
+    top = max(q["n_positive"] for q in r["per_trial"])
     out = []
-    for n, want, lo_end, label in ((0, np.pi, np.pi - PHASE_TOL_RAD, "out of phase"), (top, 0.0, 0.0, "in phase")):
-        m, lo, hi, cnt = interval(by_n[n])
-        if not math.isfinite(lo):
-            lo = hi = m
-        band = (np.pi - PHASE_TOL_RAD, np.pi) if want else (0.0, PHASE_TOL_RAD)
-        ok = lo <= band[1] and hi >= band[0]
-        out.append(Row(f"n = {n} positive links: {label}", PREDICTION, "~pi" if want else "~0",
+    for n, in_phase, label in ((0, False, "out of phase"), (top, True, "in phase")):
+        ok, (m, lo, hi, cnt) = phase_mod.end_test(phase_mod.end_values(r, n), in_phase)
+        band = (0.0, PHASE_TOL_RAD) if in_phase else (np.pi - PHASE_TOL_RAD, np.pi)
+        out.append(Row(f"n = {n} positive links: {label}", PREDICTION, "~0" if in_phase else "~pi",
                        f"{f(m)} rad (95 % CI {f(lo)}..{f(hi)}, n = {cnt})", ok,
                        f"our 95 % CI overlaps {f(band[0])}..{f(band[1])} rad (tolerance {PHASE_TOL_RAD} rad)",
-                       "" if ok else f"mean {f(m)} rad is {f(min(abs(m - band[0]), abs(m - band[1])))} rad outside"))
+                       "" if ok else f"mean {f(m)} rad; the CI ends {f(min(abs(lo - band[1]), abs(hi - band[0])))} "
+                                     "rad outside"))
     t = r["trend"]
     out.append(trend_row("the phase difference falls as n grows", t["rho"], t["p"], t["n"], -1, "monotone pi -> 0"))
     return out
@@ -196,16 +193,11 @@ def _cbe(r: dict[str, Any]) -> list[Row]:
                                      f"{r['protocol']['timeout_s']['value']} s timeout"))
         net = [e["positive_links"] - e["negative_links"] for e in locked]
         want = -1 if target else 1
-        if len(net) >= 2:
-            m, lo, hi, n = interval(net)
-            ok2 = (hi < 0) if want < 0 else (lo > 0)
-            ours = f"mean net {f(m, 1)} (95 % CI {f(lo, 1)}..{f(hi, 1)}, n = {n})"
-        else:
-            m, ok2, ours = (float(net[0]) if net else float("nan")), (bool(net) and net[0] * want > 0), \
-                f"net {net[0] if net else 'n/a'}"
+        ok2, m, lo, hi, n = cbe_mod.net_sign_test(net, target)
+        ours = f"mean net {f(m, 1)} (95 % CI {f(lo, 1)}..{f(hi, 1)}, n = {n})" if n >= 2 else f"net {f(m, 1)}"
         out.append(Row(f"net link count at lock for {label}", PREDICTION, f"{'negative' if want < 0 else 'positive'} "
                        "(Fig. 5C)", ours, ok2, "95 % t-interval of the net count on the target's side of 0",
-                       "" if ok2 else f"mean net {f(m, 1)}: locks often came with few links"))
+                       "" if ok2 else f"mean net {f(m, 1)}: the interval reaches the other side of 0"))
     return out
 
 
