@@ -144,20 +144,6 @@ def test_critical_coupling_first_k_over_threshold_for_all_subgraphs():
         mt.critical_coupling(k, rl[:3])
 
 
-def test_desync_needs_arming_first():
-    r = np.array([0.5, 0.55, 0.7, 0.85, 0.9, 0.7, 0.59, 0.9])
-    assert mt.desync_index(r) == 6
-    assert mt.desync_index(np.array([0.5, 0.4, 0.3])) is None  # never armed
-    two = np.stack([np.full(8, 0.95), r], 1)
-    assert mt.desync_index(two) == 6
-
-
-def test_deactivations_before_failure_and_censoring():
-    times = [2.0, 5.0, 8.0, 11.0]
-    assert mt.deactivations_before(8.5, times, 4) == 3
-    assert mt.deactivations_before(None, times, 4) == 5
-
-
 def test_t_interval_matches_formula():
     x = np.array([2.0, 3.0, 3.0, 4.0, 5.0])
     iv = mt.t_interval(x)

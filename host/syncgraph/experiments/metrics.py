@@ -1,5 +1,6 @@
-"""The paper's derived numbers: critical coupling, desynchronisation, confidence intervals,
-eq. 4's m_i, phase-error RMSE, and floor-contact (stance) statistics for gait diagrams."""
+"""The paper's derived numbers: critical coupling, confidence intervals,
+eq. 4's m_i, phase-error RMSE, and floor-contact (stance) statistics for gait diagrams.
+Fig. 4's desynchronisation scoring is in :mod:`.fault_scoring`."""
 
 from __future__ import annotations
 
@@ -28,38 +29,6 @@ def critical_coupling(k: ArrayLike, r: ArrayLike, threshold: float = 0.90) -> Op
     ok = np.all(rs > threshold, axis=1)
     idx = np.flatnonzero(ok)
     return float(ks[idx[0]]) if idx.size else None
-
-
-def desync_index(r: ArrayLike, arm: float = 0.8, fail: float = 0.6) -> Optional[int]:
-    """Index where a subgraph desynchronises: r, after exceeding ``arm``, falls below ``fail``.
-
-    ``r`` is 1-D or (time, subgraph); the earliest failure over subgraphs counts. Samples
-    that are NaN (no active node) neither arm nor fail. None when no failure happens.
-    """
-    rs = np.asarray(r, dtype=float)
-    if rs.ndim == 1:
-        rs = rs[:, None]
-    first: Optional[int] = None
-    for col in rs.T:
-        armed = np.flatnonzero(col > arm)
-        if armed.size == 0:
-            continue
-        after = np.flatnonzero(col[armed[0]:] < fail)
-        if after.size:
-            i = int(armed[0] + after[0])
-            first = i if first is None else min(first, i)
-    return first
-
-
-def deactivations_before(t_fail: Optional[float], t_deactivations: Sequence[float], max_count: int) -> int:
-    """Deactivations made up to a failure time: the number the network tolerated plus the fatal one.
-
-    With no failure the network survived all ``max_count`` deactivations; then the result is
-    ``max_count + 1`` (censored: it would fail no earlier than the next one).
-    """
-    if t_fail is None:
-        return max_count + 1
-    return int(np.sum(np.asarray(t_deactivations, dtype=float) <= t_fail))
 
 
 @dataclass(frozen=True)

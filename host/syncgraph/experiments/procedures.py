@@ -15,36 +15,11 @@ import numpy as np
 from syncgraph import analysis as an
 from syncgraph.recording.model import Recording
 from syncgraph.topology import families
-from syncgraph.topology.calibration import DEFAULT_CURVE, natural_frequencies
 from syncgraph.topology.model import Edge, Topology
 
 
-MEAN_HZ = 2.0
-"""Mean natural frequency: the paper leaves it out ("mean Hz"); 2 Hz fits its 1.7-3.5 Hz band."""
-STD_HZ = 0.2
-"""Natural-frequency spread, paper: Gaussian with 0.2 Hz standard deviation."""
 TICK_MS = 75.0
 """The paper's usual control tick."""
-
-
-def bases_for(modules: int, frequencies: str, seed: int) -> list[int]:
-    """Base comparators for every node.
-
-    ``frequencies``:
-      * ``"plant"``: every leg at the comparator of the mean frequency; the natural spread comes
-        from the legs themselves (the emulator's realistic plant draws a per-leg spread from its
-        seed, as real motors differ);
-      * ``"assigned"``: frequencies drawn from N(2 Hz, 0.2 Hz) and turned into comparators with
-        the calibration curve, as the paper did on its robots.
-    """
-    nodes = 2 * modules
-    if frequencies == "plant":
-        return [DEFAULT_CURVE.comparator_for(MEAN_HZ)] * nodes
-    if frequencies == "assigned":
-        f = natural_frequencies(nodes, MEAN_HZ, STD_HZ, seed)
-        f = np.clip(f, DEFAULT_CURVE.freq_hz(DEFAULT_CURVE.cmp_min) + 0.05, DEFAULT_CURVE.freq_hz(DEFAULT_CURVE.cmp_max))
-        return [DEFAULT_CURVE.comparator_for(float(x)) for x in f]
-    raise ValueError(f"frequencies must be 'plant' or 'assigned', got {frequencies!r}")
 
 
 def topology(modules: int, bases: Sequence[int], edges: Iterable[Edge], tick_ms: float = TICK_MS) -> Topology:
