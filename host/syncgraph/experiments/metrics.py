@@ -5,7 +5,7 @@ Fig. 4's desynchronisation scoring is in :mod:`.fault_scoring`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Sequence
+from typing import Optional
 
 import numpy as np
 from numpy.typing import ArrayLike

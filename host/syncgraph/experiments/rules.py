@@ -33,7 +33,6 @@ MEAN_HZ_RULE = Choice(2.0, "the paper omits the mean; its Fig. 4 band-pass (1.7-
 STD_HZ_RULE = Choice(0.2, "paper, Results: standard deviation 0.2 Hz", "paper")
 CALIBRATION_RULE = Choice("per-leg", "paper: each leg's PWM calibrated to its own frequency; two uncoupled 4 s windows "
                                      "at comparators 800 and 1200 on the trial's own legs give each leg's line", "paper")
-TICK_RULE = Choice(75.0, "paper: updates broadcast typically every 75 ms", "paper")
 ROLLING_RULE = Choice(10, "paper, Materials and Methods: rolling average over 10 samples", "paper")
 
 PLANTS = ("realistic", "ideal")
