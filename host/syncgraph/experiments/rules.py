@@ -39,8 +39,12 @@ PLANTS = ("realistic", "ideal")
 """The realistic DC-motor plant (its dead zone and spread were fitted to Fig. 2A) and the ideal linear leg."""
 
 FITTED = {
-    "plant dead zone (duty 0.25)": "fitted to Fig. 2A: set so the critical couplings fall in the paper's k = 0..200",
-    "plant per-leg spread (2.0 +- 0.2 Hz at cmp 1000)": "fitted to Fig. 2A's frequency spread (the paper's 0.2 Hz)",
+    "plant dead zone (duty 0.25)": "fitted to Fig. 2A: set so the critical couplings fall in the paper's k = 0..200 "
+                                   "(it sets the comparator->frequency slope, i.e. how much frequency a unit of "
+                                   "coupling buys)",
+    "plant per-leg spread (2.0 +- 0.2 Hz at cmp 1000)": "fitted to the paper's 0.2 Hz; with the paper's calibrated "
+                                                        "frequencies (the default) each leg is calibrated to its drawn "
+                                                        "frequency, so this spread only acts in the 'plant' variant",
 }
 """What was fitted to which figure; every other comparison in the report is a prediction."""
 
