@@ -284,6 +284,18 @@ def test_lf_compare_freezes_one_learned_network_and_deactivates_each_robot_in_tu
     assert set(res["comparison"]) == {"worst", "mean"}
 
 
+def test_lf_compare_relearning_keeps_the_learner_searching_while_a_robot_is_out(tmp_path):
+    small = {"down_s": 4.0, "up_s": 1.0, "settle_s": 1.0, "baseline_s": 2.0, "learn_timeout_s": 10.0,
+             "verify_s": 0.0, "network": "per-trial"}
+    frozen = lf_compare.run(EMU, tmp_path / "f", trials=1, params=small, quiet=True, plots=False)
+    relearn = lf_compare.run(EMU, tmp_path / "r", trials=1, params={**small, "learner_during_deactivation": "relearning"},
+                             quiet=True, plots=False)
+    assert frozen["details"]["cbe"]["learner_decisions_while_out"] == 0
+    # the learner stops at a lock; relearning starts it again, so it goes on deciding after one
+    assert relearn["details"]["cbe"]["learner_decisions_while_out"] > 0
+    assert relearn["details"]["cbe"]["learner_decisions_after_a_lock"] > 0
+
+
 def test_lf_compare_learned_pairs_with_both_signs_cancel_in_the_table():
     p = {"modules": 5, "k": 200.0, "cbe_weight": 40.0}
     edges = lf_compare.cbe_edges(p, [(0, 1, -1), (0, 1, 1), (2, 3, -1)])

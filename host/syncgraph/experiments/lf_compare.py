@@ -103,7 +103,7 @@ def _deactivation_cycle(rig: Rig, p: Mapping[str, Any], relearn: Sequence[Candid
     trace = rig.run(p["baseline_s"])
     base_m, base_rmse = window_metrics(trace, float(trace.time_s[0]), p["baseline_s"] - 0.1, p["lowpass_hz"],
                                        p["segment_s"])
-    ms, rmses = [], []
+    ms, rmses, decisions, after_lock = [], [], 0, 0
     for robot in range(p["modules"]):
         rig.deactivate(robot)
         if relearn is not None:
@@ -111,17 +111,39 @@ def _deactivation_cycle(rig: Rig, p: Mapping[str, Any], relearn: Sequence[Candid
             rig.learner_clear()
             rig.learner_configure(_learner(p), relearn)
             rig.learner_start()
-        seg = rig.run(p["down_s"])
+        seg = rig.run(p["down_s"]) if relearn is None else _relearning(rig, p["down_s"])
         trace.extend(seg)
         m, e = window_metrics(seg, float(seg.time_s[0]), p["down_s"] - 0.1, p["lowpass_hz"], p["segment_s"])
         ms.append(m)
         rmses.append(e)
+        decisions += len(seg.learner_events)
+        acts = [e["action"] for e in seg.learner_events]
+        after_lock += len(acts) - acts.index("lock") - 1 if "lock" in acts else 0
         if relearn is not None:
             rig.learner_stop()
             rig.learner_clear()
         rig.reactivate(robot)
         trace.extend(rig.run(p["up_s"]))
-    return {"m": ms, "rmse": rmses, "baseline_m": base_m, "baseline_rmse": base_rmse, "trace": trace}
+    return {"m": ms, "rmse": rmses, "baseline_m": base_m, "baseline_rmse": base_rmse, "trace": trace,
+            "learner_decisions": decisions, "learner_decisions_after_lock": after_lock}
+
+
+def _relearning(rig: Rig, seconds: float) -> Recording:
+    """Run ``seconds`` with the learner kept searching: the learner stops at a lock, and the loss of a
+    robot often leaves the error inside epsilon for the first checks, so it is started again (links and
+    statistics kept) after every decision period in which it locked."""
+    period_s = CBE_PROTOCOL["period_ms"].value / 1000.0
+    done = min(period_s, seconds)
+    seg = rig.run(done)
+    seen = 0
+    while done < seconds - 1e-9:
+        if any(e["action"] == "lock" for e in seg.learner_events[seen:]):
+            rig.learner_start()
+        seen = len(seg.learner_events)
+        step = min(period_s, seconds - done)
+        seg.extend(rig.run(step))
+        done += step
+    return seg
 
 
 def learn_network(rig: Rig, p: Mapping[str, Any], bases: list[int], rng: np.random.Generator) -> dict[str, Any]:
@@ -231,7 +253,10 @@ def summarise(per: Mapping[str, list[dict[str, Any]]]) -> tuple[dict[str, Any], 
                          "m_std": m.std(0, ddof=1).tolist() if len(runs) > 1 else None,
                          "baseline_m": float(np.mean([r["baseline_m"] for r in runs])),
                          "baseline_rmse": float(np.mean([r["baseline_rmse"] for r in runs])),
-                         "rmse_per_trial": e.tolist(), "m_per_trial": m.tolist()}
+                         "rmse_per_trial": e.tolist(), "m_per_trial": m.tolist(),
+                         "learner_decisions_while_out": int(sum(r.get("learner_decisions", 0) for r in runs)),
+                         "learner_decisions_after_a_lock": int(sum(r.get("learner_decisions_after_lock", 0)
+                                                                   for r in runs))}
     return controllers, details
 
 
