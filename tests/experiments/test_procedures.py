@@ -323,6 +323,8 @@ def test_reproduce_plans_both_plants_and_the_scans(tmp_path):
     assert {("phase", "realistic"), ("phase", "ideal")} <= groups
     scans = sorted(g[3] for g in groups if len(g) == 4)
     assert scans == [100.0, 450.0]  # --quick: the ends of the g range only
+    full = {t.group for t in reproduce.plan(tmp_path, quick=False, only=["phase"])}
+    assert sorted(g[3] for g in full if len(g) == 4) == [100.0, 300.0, 450.0]  # g = 200 is the main run itself
     ideal = next(t for t in tasks if t.group == ("phase", "ideal"))
     assert "plant=ideal" in ideal.url and "encoder=abs12" in ideal.url
     dz = sensitivity.dead_zone_url(common.DEFAULT_URL, 0.25)

@@ -31,7 +31,7 @@ from .protocol import Choice, Trials, resolve
 
 NAME = "faults"
 PAPER = "Fig. 4 and inset"
-TRIALS = Trials(20, 3, rules.trial_count_reason(20, "twenty trials per d with independently generated random "
+TRIALS = Trials(20, 2, rules.trial_count_reason(20, "twenty trials per d with independently generated random "
                                                     "connected d-regular graphs"))
 PROTOCOL: dict[str, Choice] = {
     "modules": Choice(8, "paper: N = 8 robot modules", "paper"),

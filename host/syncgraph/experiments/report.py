@@ -44,7 +44,7 @@ def write_report(out: Path, by_plant: dict[str, dict[str, dict[str, Any]]], meta
                       if meta.get("quick") else "")))
     b.append(("h2", "Independent trials behind each number"))
     b.append(("table", ["experiment", "figure", "trials", "why this count"],
-              [(n, experiment(n).PAPER, r["trials"], r.get("trials_reason", "")) for n, r in main.items()]))
+              [(n, experiment(n).PAPER, r.get("trials", "?"), r.get("trials_reason", "")) for n, r in main.items()]))
     b.append(("p", "Every trial is a fresh emulator with its own seed (its own legs' spread, start angles and radio) "
                    "and, unless the protocol says otherwise, its own natural-frequency draw; confidence intervals "
                    "are 95 % t-intervals over these trials."))
@@ -75,9 +75,11 @@ def write_report(out: Path, by_plant: dict[str, dict[str, dict[str, Any]]], meta
     concl = []
     for name, r in main.items():
         mod = experiment(name)
+        if not hasattr(mod, "holds"):
+            continue
         claim = " ".join((mod.holds.__doc__ or "").split()).replace("The paper's conclusion: ", "")
         cells = [name, mod.PAPER, claim]
-        cells += ["supported" if mod.holds(by_plant[p][name]) else "not supported" if name in by_plant[p] else "-"
+        cells += [("supported" if mod.holds(by_plant[p][name]) else "not supported") if name in by_plant[p] else "-"
                   for p in plants]
         cells.append(" ".join(f"{e['parameter']}: {e['summary']}." for e in r.get("sensitivity", [])) or "-")
         concl.append(tuple(cells))
@@ -115,7 +117,7 @@ def write_report(out: Path, by_plant: dict[str, dict[str, dict[str, Any]]], meta
                 if img.stem == "sensitivity":
                     continue
                 b.append(("img", img.relative_to(out).as_posix(),
-                          f"{img.stem}, {p} plant, {by_plant[p][name]['trials']} independent trials"))
+                          f"{img.stem}, {p} plant, {by_plant[p][name].get('trials', '?')} independent trials"))
     md = out / "report.md"
     md.write_text(_markdown(b), encoding="utf-8")
     ht = out / "report.html"

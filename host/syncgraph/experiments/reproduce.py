@@ -65,15 +65,17 @@ def plant_url(url: str, plant: str) -> str:
 
 def _run_task(t: Task, quick: bool, seed: int) -> tuple[Task, dict[str, Any], float]:
     t0 = time.perf_counter()
-    res = experiment(t.name).run(t.url, Path(t.folder), t.trials, seed, quick, params=t.params, quiet=True,
-                                 plots=False, **t.shard)
+    mod = experiment(t.name)
+    # An experiment without a PROTOCOL table takes no protocol overrides (and has no scans).
+    extra = {"params": t.params} if hasattr(mod, "PROTOCOL") else {}
+    res = mod.run(t.url, Path(t.folder), t.trials, seed, quick, quiet=True, plots=False, **extra, **t.shard)
     return t, res, time.perf_counter() - t0
 
 
 def _shards(group: tuple[Any, ...], name: str, folder: Path, url: str, params: dict[str, Any],
             trials: int | None, weight: float) -> list[Task]:
     if name not in SHARDS:
-        return [Task(group, name, str(folder), url, params, {}, trials, COST[name] * weight)]
+        return [Task(group, name, str(folder), url, params, {}, trials, COST.get(name, 2.0) * weight)]
     key, values = SHARDS[name]
     total = sum(len(v) for v in values)
     return [Task(group, name, str(folder / "shards" / "-".join(map(str, v))), url, params, {key: v}, trials,
@@ -96,6 +98,8 @@ def plan(out: Path, quick: bool, only: Sequence[str] | None = None, device_url: 
             if sc.experiment not in names:
                 continue
             for v in (sens.quick_values(sc.values) if quick else sc.values):
+                if reuses_main(sc, v):
+                    continue  # the main realistic run is this point: same rule values, trials and seeds
                 url, over = sens.split(sc.parameter, v, base)
                 params = {**sens.SCAN_FIXED.get((sc.experiment, sc.parameter), {}), **over}
                 folder = out / "sensitivity" / sc.experiment / f"{sc.parameter}={v}"
@@ -103,6 +107,15 @@ def plan(out: Path, quick: bool, only: Sequence[str] | None = None, device_url: 
                 tasks += _shards((sc.experiment, "scan", sc.parameter, v), sc.experiment, folder, url, params, trials,
                                  0.5)
     return sorted(tasks, key=lambda t: -t.cost)
+
+
+def reuses_main(sc: sens.Scan, value: Any) -> bool:
+    """Whether a scan point is the main realistic run itself (the rule's value, no other change)."""
+    mod = experiment(sc.experiment)
+    if sc.trials is not None or (sc.experiment, sc.parameter) in sens.SCAN_FIXED or sc.parameter not in getattr(
+            mod, "PROTOCOL", {}):
+        return False
+    return bool(mod.PROTOCOL[sc.parameter].value == value)
 
 
 def merge(name: str, parts: list[dict[str, Any]]) -> dict[str, Any]:
@@ -141,7 +154,8 @@ def sensitivity_entries(name: str, main: dict[str, Any], scans: dict[tuple[Any, 
         if sc.experiment != name:
             continue
         values = sens.quick_values(sc.values) if quick else sc.values
-        runs = [scans[(name, "scan", sc.parameter, v)] for v in values if (name, "scan", sc.parameter, v) in scans]
+        runs = [main if reuses_main(sc, v) else scans[(name, "scan", sc.parameter, v)] for v in values
+                if reuses_main(sc, v) or (name, "scan", sc.parameter, v) in scans]
         if len(runs) == len(values):
             out.append(sens.entry(mod, sc.parameter, values, runs, "" if quick else sc.note))
     if name == "faults":
@@ -187,7 +201,11 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
         res["sensitivity_note"] = ("scans run on the realistic plant (see ../../realistic/" + name + ")"
                                    if plant == "ideal" else "this reproduction's scans, others at their rules; "
                                    "empty where no scanned parameter can change this experiment's headline")
-        experiment(name).write_outputs(folders[g], res, plots=True, quiet=True)
+        mod = experiment(name)
+        if hasattr(mod, "write_outputs"):
+            mod.write_outputs(folders[g], res, plots=True, quiet=True)
+        else:
+            write_results(folders[g], res)
         if res["sensitivity"]:
             plot_sensitivity(folders[g], name, res["sensitivity"])
         by_plant.setdefault(plant, {})[name] = res
