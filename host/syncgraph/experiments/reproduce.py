@@ -53,6 +53,8 @@ class Task:
     shard: dict[str, Any] = field(default_factory=dict)
     trials: int | None = None
     cost: float = 1.0
+    plots: bool = False
+    """Draw the figures in the worker (a main run in one piece); merged shards are drawn afterwards."""
 
 
 def plant_url(url: str, plant: str) -> str:
@@ -68,14 +70,15 @@ def _run_task(t: Task, quick: bool, seed: int) -> tuple[Task, dict[str, Any], fl
     mod = experiment(t.name)
     # An experiment without a PROTOCOL table takes no protocol overrides (and has no scans).
     extra = {"params": t.params} if hasattr(mod, "PROTOCOL") else {}
-    res = mod.run(t.url, Path(t.folder), t.trials, seed, quick, quiet=True, plots=False, **extra, **t.shard)
+    res = mod.run(t.url, Path(t.folder), t.trials, seed, quick, quiet=True, plots=t.plots, **extra, **t.shard)
     return t, res, time.perf_counter() - t0
 
 
 def _shards(group: tuple[Any, ...], name: str, folder: Path, url: str, params: dict[str, Any],
             trials: int | None, weight: float) -> list[Task]:
     if name not in SHARDS:
-        return [Task(group, name, str(folder), url, params, {}, trials, COST.get(name, 2.0) * weight)]
+        return [Task(group, name, str(folder), url, params, {}, trials, COST.get(name, 2.0) * weight,
+                     plots=len(group) == 2)]
     key, values = SHARDS[name]
     total = sum(len(v) for v in values)
     return [Task(group, name, str(folder / "shards" / "-".join(map(str, v))), url, params, {key: v}, trials,
@@ -177,6 +180,7 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
     t0 = time.perf_counter()
     parts: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
     folders: dict[tuple[Any, ...], Path] = {}
+    drawn: set[tuple[Any, ...]] = set()
     cpu: dict[str, float] = {}
     bar = Progress(TextColumn("reproduce{task.fields[what]}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
                    transient=True, disable=not progress)
@@ -187,6 +191,8 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
             t, res, wall = f.result()
             parts.setdefault(t.group, []).append(res)
             folders[t.group] = Path(t.folder).parent.parent if t.shard else Path(t.folder)
+            if t.plots:
+                drawn.add(t.group)
             cpu[t.name] = cpu.get(t.name, 0.0) + wall
             bar.update(task, advance=1, what=f" (done: {t.name})")
     merged = {g: merge(g[0], p) for g, p in parts.items()}
@@ -203,7 +209,7 @@ def reproduce(out: Path, quick: bool = False, jobs: int = 2, seed: int = 1, only
                                    "empty where no scanned parameter can change this experiment's headline")
         mod = experiment(name)
         if hasattr(mod, "write_outputs"):
-            mod.write_outputs(folders[g], res, plots=True, quiet=True)
+            mod.write_outputs(folders[g], res, plots=g not in drawn, quiet=True)
         else:
             write_results(folders[g], res)
         if res["sensitivity"]:
