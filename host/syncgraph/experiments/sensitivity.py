@@ -64,7 +64,8 @@ SCANS: tuple[Scan, ...] = (
     Scan("lf-compare", "learner_during_deactivation", ("frozen", "relearning")),
     Scan("faults", "k", (100.0, 200.0, 300.0, 400.0), note="k/N weighting only"),
     Scan("phase", "g", (100.0, 200.0, 300.0, 450.0)),
-    Scan("sweep", "dead_zone_duty", (0.0, 0.1, 0.2, 0.25, 0.3), trials=5, note="5 trials per N and value"),
+    Scan("sweep", "dead_zone_duty", (0.0, 0.1, 0.2, 0.25, 0.3), trials=5,
+         note="5 trials per N and value, on the linear leg with the slope each dead zone gives"),
 )
 """The parameters the paper leaves open that can change a headline conclusion."""
 
@@ -96,7 +97,8 @@ def entry(module: Any, parameter: str, values: Sequence[Any], runs: Sequence[Map
     return {"parameter": parameter, "values": list(values), "metric": metric,
             "results": [module.headline(r)[1] for r in runs], "conclusion_holds": holds,
             "trials": [r["trials"] for r in runs], "default": default, "note": note,
-            "summary": describe(parameter, values, holds, default)}
+            "summary": describe(parameter, values, holds, default,
+                                "the fitted value" if parameter in DEVICE_PARAMETERS else "the rule's value")}
 
 
 def _default(module: Any, parameter: str) -> Any:
@@ -106,11 +108,12 @@ def _default(module: Any, parameter: str) -> Any:
     return list(v) if isinstance(v, tuple) else v
 
 
-def describe(parameter: str, values: Sequence[Any], holds: Sequence[bool], default: Any) -> str:
-    """Where the paper's conclusion holds and where it flips, in words."""
+def describe(parameter: str, values: Sequence[Any], holds: Sequence[bool], default: Any,
+             label: str = "the rule's value") -> str:
+    """Where the paper's conclusion holds and where it flips, in words (``label`` names the default)."""
     yes = [v for v, h in zip(values, holds) if h]
     no = [v for v, h in zip(values, holds) if not h]
-    at = "the rule's value" if default in values else "(the rule's value not scanned)"
+    at = label
     d_holds = dict(zip(map(str, values), holds)).get(str(default))
     if not no:
         return f"holds at every {parameter} tried ({_list(values)})"
