@@ -10,11 +10,12 @@ import click
 from syncgraph.cli.common import CommandFailed, emit_json, json_option, out, progress_bar
 from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import SyncgraphError
-from syncgraph.experiments import MODULES, run_experiment
+from syncgraph.experiments import MODULES, experiment, run_experiment
 from syncgraph.experiments.common import DEFAULT_URL as EXPERIMENT_URL
 from syncgraph.experiments.common import jsonable
-from syncgraph.experiments.protocol import parse_assignment, parse_vary
+from syncgraph.experiments.protocol import coerce, parse_assignment, parse_vary
 from syncgraph.experiments.reproduce import reproduce
+from syncgraph.experiments.sensitivity import DEVICE_PARAMETERS, entry
 
 
 @click.command("experiment")
@@ -56,10 +57,6 @@ def experiment_cmd(name: str, out_dir: str, port: str | None, trials: int | None
 def _vary(name: str, port: str | None, out: Path, trials: int | None, seed: int, quick: bool,
           params: dict[str, str], vary: str) -> dict:
     """--vary: one run per value, the sensitivity entry written to OUT/sensitivity.json."""
-    from syncgraph.experiments import experiment
-    from syncgraph.experiments.protocol import coerce
-    from syncgraph.experiments.sensitivity import DEVICE_PARAMETERS, entry
-
     param, raw = parse_vary(vary)
     if param in params:
         raise ValueError(f"{param} is both --set and --vary")

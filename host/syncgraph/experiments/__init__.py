@@ -16,6 +16,7 @@ from typing import Any
 
 from . import cbe, faults, gait, lf_compare, phase, sparse, sweep
 from .common import DEFAULT_URL
+from .sensitivity import split
 
 MODULES: dict[str, ModuleType] = {
     "sweep": sweep,
@@ -49,8 +50,6 @@ def run_experiment(name: str, device_url: str | None = None, out_dir: str | Path
     ``params`` overrides protocol parameters by name (text is converted to the rule's type); a
     plant parameter of :data:`.sensitivity.DEVICE_PARAMETERS` changes the emulator URL instead.
     """
-    from .sensitivity import split
-
     url = device_url or DEFAULT_URL
     proto: dict[str, Any] = {}
     for k, v in (params or {}).items():

@@ -17,6 +17,7 @@ import numpy as np
 from syncgraph.calibrate import leg_frequencies
 from syncgraph.proto.generated import TOP
 from syncgraph.topology.calibration import DEFAULT_CURVE, natural_frequencies
+from . import procedures as pr
 from .rig import Rig
 
 CAL_CMP = (800, 1200)
@@ -45,7 +46,6 @@ def draw(nodes: int, mean_hz: float, std_hz: float, seed: int) -> np.ndarray:
 
 def measure_lines(rig: Rig, modules: int) -> dict[int, np.ndarray]:
     """Each leg's free-running frequency (Hz) at the calibration comparators, uncoupled."""
-    from . import procedures as pr  # late: procedures imports nothing from here, keep it that way
 
     out: dict[int, np.ndarray] = {}
     for c in CAL_CMP:
