@@ -34,6 +34,41 @@ PHASE_DIFF_LABEL = "|ψ_L − ψ_R| (rad)"
 PI_TICKS = ([0, np.pi / 2, np.pi], ["0", "π/2", "π"])
 
 
+# What each experiment figure shows, by its file name's stem (a prefix for
+# figures drawn once per trace or gait); the report puts these under them.
+CAPTIONS: dict[str, str] = {
+    "fig2a_sweep": "Fig. 2A: order parameter r (mean of both subgraphs) against the intra-subgraph coupling k, "
+                   "per collective size N; band: range over trials; dashed: 1/√N, the incoherent level; "
+                   "dotted: r = 0.9.",
+    "figS1_critical": "Fig. S1: critical coupling (the first k with r > 0.9) against the trial's realised spread of "
+                      "natural frequencies, one point per trial.",
+    "fig2b_phase": "Fig. 2B: steady phase difference |ψ_L − ψ_R| against the number of positive inter links; "
+                   "bars: standard deviation over trials.",
+    "figS3_sparse": "Fig. S3: steady r of d-regular subgraphs (N = 8) per degree d; dots: one random graph each; "
+                    "bar: mean over graphs.",
+    "fig4_trace_": "Fig. 4A/B: r(t) of both subgraphs of one network while units are deactivated one at a time "
+                   "(dashed, unit number above); solid: the failure (r above 0.8, then below 0.6).",
+    "fig4_inset": "Fig. 4 inset: deactivations until failure per degree d (mean and 95 % CI over the graphs that "
+                  "failed; excluded graphs and survivors are counted in the tables, not drawn).",
+    "fig3_": "Fig. 3: gait diagram (bars: stance phase of each leg; shade: legs on the ground) and mean sin θ per "
+             "side.",
+    "fig5_cbe": "Fig. 5: the edge learner with alternating targets: |ψ_L − ψ_R| (thick: collective, thin: each "
+                "robot), active positive and negative links, net links; dashed: target changes and locks.",
+    "fig6a_star": "Fig. 6A: each robot's m_i (the phase error while it is deactivated, relative) under "
+                  "leader–follower; dashed: all robots active.",
+    "fig6b_star": "Fig. 6B: each robot's m_i under the learned (CBE) network; dashed: all robots active.",
+    "fig6c_rmse": "Fig. 6C: phase-error RMSE while each robot in turn is deactivated, both controllers.",
+}
+
+
+def caption(stem: str) -> str:
+    """What the figure saved as STEM.png shows (its stem if it is not one of ours)."""
+    for key in sorted(CAPTIONS, key=len, reverse=True):
+        if stem == key or (key.endswith("_") and stem.startswith(key)) or stem.startswith(key + "_"):
+            return CAPTIONS[key]
+    return stem
+
+
 def _save(fig: Any, path: Path) -> Path:
     """Write path (a .png, at PNG_DPI) and the same figure in every VECTOR_FORMATS; return path."""
     path.parent.mkdir(parents=True, exist_ok=True)

@@ -45,7 +45,12 @@ def _lf() -> dict:
             "details": {"cbe": {"baseline_m": 1.0}, "leader-follower": {"baseline_m": 1.0}}}
 
 
+def _sparse() -> dict:
+    return {"degrees": [{"d": d, "r_steady": [0.5, 0.7, 0.9]} for d in (3, 5, 7)]}
+
+
 CASES = {
+    "sparse": (plots.plot_sparse, _sparse, ["mean over graphs"]),
     "sweep": (plots.plot_sweep, _sweep, ["1/√N, N = 7 (incoherent)", "r = 0.9 (synchronised)"]),
     "phase": (plots.plot_phase, _phase, ["|ψ_L − ψ_R| (rad)", "π/2"]),
     "faults": (plots.plot_faults, _faults, ["r = 0.6 (failure threshold)", "failure detected",
@@ -70,6 +75,8 @@ def test_every_figure_is_written_as_pdf_svg_and_a_300_dpi_png_with_its_symbols_a
         svg_text += png.with_suffix(".svg").read_text(encoding="utf-8")
     for t in texts:
         assert t.replace("&", "&amp;") in svg_text, f"{name}: {t!r} not drawn"
+    for png in pngs:  # the report says what each one shows
+        assert plots.caption(png.stem) != png.stem and plots.caption(png.stem).startswith("Fig. "), png.stem
     # Spelled-out Greek never appears in a label.
     labels = " ".join(re.findall(r">([^<]*)<", svg_text))
     assert not re.search(r"\b(psi|theta|pi)\b", labels), labels

@@ -14,6 +14,7 @@ from typing import Any
 
 from . import MODULES, experiment
 from .rules import FITTED
+from ..plots import caption
 from .verdicts import Row, comparisons, verdict
 
 
@@ -117,7 +118,8 @@ def write_report(out: Path, by_plant: dict[str, dict[str, dict[str, Any]]], meta
                 if img.stem == "sensitivity":
                     continue
                 b.append(("img", img.relative_to(out).as_posix(),
-                          f"{img.stem}, {p} plant, {by_plant[p][name].get('trials', '?')} independent trials"))
+                          f"{caption(img.stem)} {p.capitalize()} plant, "
+                          f"{by_plant[p][name].get('trials', '?')} independent trials."))
     md = out / "report.md"
     md.write_text(_markdown(b), encoding="utf-8")
     ht = out / "report.html"
