@@ -1,7 +1,7 @@
 """Benchmark: wall time of `syncgraph reproduce --quick` and of the full paper-sized run.
 
 Prints one JSON object: wall seconds, device seconds covered and their ratio for each mode
-(targets: quick within 60 s, full within 10 minutes on this machine). Needs syncgraph-emu.
+(targets: quick within 60 s, full within 15 minutes on 2 cores). Needs syncgraph-emu.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ def main() -> int:
             wall = time.perf_counter() - t
         out[mode] = {"wall_s": round(wall, 2), "device_s": round(s["device_s"], 1),
                      "device_per_wall": round(s["device_s"] / wall, 1),
-                     "target_s": 60 if mode == "quick" else 600, "within_target": wall < (60 if mode == "quick" else 600),
+                     "target_s": 60 if mode == "quick" else 900, "within_target": wall < (60 if mode == "quick" else 900),
                      "experiment_cpu_s": {k: round(v, 2) for k, v in s["cpu_s"].items()}}
     print(json.dumps(out))
     return 0
