@@ -208,36 +208,52 @@ def plot_run(rec: Recording, out: str | Path, title: str = "") -> Path:
 
     Panels: every leg's phase relative to the left subgraph's mean phase, r of
     each subgraph, and the wrapped phase difference |psi_left - psi_right|.
+    A link gap breaks every line and is shaded grey: no line is drawn across it.
     """
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    t = rec.time_s - (rec.time_s[0] if len(rec) else 0.0)
+    cuts = rec.segment_starts()
+    t = _broken(rec.time_s - (rec.time_s[0] if len(rec) else 0.0), cuts)
     fig, axes = plt.subplots(3, 1, figsize=(10, 8), sharex=True, constrained_layout=True)
     ax = axes[0]
     # Each leg's phase relative to the left subgraph's mean phase: locked legs draw flat lines,
     # the left side near 0 and the right side near 0 (in phase) or +-pi (out of phase).
-    rel = np.angle(np.exp(1j * (rec.angles - rec.psi_left[:, None])))
+    rel = _broken(np.angle(np.exp(1j * (rec.angles - rec.psi_left[:, None]))), cuts)
     for m in range(rec.modules):
         ax.plot(t, rel[:, 2 * m], ".", color="C0", ms=1.5)
         ax.plot(t, rel[:, 2 * m + 1], ".", color="C3", ms=1.5)
     ax.set_ylim(-np.pi * 1.05, np.pi * 1.05)
     ax.set_yticks([-np.pi, 0, np.pi], ["−π", "0", "π"])
     ax.set_ylabel("θ − ψ_L (L blue, R red)")
-    ax.set_title(title or f"{rec.modules} modules, {len(rec)} ticks")
+    gaps = f", {len(cuts)} link gap{'s' if len(cuts) != 1 else ''} (grey)" if len(cuts) else ""
+    ax.set_title(title or f"{rec.modules} modules, {len(rec)} ticks{gaps}")
     ax = axes[1]
-    ax.plot(t, rec.r_left, label="left")
-    ax.plot(t, rec.r_right, label="right")
+    ax.plot(t, _broken(rec.r_left, cuts), label="left")
+    ax.plot(t, _broken(rec.r_right, cuts), label="right")
     ax.set_ylim(0, 1.05)
     ax.set_ylabel("order parameter r")
     ax.legend(loc="lower right")
     ax = axes[2]
-    ax.plot(t, phases.phase_difference(rec.psi_left, rec.psi_right), color="k")
+    ax.plot(t, _broken(phases.phase_difference(rec.psi_left, rec.psi_right), cuts), color="k")
     ax.set_ylim(0, np.pi * 1.05)
     ax.set_yticks([0, np.pi / 2, np.pi], ["0", "π/2", "π"])
     ax.set_ylabel("|ψ_L − ψ_R| (rad)")
     ax.set_xlabel("device time (s)")
     for a in axes:
         a.grid(alpha=0.3)
+        for i in cuts:  # the time without telemetry, between the last sample before a gap and the first after
+            a.axvspan(t[i + _gap_index(cuts, i) - 1], t[i + _gap_index(cuts, i) + 1], color="0.85", lw=0)
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return out
+
+
+def _gap_index(cuts: np.ndarray, i: int) -> int:
+    """How many break rows :func:`_broken` inserted before the row of sample ``i``."""
+    return int(np.searchsorted(cuts, i))
+
+
+def _broken(a: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+    """``a`` with a NaN row before each index in ``cuts``: matplotlib ends a line at a NaN."""
+    a = np.asarray(a, dtype=float)
+    return np.insert(a, cuts, np.nan, axis=0) if len(cuts) else a

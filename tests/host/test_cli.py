@@ -98,9 +98,9 @@ def test_record_saves_what_arrived_when_the_device_vanishes(tmp_path: Path, monk
     monkeypatch.setattr(device, "open_link", _open)
     topo = tmp_path / "t.toml"
     run("topology", "complete", "--modules", "2", "-o", str(topo))
-    r = run("record", "--port", "emu://x", "--topology", str(topo), "--seconds", "10", "--out", str(tmp_path / "lost"))
+    r = run("record", "--port", "fake://", "--topology", str(topo), "--seconds", "10", "--out", str(tmp_path / "lost"))
     meta = json.loads((tmp_path / "lost.json").read_text())
-    assert r.exit_code == 1 and "device lost" in r.output and f"saved {meta['samples']} samples" in r.output
+    assert r.exit_code == 1 and "device lost" in r.output and f"saved {meta['samples']} ticks" in r.output
     assert meta["status"] == "device lost" and 0 < meta["samples"] < 10 / 0.075
     assert len((tmp_path / "lost.csv").read_text().splitlines()) == meta["samples"] + 1
     _, back, _ = replay(tmp_path / "lost.sglog")

@@ -151,7 +151,7 @@ def test_ctrl_c_during_record_saves_the_run_and_exits_130(tmp_path: Path, fake: 
     assert r.exit_code == 130
     doc = json.loads(r.stdout)
     meta = json.loads((tmp_path / "cut.json").read_text())
-    assert doc["kind"] == "Interrupted" and f"saved {meta['samples']} samples" in doc["error"]
+    assert doc["kind"] == "Interrupted" and f"saved {meta['samples']} ticks" in doc["error"]
     assert meta["status"] == "interrupted" and 0 < meta["samples"] <= 30
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
 import pytest
 from fake_device import FakeDevice
 
@@ -53,10 +54,11 @@ def test_a_reset_device_is_reconnected_restored_and_the_gap_recorded(tmp_path: P
     assert gap["attempts"] == 3 and gap["resumed_unix_s"] is not None
     assert gap["restore"] == "table pushed again, started"
     assert gap["device_reset"] and gap["first_tick"] == 0
-    ticks = list(rec.tick)
+    ticks = list(rec.device_tick)
     before = ticks[:gap["after_sample"]]
     assert before == list(range(before[0], 30)), "every tick received before the loss is kept"
     assert ticks[gap["after_sample"]:][:3] == [0, 1, 2]
+    assert np.all(np.diff(rec.tick) > 0) and np.all(np.diff(rec.time_s) > 0), "the time axis goes on"
     # The frame log holds the gap note at the same place, and replay finds it.
     _, frames = read_sglog(log)
     notes = [f.note() for f in frames if f.direction == NOTE]
@@ -64,7 +66,7 @@ def test_a_reset_device_is_reconnected_restored_and_the_gap_recorded(tmp_path: P
     _, rec2, counts = replay(log)
     assert counts["gaps"] == 1 and rec2.gaps[0]["after_sample"] == gap["after_sample"]
     assert rec2.gaps[0]["restore"] == gap["restore"] and rec2.gaps[0]["device_reset"]
-    assert list(rec2.tick) == ticks
+    assert list(rec2.device_tick) == ticks and np.array_equal(rec2.tick, rec.tick)
 
 
 def test_a_device_that_never_comes_back_ends_the_run_with_what_arrived() -> None:

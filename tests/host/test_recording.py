@@ -43,13 +43,13 @@ def recorded(emu_dev, tmp_path: Path):  # noqa: ANN201
 def test_csv_has_the_documented_columns_and_values(recorded) -> None:
     run, rec, _ = recorded
     cols = csv_columns(4)
-    assert cols[:2] == ["time_s", "tick"]
-    assert cols[2:6] == ["theta_L0", "theta_L1", "theta_L2", "theta_L3"] and cols[6] == "theta_R0"
-    assert cols[10] == "cmp_L0" and cols[18] == "active_L0" and cols[-1] == "active_R3" and len(cols) == 2 + 3 * 8
+    assert cols[:3] == ["time_s", "tick", "segment"]
+    assert cols[3:7] == ["theta_L0", "theta_L1", "theta_L2", "theta_L3"] and cols[7] == "theta_R0"
+    assert cols[11] == "cmp_L0" and cols[19] == "active_L0" and cols[-1] == "active_R3" and len(cols) == 3 + 3 * 8
     header = Path(run_paths(run)["csv"]).read_text().splitlines()[0]
     assert header == ",".join(cols)
     data = read_csv(run_paths(run)["csv"])
-    assert len(data["tick"]) == len(rec)
+    assert len(data["tick"]) == len(rec) and not data["segment"].any()  # no gap: one segment
     assert np.allclose(data["theta_R1"], rec.angles[:, 3], atol=1e-6)
     assert np.array_equal(data["cmp_L2"], rec.comparators[:, 4])
     assert all(0 <= data[f"theta_{s}{m}"].min() and data[f"theta_{s}{m}"].max() < 2 * math.pi
@@ -77,7 +77,8 @@ def test_replay_reproduces_the_live_recording(recorded) -> None:
     assert len(back) == len(rec)
     for name in ("time_s", "tick", "angles", "comparators", "flags", "r_left", "psi_right", "table_hash"):
         assert np.array_equal(getattr(back, name), getattr(rec, name)), name
-    assert counts["telemetry"] == len(rec) and counts["tx_frames"] > 0 and counts["bad_frames"] == 0
+    # One telemetry frame more than samples: the tick the push waited for, before any module was heard.
+    assert counts["telemetry"] == len(rec) + 1 and counts["tx_frames"] > 0 and counts["bad_frames"] == 0
     assert counts["ack"] >= 1
 
 

@@ -123,20 +123,30 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
         meta = run_metadata(topology=topo, parameters=params, device=dev.describe(), started=started,
                             recording=rec, status=status)
         save_run(rec, run, meta)
-    gaps = f", {len(rec.gaps)} link gap{'s' if len(rec.gaps) != 1 else ''}" if rec.gaps else ""
+    summary = run_summary(rec)
     if failed is not None:
         error = Interrupted if failed == "interrupted" else SyncgraphError  # Ctrl-C exits 130, a loss 1
-        raise error(f"{failed}; saved {len(rec)} samples ({rec.duration_s():.2f} s{gaps}) to "
-                    f"{paths['csv'].parent / paths['csv'].stem}.*")
-    res = {"samples": len(rec), "device_seconds": rec.duration_s(), "gaps": rec.gaps,
-           "files": {k: str(v) for k, v in paths.items()}}
+        raise error(f"{failed}; saved {summary} to {paths['csv'].parent / paths['csv'].stem}.*")
+    res = {"samples": len(rec), "device_seconds": rec.telemetry_s(), "span_seconds": rec.duration_s(),
+           "tick_period_s": rec.tick_period_s(), "gaps": rec.gaps, "files": {k: str(v) for k, v in paths.items()}}
     emit_json(res) if as_json else out.print(
-        f"recorded {len(rec)} ticks ({rec.duration_s():.2f} s device time{gaps}) to {paths['sglog']}, "
-        f"{paths['csv'].name}, {paths['json'].name}")
+        f"recorded {summary} to {paths['sglog']}, {paths['csv'].name}, {paths['json'].name}")
     for gp in rec.gaps if not as_json else []:
-        err.print(f"link gap: lost {gp['outage_s']:.2f} s ({gp['reason']}); ticks {gp['last_tick']} -> "
+        err.print(f"link gap: lost {gp['outage_s']:.2f} s ({gp['reason']}); device ticks {gp['last_tick']} -> "
                   f"{gp['first_tick']}{' (device reset)' if gp['device_reset'] else ''}"
                   f"{'; ' + gp['restore'] if gp['restore'] else ''}")
+
+
+def run_summary(rec: Any) -> str:
+    """``N ticks (T s device time, P ms a tick)``, T being N tick periods, plus the span and the gaps
+    when the link was lost: the counts a reader can check against each other."""
+    period_s = rec.tick_period_s()
+    text = f"{len(rec)} ticks ({rec.telemetry_s():.2f} s device time, {period_s * 1000:g} ms a tick)"
+    if rec.gaps:
+        lost = rec.duration_s() - max(0, len(rec) - 1) * period_s
+        text += (f" over {rec.duration_s():.2f} s with {len(rec.gaps)} link gap{'s' if len(rec.gaps) != 1 else ''}"
+                 f" ({max(0.0, lost):.2f} s without telemetry)")
+    return text
 
 
 def _table_required(dev: Any, topo: Any) -> contextlib.nullcontext:

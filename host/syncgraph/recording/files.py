@@ -1,11 +1,14 @@
 """RUN.csv and RUN.json: the human- and spreadsheet-readable side of a recording.
 
-RUN.csv columns: ``time_s,tick,theta_L0..theta_L{N-1},theta_R0..theta_R{N-1},
+RUN.csv columns: ``time_s,tick,segment,theta_L0..theta_L{N-1},theta_R0..theta_R{N-1},
 cmp_L0..cmp_R{N-1},active_L0..active_R{N-1}`` (left subgraph, then right; angles
-in radians in [0, 2*pi); active is 0/1). RUN.json holds the topology (canonical
-form), run parameters, device info, host version, start time and ``gaps``: every
-link loss during the run (when it was lost and back, the ticks either side, what
-was restored; see syncgraph.session.reconnect).
+in radians in [0, 2*pi); active is 0/1). ``time_s`` and ``tick`` only increase
+over the whole run, also across a device reset; ``segment`` counts the link gaps
+before the row (see syncgraph.recording.model). RUN.json holds the topology
+(canonical form), run parameters, device info, host version, start time and
+``gaps``: every link loss during the run (when it was lost and back, the device's
+ticks either side, what was restored, the offsets carried into the time axis;
+see syncgraph.session.reconnect).
 """
 
 from __future__ import annotations
@@ -49,7 +52,7 @@ def refuse_existing_run(paths: dict[str, Path], force: bool = False) -> None:
 def csv_columns(modules: int) -> list[str]:
     """Column names of RUN.csv for ``modules`` modules."""
     names = [f"L{m}" for m in range(modules)] + [f"R{m}" for m in range(modules)]
-    return (["time_s", "tick"] + [f"theta_{n}" for n in names] + [f"cmp_{n}" for n in names]
+    return (["time_s", "tick", "segment"] + [f"theta_{n}" for n in names] + [f"cmp_{n}" for n in names]
             + [f"active_{n}" for n in names])
 
 
@@ -59,14 +62,18 @@ def _grouped(a: np.ndarray) -> np.ndarray:
 
 
 def write_csv(rec: Recording, path: str | Path) -> None:
-    """Write the per-tick table."""
-    with open(path, "w", newline="", encoding="utf-8") as f:
+    """Write the per-tick table (to a temporary file renamed at the end, so a reader, or an
+    interrupted write, never sees half a table under the run's name)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    with open(tmp, "w", newline="", encoding="utf-8") as f:
         w = csv.writer(f)
         w.writerow(csv_columns(rec.modules))
         ang, cmp_, act = _grouped(rec.angles), _grouped(rec.comparators), _grouped(rec.active.astype(np.uint8))
         for i in range(len(rec)):
-            w.writerow([f"{rec.time_s[i]:.6f}", int(rec.tick[i])] + [f"{x:.6f}" for x in ang[i]]
+            w.writerow([f"{rec.time_s[i]:.6f}", int(rec.tick[i]), int(rec.segment[i])] + [f"{x:.6f}" for x in ang[i]]
                        + [int(x) for x in cmp_[i]] + [int(x) for x in act[i]])
+    tmp.replace(path)
 
 
 def read_csv(path: str | Path) -> dict[str, np.ndarray]:
@@ -99,7 +106,10 @@ def run_metadata(*, topology: Any = None, parameters: dict[str, Any] | None = No
     if recording is not None:
         meta["samples"] = len(recording)
         meta["modules"] = recording.modules
-        meta["device_seconds"] = recording.duration_s()
+        meta["device_seconds"] = recording.telemetry_s()
+        meta["span_seconds"] = recording.duration_s()
+        meta["tick_period_s"] = recording.tick_period_s()
+        meta["segments"] = int(recording.segment[-1]) + 1 if len(recording) else 0
         meta["learner_events"] = recording.learner_events
         meta["logs"] = recording.logs
         meta["gaps"] = recording.gaps
@@ -108,7 +118,10 @@ def run_metadata(*, topology: Any = None, parameters: dict[str, Any] | None = No
 
 def write_json(meta: dict[str, Any], path: str | Path) -> None:
     """Write RUN.json."""
-    Path(path).write_text(json.dumps(meta, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    path = Path(path)
+    tmp = path.with_name(path.name + ".part")
+    tmp.write_text(json.dumps(meta, indent=2, sort_keys=False) + "\n", encoding="utf-8")
+    tmp.replace(path)
 
 
 def save_run(rec: Recording, run: str | Path, meta: dict[str, Any]) -> dict[str, Path]:

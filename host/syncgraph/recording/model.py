@@ -8,6 +8,13 @@ Arrays are indexed ``[sample]`` or ``[sample, node]`` with nodes in wire order
 (``node = 2 * module + side``); :meth:`Recording.angles_of` picks a subgraph.
 Angles are radians in [0, 2*pi); order parameters are r in [0, 1] and psi in
 [0, 2*pi).
+
+One time axis per recording: ``time_s`` and ``tick`` only ever increase, across
+link gaps and device resets. A device that reset starts counting again from its
+boot; its samples are moved by a carried offset (see :func:`continue_time_axis`)
+so that they follow the samples before the gap, and ``segment`` says which
+stretch between gaps each sample belongs to. ``device_time_s`` and ``device_tick``
+keep what the device itself sent.
 """
 
 from __future__ import annotations
@@ -48,6 +55,9 @@ class Recording:
             ``after_sample`` (index of the first sample after the gap), ``last_tick`` /
             ``first_tick`` around it (None at an end) and ``device_reset`` (the tick went back).
         marks: named instants added by the host, (device time, label, payload) tuples.
+        segment: stretch between link gaps of each sample (0 before the first gap, +1 at each).
+        device_tick, device_time_s: tick and time exactly as the device sent them (they start
+            again after a device reset; ``tick`` and ``time_s`` carry on).
     """
 
     modules: int
@@ -67,6 +77,20 @@ class Recording:
     logs: list[dict[str, Any]] = field(default_factory=list)
     gaps: list[dict[str, Any]] = field(default_factory=list)
     marks: list[tuple[float, str, Any]] = field(default_factory=list)
+    segment: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    device_tick: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    device_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    def __post_init__(self) -> None:
+        # Recordings built without a time axis of their own (a model, a test, one segment) are
+        # one segment in the device's own time.
+        t = len(self)
+        if self.segment.shape[0] != t:
+            self.segment = np.zeros(t, np.int64)
+        if self.device_tick.shape[0] != t:
+            self.device_tick = np.asarray(self.tick, np.int64).copy()
+        if self.device_time_s.shape[0] != t:
+            self.device_time_s = np.asarray(self.time_s, np.float64).copy()
 
     def __len__(self) -> int:
         return int(self.time_s.shape[0])
@@ -106,8 +130,20 @@ class Recording:
         return phases.phase_difference(self.psi_left, self.psi_right, signed=True)
 
     def duration_s(self) -> float:
-        """Device time covered (0 for fewer than two samples)."""
+        """Device time from the first sample to the last, gaps included (0 for fewer than two samples)."""
         return float(self.time_s[-1] - self.time_s[0]) if len(self) > 1 else 0.0
+
+    def tick_period_s(self) -> float:
+        """The tick period the samples show (median time per tick), or the protocol's default tick."""
+        return tick_period_of(self.tick, self.time_s)
+
+    def telemetry_s(self) -> float:
+        """Device time the samples stand for: one tick period per sample (gaps not counted)."""
+        return len(self) * self.tick_period_s()
+
+    def segment_starts(self) -> np.ndarray:
+        """Index of the first sample of every segment after the first (where a plot breaks its lines)."""
+        return np.flatnonzero(np.diff(self.segment) != 0) + 1 if len(self) > 1 else np.zeros(0, np.int64)
 
     def slice(self, start: int, stop: int | None = None) -> "Recording":
         """Samples start..stop (learner events, logs and marks are kept whole)."""
@@ -123,7 +159,8 @@ class Recording:
         return Recording(self.modules, self.time_s[s], self.tick[s], self.table_hash[s], self.state[s],
                          self.angles[s], self.comparators[s], self.flags[s], self.r_left[s], self.psi_left[s],
                          self.r_right[s], self.psi_right[s], self.host_rx_s[s], events,
-                         list(self.logs), list(self.gaps), marks)
+                         list(self.logs), list(self.gaps), marks, self.segment[s], self.device_tick[s],
+                         self.device_time_s[s])
 
     def mark(self, label: str, payload: Any = None, t_s: float | None = None) -> None:
         """Name an instant (default: the last sample recorded so far)."""
@@ -147,15 +184,19 @@ class Recording:
             if p.modules != first.modules:
                 raise ValueError(f"cannot join a {p.modules}-module recording to a {first.modules}-module one")
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])  # noqa: E731
-        gaps, offset = [], 0
+        gaps, offset, segments, seg0 = [], 0, [], 0
         for p in parts:
             gaps += [dict(gp, after_sample=gp["after_sample"] + offset) for gp in p.gaps]
             offset += len(p)
+            # A later part goes on in the segment the one before ended in; its own gaps add segments.
+            segments.append(p.segment + seg0)
+            seg0 += int(p.segment[-1]) if len(p) else 0
         return Recording(first.modules, cat("time_s"), cat("tick"), cat("table_hash"), cat("state"),
                          cat("angles"), cat("comparators"), cat("flags"), cat("r_left"), cat("psi_left"),
                          cat("r_right"), cat("psi_right"), cat("host_rx_s"),
                          [e for p in parts for e in p.learner_events], [x for p in parts for x in p.logs], gaps,
-                         [m for p in parts for m in p.marks])
+                         [m for p in parts for m in p.marks], np.concatenate(segments), cat("device_tick"),
+                         cat("device_time_s"))
 
     @staticmethod
     def empty(modules: int) -> "Recording":
@@ -191,8 +232,12 @@ def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = Non
 
     Samples whose node count differs from the last sample's (a new table with
     another module count arrived mid-run) are dropped so arrays stay rectangular;
-    ``modules`` forces the count to keep. ``gaps`` (``after_sample`` counting
-    payloads) are re-indexed to the kept samples and given the ticks around them.
+    ``modules`` forces the count to keep. So are the samples at the start of each
+    segment in which no module has been heard yet (every node ``missing``: the
+    device's first tick after boot carries angles and comparators of 0, not a
+    measurement). ``gaps`` (``after_sample`` counting payloads) are re-indexed to
+    the kept samples and given the ticks around them; the time axis is carried
+    across them (:func:`continue_time_axis`).
     """
     b = decode_telemetry_batch(list(payloads))
     if modules is None:
@@ -200,6 +245,9 @@ def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = Non
     n = 2 * modules
     keep = np.flatnonzero(b.nodes == n) if len(b) else np.zeros(0, np.int64)
     rx = np.asarray(rx_s if rx_s is not None else np.zeros(len(b)), dtype=np.float64)
+    cuts = [int(gp.get("after_sample", 0)) for gp in gaps]
+    if len(keep) and n:
+        keep = keep[_heard(b.node_flags[keep, :n], np.searchsorted(keep, cuts))]
     if not len(keep):
         rec = Recording.empty(modules)
     else:
@@ -217,14 +265,28 @@ def from_telemetry(payloads: Sequence[bytes], rx_s: Sequence[float] | None = Non
             r_right=np.asarray(r_r, np.float64)[keep], psi_right=np.asarray(psi_r, np.float64)[keep],
             host_rx_s=rx[keep],
         )
+    rec.gaps = [_place_gap(gp, keep, rec.tick) for gp in gaps]
+    continue_time_axis(rec)
     rec.learner_events = [_timed_event(message_dict(m), rec) for m in learner]
     rec.logs = [message_dict(m) for m in logs]
-    rec.gaps = [_place_gap(gp, keep, rec.tick) for gp in gaps]
     return rec
 
 
+def _heard(flags: np.ndarray, cuts: np.ndarray) -> np.ndarray:
+    """Mask of the samples to keep: in each segment (``cuts`` are the first samples after gaps),
+    from the first sample in which some node is not ``missing`` on."""
+    missing = (flags & int(g.NodeFlag.missing)) != 0
+    unheard = missing.all(axis=1)
+    keep = np.ones(len(flags), bool)
+    bounds = [0] + sorted({int(c) for c in cuts if 0 < c < len(flags)}) + [len(flags)]
+    for a, b in zip(bounds, bounds[1:]):
+        heard = np.flatnonzero(~unheard[a:b])
+        keep[a:a + (int(heard[0]) if len(heard) else b - a)] = False
+    return keep
+
+
 def _place_gap(gap: dict[str, Any], keep: np.ndarray, tick: np.ndarray) -> dict[str, Any]:
-    """The gap with after_sample counted in kept samples, and the ticks either side."""
+    """The gap with after_sample counted in kept samples, and the (device) ticks either side."""
     i = int(np.searchsorted(keep, int(gap.get("after_sample", 0)))) if len(keep) else 0
     last = int(tick[i - 1]) if i > 0 else None
     first = int(tick[i]) if i < len(tick) else None
@@ -232,12 +294,76 @@ def _place_gap(gap: dict[str, Any], keep: np.ndarray, tick: np.ndarray) -> dict[
                 device_reset=bool(last is not None and first is not None and first <= last))
 
 
+def tick_period_of(tick: np.ndarray, time_s: np.ndarray) -> float:
+    """Median device time per tick between consecutive samples (the protocol's default tick if none)."""
+    if len(tick) > 1:
+        dt, dn = np.diff(np.asarray(time_s, float)), np.diff(np.asarray(tick, float))
+        ok = (dn > 0) & (dt > 0)
+        if ok.any():
+            return float(np.median(dt[ok] / dn[ok]))
+    return g.TICK_DEFAULT_US / 1e6
+
+
+def continue_time_axis(rec: Recording) -> None:
+    """Number the segments and carry ``time_s`` and ``tick`` across device resets, in place.
+
+    Each gap starts a new segment. A segment whose device time or tick does not go
+    on from the samples before it (the device reset and counts from its boot again)
+    is moved by one offset for all its samples: it begins where the host saw it
+    begin, the outage measured on the host's clock (``host_rx_s``); in lockstep,
+    where device time stands still while nobody steps it, it begins after the
+    device time the reset device has counted itself. Either way at least one tick
+    period after the last sample before the gap. The offsets are stored in each
+    gap (``time_offset_s``, ``tick_offset``); ``device_time_s`` and
+    ``device_tick`` keep the device's own values.
+    """
+    t = len(rec)
+    rec.device_time_s = np.asarray(rec.time_s, np.float64).copy()
+    rec.device_tick = np.asarray(rec.tick, np.int64).copy()
+    rec.segment = np.zeros(t, np.int64)
+    if not rec.gaps:
+        return
+    period = tick_period_of(rec.tick, rec.time_s)
+    time_s, tick = rec.device_time_s.copy(), rec.device_tick.copy()
+    for gp in rec.gaps:
+        a = int(gp["after_sample"])
+        rec.segment[a:] += 1
+        gp["time_offset_s"], gp["tick_offset"] = 0.0, 0
+        if a <= 0 or a >= t:
+            continue
+        if time_s[a] > time_s[a - 1] and tick[a] > tick[a - 1]:
+            continue  # the device kept counting through the gap
+        if gp.get("lockstep"):
+            step = max(period, float(rec.device_time_s[a]))
+        else:
+            wall = float(rec.host_rx_s[a] - rec.host_rx_s[a - 1])
+            step = max(period, wall if math.isfinite(wall) else 0.0)
+        dt = float(time_s[a - 1]) + step - float(time_s[a])
+        dn = int(tick[a - 1]) + max(1, int(round(step / period))) - int(tick[a])
+        time_s[a:] += dt
+        tick[a:] += dn
+        gp["time_offset_s"], gp["tick_offset"] = dt, dn
+    rec.time_s, rec.tick = time_s, tick
+
+
 def _timed_event(event: dict[str, Any], rec: Recording) -> dict[str, Any]:
-    """The event with ``t_s``: the device time of its tick, read off the telemetry's tick/time line."""
-    if len(rec) >= 2:
-        t = float(np.interp(float(event["tick"]), rec.tick.astype(float), rec.time_s))
-    else:
-        t = math.nan  # one sample or none: no line to place the tick on
+    """The event with ``t_s``: its tick read off the telemetry's tick/time line.
+
+    The event carries the device's own tick, which starts again after a device reset: it is
+    placed in the last segment whose device ticks reach it (the events come in arrival order,
+    so a later one belongs to the later segment when the ticks are ambiguous).
+    """
+    if len(rec) < 2:
+        return dict(event, t_s=math.nan)  # one sample or none: no line to place the tick on
+    k = float(event["tick"])
+    seg = rec.segment
+    chosen = np.ones(len(rec), bool)
+    for s in np.unique(seg)[::-1]:
+        part = seg == s
+        if part.sum() >= 2 and k <= float(rec.device_tick[part].max()) + 1:
+            chosen = part
+            break
+    t = float(np.interp(k, rec.device_tick[chosen].astype(float), rec.time_s[chosen]))
     return dict(event, t_s=t)
 
 

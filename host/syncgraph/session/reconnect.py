@@ -13,7 +13,9 @@ Gap fields: ``type`` ("gap"), ``reason`` (why the link was declared lost),
 ``lost_unix_s``, ``resumed_unix_s`` (None if the device never came back),
 ``outage_s``, ``attempts``, ``after_sample`` (telemetry samples received before
 the gap, in the current collection), ``partial_bytes`` (bytes of a frame cut by
-the loss, kept in the log), ``restore`` (what the hook did or why it failed).
+the loss, kept in the log), ``restore`` (what the hook did or why it failed),
+``lockstep`` (device time advanced only when the host stepped it: the recording's time
+axis is then carried across a reset in device time, not in host time).
 """
 
 from __future__ import annotations
@@ -61,7 +63,8 @@ def reconnect(dev: "Device", why: str) -> dict[str, Any]:
     t0 = time.monotonic()
     gap: dict[str, Any] = {"type": "gap", "reason": why, "lost_unix_s": lost_unix, "resumed_unix_s": None,
                            "outage_s": None, "attempts": 0, "after_sample": len(conn.events.telemetry),
-                           "partial_bytes": conn.partial_dropped, "restore": None}
+                           "partial_bytes": conn.partial_dropped, "restore": None,
+                           "lockstep": bool(dev.lockstep)}
     _close_quietly(conn.port)
     _begin(dev, gap)
     last_error = why
