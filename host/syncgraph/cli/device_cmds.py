@@ -17,7 +17,7 @@ from syncgraph.cli.common import emit_json, err, json_option, out, port_option, 
 from syncgraph.errors import DeviceError, DeviceLost, Interrupted, SyncgraphError
 from syncgraph.link.endpoints import require_local
 from syncgraph.proto import generated as g
-from syncgraph.recording.files import refuse_existing_run, run_metadata, run_paths, save_run
+from syncgraph.recording.files import refuse_existing_run, run_metadata, run_paths, run_summary, save_run
 from syncgraph.recording.sglog import SglogWriter
 from syncgraph.session.device import connect
 from syncgraph.topology.loader import load_topology
@@ -135,18 +135,6 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
         err.print(f"link gap: lost {gp['outage_s']:.2f} s ({gp['reason']}); device ticks {gp['last_tick']} -> "
                   f"{gp['first_tick']}{' (device reset)' if gp['device_reset'] else ''}"
                   f"{'; ' + gp['restore'] if gp['restore'] else ''}")
-
-
-def run_summary(rec: Any) -> str:
-    """``N ticks (T s device time, P ms a tick)``, T being N tick periods, plus the span and the gaps
-    when the link was lost: the counts a reader can check against each other."""
-    period_s = rec.tick_period_s()
-    text = f"{len(rec)} ticks ({rec.telemetry_s():.2f} s device time, {period_s * 1000:g} ms a tick)"
-    if rec.gaps:
-        lost = rec.duration_s() - max(0, len(rec) - 1) * period_s
-        text += (f" over {rec.duration_s():.2f} s with {len(rec.gaps)} link gap{'s' if len(rec.gaps) != 1 else ''}"
-                 f" ({max(0.0, lost):.2f} s without telemetry)")
-    return text
 
 
 def _table_required(dev: Any, topo: Any) -> contextlib.nullcontext:

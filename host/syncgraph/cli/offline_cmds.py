@@ -11,7 +11,7 @@ from syncgraph.cli.common import emit_json, json_option, out
 from syncgraph.errors import SyncgraphError
 from syncgraph.link.ports import list_serial_ports
 from syncgraph.plots import plot_run
-from syncgraph.recording.files import run_metadata, run_paths, save_run
+from syncgraph.recording.files import run_metadata, run_paths, run_summary, save_run
 from syncgraph.recording.replay import replay as replay_log
 
 
@@ -61,7 +61,8 @@ def replay(run: Path, out_run: Path | None, as_json: bool) -> None:
                          device=meta.get("device"), recording=rec)
         save_run(rec, out_run, m)
     res = {"file": str(paths["sglog"]), "log": meta_log, "frames": counts, "samples": len(rec),
-           "modules": rec.modules, "device_seconds": rec.duration_s(),
+           "modules": rec.modules, "device_seconds": rec.telemetry_s(), "span_seconds": rec.duration_s(),
+           "tick_period_s": rec.tick_period_s(), "gaps": len(rec.gaps),
            "first_tick": int(rec.tick[0]) if len(rec) else None, "last_tick": int(rec.tick[-1]) if len(rec) else None,
            "learner_events": len(rec.learner_events), "logs": len(rec.logs)}
     if as_json:
@@ -69,8 +70,8 @@ def replay(run: Path, out_run: Path | None, as_json: bool) -> None:
         return
     out.print(f"{paths['sglog']}: {counts['rx_frames']} frames from the device, {counts['tx_frames']} to it, "
               f"{counts['bad_frames']} undecodable")
-    out.print(f"{len(rec)} telemetry samples, {rec.modules} modules, {rec.duration_s():.2f} s device time, "
-              f"{len(rec.learner_events)} learner events, {len(rec.logs)} log lines")
+    out.print(f"{run_summary(rec)}, {rec.modules} modules, {len(rec.learner_events)} learner events, "
+              f"{len(rec.logs)} log lines")
 
 
 @click.command()

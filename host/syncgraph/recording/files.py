@@ -86,6 +86,18 @@ def read_csv(path: str | Path) -> dict[str, np.ndarray]:
     return {h: data[:, i] for i, h in enumerate(head)}
 
 
+def run_summary(rec: Recording) -> str:
+    """``N ticks (T s device time, P ms a tick)``, T being N tick periods, plus the span and the gaps
+    when the link was lost: the counts a reader can check against each other."""
+    period_s = rec.tick_period_s()
+    text = f"{len(rec)} ticks ({rec.telemetry_s():.2f} s device time, {period_s * 1000:g} ms a tick)"
+    if rec.gaps:
+        lost = rec.duration_s() - max(0, len(rec) - 1) * period_s
+        text += (f" over {rec.duration_s():.2f} s with {len(rec.gaps)} link gap{'s' if len(rec.gaps) != 1 else ''}"
+                 f" ({max(0.0, lost):.2f} s without telemetry)")
+    return text
+
+
 def run_metadata(*, topology: Any = None, parameters: dict[str, Any] | None = None,
                  device: dict[str, Any] | None = None, started: float | None = None,
                  recording: Recording | None = None, status: str = "complete") -> dict[str, Any]:
