@@ -59,7 +59,7 @@ def test_record_replay_plot_through_the_cli(tmp_path: Path) -> None:
     assert r.exit_code == 0, r.output
     res = json.loads(r.output)
     csv_rows = (tmp_path / "run.csv").read_text().splitlines()
-    assert len(csv_rows) == res["samples"] + 1 and csv_rows[0].startswith("time_s,tick,theta_L0,theta_L1")
+    assert len(csv_rows) == res["samples"] + 1 and csv_rows[0].startswith("time_s,tick,segment,theta_L0,theta_L1")
     meta = json.loads((tmp_path / "run.json").read_text())
     assert meta["device"]["role"] == "emulator" and meta["topology"]["modules"] == 4
     rp = CliRunner().invoke(cli, ["replay", str(run), "--json"])

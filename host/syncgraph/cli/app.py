@@ -29,6 +29,7 @@ COMMAND_MODULES: dict[str, str] = {
     **{name: "offline_cmds" for name in ("ports", "replay", "plot")},
     **{name: "experiment_cmds" for name in ("experiment", "reproduce", "demo")},
     "network": "network_cmds",
+    "emu": "emu_cmds",
     "topology": "topology_cmds",
 }
 
@@ -148,8 +149,9 @@ class SafeGroup(click.Group):
 def cli() -> None:
     """syncgraph: push synchronization graphs to a robot collective (or its emulator) and record it.
 
-    Device commands take --port (a serial port, socket://HOST:PORT or 'emu://?modules=9');
-    offline commands work on files.
+    Device commands take --port (a serial port, socket://HOST:PORT, 'emu://?modules=9' for a
+    one-shot emulator, or emu://NAME for one started with `syncgraph emu start`); offline
+    commands work on files.
 
     \b
     Exit status: 0 ok, 1 failure (the message says what is wrong),

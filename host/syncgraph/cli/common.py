@@ -36,7 +36,8 @@ err = Console(stderr=True, highlight=False)
 def port_option(f: Callable) -> Callable:
     """``--port URL``: a serial path, socket://HOST:PORT or emu://?modules=N (default: auto)."""
     return click.option("--port", "port", metavar="URL", default=None, envvar="SYNCGRAPH_PORT",
-                        help="serial port, socket://HOST:PORT or 'emu://?modules=9' "
+                        help="serial port, socket://HOST:PORT, 'emu://?modules=9' (a one-shot emulator) or "
+                             "emu://NAME (one started by `syncgraph emu start --name NAME`) "
                              "(default: $SYNCGRAPH_PORT, else the single ESP32 serial device attached)")(f)
 
 

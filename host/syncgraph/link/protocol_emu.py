@@ -25,6 +25,7 @@ from serial.serialutil import PortNotOpenError, SerialBase, SerialException
 
 from syncgraph.errors import LinkError
 from syncgraph.link.emu_binary import find_emulator
+from syncgraph.link.emu_server import STARTUP_LINE
 
 _OPTION = re.compile(r"^[a-z][a-z0-9-]*$")
 _TRANSPORTS = {"stdio", "pty", "tcp"}
@@ -39,6 +40,9 @@ def emulator_command(url: str) -> list[str]:
     parts = urllib.parse.urlsplit(url)
     if parts.scheme.lower() != "emu":
         raise LinkError(f"not an emu:// URL: {url!r}")
+    if parts.netloc:
+        raise LinkError(f"{url}: emu://NAME names a background emulator, reached through "
+                        "syncgraph.link.open_link (or syncgraph.connect), not a child process")
     args: list[str] = []
     for name, value in urllib.parse.parse_qsl(parts.query, keep_blank_values=True):
         if not _OPTION.match(name):
@@ -115,6 +119,26 @@ class Serial(SerialBase):
         size = self._stderr.tell()
         self._stderr.seek(max(0, size - limit))
         return self._stderr.read().decode("utf-8", "replace").strip()
+
+    @property
+    def emulator_modules(self) -> int | None:
+        """The module count the emulator reported once powered on (None before, or if it did not)."""
+        if self._stderr is None:
+            return None
+        self._stderr.seek(0)
+        m = STARTUP_LINE.search(self._stderr.read(4096).decode("utf-8", "replace"))
+        return int(m[1]) if m else None
+
+    def startup_error(self) -> str | None:
+        """Why the emulator would not start: its own first error line when it refused its options
+        (exit status 2), else None (still running, or it ended for another reason)."""
+        if self._proc is None:
+            return None
+        try:
+            code = self._proc.wait(timeout=0.5)
+        except subprocess.TimeoutExpired:
+            return None
+        return self.stderr_head().removeprefix("syncgraph-emu: ") if code == 2 else None
 
     def stderr_head(self) -> str:
         """The first line the emulator wrote to stderr (its own error, before any usage text)."""

@@ -1,4 +1,5 @@
-"""Open a byte stream to a device: a serial port path, ``socket://``, ``loop://`` or ``emu://``."""
+"""Open a byte stream to a device: a serial port path, ``socket://``, ``loop://``, ``emu://?…`` (a one-shot
+emulator) or ``emu://NAME`` (a background emulator started with ``syncgraph emu start``)."""
 
 
 from __future__ import annotations
@@ -6,6 +7,7 @@ from __future__ import annotations
 import serial
 
 from syncgraph.errors import LinkError, PortBusyError
+from syncgraph.link import emu_server
 from syncgraph.link.ports import auto_select
 from syncgraph.link.socket_port import open_socket
 from syncgraph.link.url_handler import register_url_handler
@@ -24,14 +26,19 @@ def reconnectable(url: str | None) -> bool:
     """True if reopening ``url`` after a loss can reach the same device again.
 
     Serial port paths (``/dev/ttyUSB0``, ``/dev/serial/by-id/...``, ``COM5``), automatic
-    selection (None) and ``socket://`` can; ``emu://`` (a child process that is gone
-    with its state) and ``loop://`` cannot.
+    selection (None), ``socket://`` and a background ``emu://NAME`` can; a one-shot
+    ``emu://?…`` (a child process that is gone with its state) and ``loop://`` cannot.
     """
     if not url:
         return True
     low = url.lower()
     if "://" not in low:
         return True
+    try:
+        if emu_server.emu_name(url):
+            return True
+    except LinkError:
+        return False
     return low.startswith(RECONNECTABLE)
 
 
@@ -39,7 +46,9 @@ def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.Serial
     """Open ``url`` (None: the single ESP32 serial device attached) and return the pyserial port.
 
     ``socket://`` URLs get :class:`syncgraph.link.socket_port.Serial` (exact
-    ``in_waiting``, nothing lost when the peer closes); others go to pyserial.
+    ``in_waiting``, nothing lost when the peer closes), and so does ``emu://NAME``, on
+    the port its state names (the port's ``emulator_modules`` says how many modules it
+    simulates); others go to pyserial.
 
     Serial port paths are opened exclusively.
 
@@ -51,6 +60,15 @@ def open_link(url: str | None, *, baudrate: int = DEFAULT_BAUD) -> serial.Serial
     register_url_handler()
     if not url:
         url = auto_select()
+    name = emu_server.emu_name(url)
+    if name is not None:
+        state = emu_server.lookup(name)
+        try:
+            port = open_socket(state.url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)
+        except serial.SerialException as e:
+            raise LinkError(f"cannot reach background emulator {name!r} at {state.url}: {e}") from None
+        port.emulator_modules = state.modules  # type: ignore[attr-defined]
+        return port
     try:
         if url.lower().startswith("socket://"):
             return open_socket(url, baudrate=baudrate, timeout=READ_TIMEOUT_S, write_timeout=5.0)

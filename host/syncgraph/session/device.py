@@ -58,6 +58,10 @@ class Device:
         self._clock = clock
         self.modules = 0
         self.adopt(handshake(self.conn))
+        # The emulator reports how many modules it simulates (a real coordinator's count is its table's).
+        self.emulator_modules: int | None = getattr(port, "emulator_modules", None) if self.is_emulator else None
+        if not self.modules and self.emulator_modules:
+            self.modules = self.emulator_modules
 
     def adopt(self, info: Any) -> None:
         """Take a (new) handshake answer: after connecting and after every reconnect."""
@@ -394,6 +398,12 @@ class Device:
         """The handshake answer as plain data (for --json and RUN.json)."""
 
         d = message_dict(self.info)
+        # ``modules``: the collective's count as far as known (the active table's, else the emulator's
+        # own); ``table_modules``: the table's alone, 0 when the device has none.
+        d["table_modules"] = d["modules"]
+        d["modules"] = self.modules
+        if self.emulator_modules is not None:
+            d["emulator_modules"] = self.emulator_modules
         d["fingerprint"] = f"0x{int(self.info.fingerprint):08X}"
         d["url"] = self.url
         d["lockstep"] = self.lockstep
@@ -418,12 +428,22 @@ def connect(url: str | None = None, *, timeout_s: float = 1.0, retries: int = 2,
     try:
         return Device(port, url=url or port.port or "", timeout_s=timeout_s, retries=retries, clock=clock, sink=sink,
                       reopen=reopen, reconnect_s=reconnect_s)
+    except (DeviceError, DeviceLost) as e:
+        refused = getattr(port, "startup_error", lambda: None)()
+        _close_quietly(port)
+        if refused:  # a one-shot emulator that exited on its options: say so, not "device lost"
+            raise LinkError(f"{url}: the emulator refused its options: {refused}") from None
+        raise e
     except BaseException:
-        try:
-            port.close()
-        except (serial.SerialException, OSError):
-            pass
+        _close_quietly(port)
         raise
+
+
+def _close_quietly(port: serial.SerialBase) -> None:
+    try:
+        port.close()
+    except (serial.SerialException, OSError):
+        pass
 
 
 __all__ = ["Device", "connect", "DeviceError", "DeviceLost", "HandshakeError", "LinkError"]
