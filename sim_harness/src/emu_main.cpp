@@ -110,6 +110,8 @@ int main(int argc, char** argv) {
   MonotonicClock clock;
   sg::sim::Scheduler scheduler(target, endpoint, clock, opt.world.lockstep, opt.faults);
   scheduler.start();
+  // The first diagnostic once powered on: the host reads the module count from
+  // its start ("syncgraph-emu: N modules,"), so that line keeps that form.
   std::fprintf(stderr, "syncgraph-emu: %zu modules, seed %llu, %s plant, %s radio, %s clock, tick %u us, physics %u us\n",
                opt.world.modules, static_cast<unsigned long long>(opt.world.seed),
                opt.world.plant == sg::sim::PlantKind::ideal ? "ideal" : "realistic",
