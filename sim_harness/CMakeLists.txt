@@ -54,3 +54,12 @@ target_compile_options(sg-plant-curve PRIVATE ${SG_WARNINGS})
 add_executable(sg-plant-sweep tools/plant_sweep.cpp)
 target_link_libraries(sg-plant-sweep PRIVATE sg_sim_models)
 target_compile_options(sg-plant-sweep PRIVATE ${SG_WARNINGS})
+
+# `cmake --install` (and the Python package's build, which puts it beside the
+# `syncgraph` script) installs the emulator only; the calibration tools stay in the build tree.
+if(DEFINED SKBUILD_SCRIPTS_DIR)
+  set(SG_EMU_BIN_DIR ${SKBUILD_SCRIPTS_DIR})
+else()
+  set(SG_EMU_BIN_DIR bin)
+endif()
+install(TARGETS syncgraph-emu RUNTIME DESTINATION ${SG_EMU_BIN_DIR} COMPONENT emulator)

@@ -68,3 +68,14 @@ def fake_port_factory(monkeypatch):  # noqa: ANN201
 
     monkeypatch.setattr(device, "open_link", _open)
     return made
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Tests marked ``slow`` (pytest.ini: "excluded from the default run") run only when a ``-m``
+    expression is given (``pytest -m slow``); otherwise they show as skipped, with how to run them."""
+    if config.getoption("markexpr"):
+        return
+    skip = pytest.mark.skip(reason="slow: run with `pytest -m slow`")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)

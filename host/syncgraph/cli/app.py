@@ -15,7 +15,7 @@ from typing import Any, Sequence
 
 import click
 
-from syncgraph.cli.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, CommandFailed
+from syncgraph.cli.common import EXIT_FAILURE, EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE, CommandFailed, missing_extra
 from syncgraph.errors import Interrupted, SyncgraphError
 from syncgraph.proto.errors import ProtocolError
 from syncgraph.version import __version__
@@ -26,7 +26,8 @@ from syncgraph.version import __version__
 COMMAND_MODULES: dict[str, str] = {
     **{name: "device_cmds" for name in ("info", "push", "record", "calibrate", "flash", "start", "stop",
                                         "estop", "arm", "rearm-policy", "deactivate", "reactivate")},
-    **{name: "offline_cmds" for name in ("ports", "replay", "plot")},
+    **{name: "offline_cmds" for name in ("ports", "replay")},
+    "plot": "plot_cmds",
     **{name: "experiment_cmds" for name in ("experiment", "reproduce", "demo")},
     "network": "network_cmds",
     "emu": "emu_cmds",
@@ -44,12 +45,31 @@ def load_command(name: str) -> click.Command | None:
     module = COMMAND_MODULES.get(name)
     if module is None:
         return None
-    mod = importlib.import_module(f"syncgraph.cli.{module}")
+    try:
+        mod = importlib.import_module(f"syncgraph.cli.{module}")
+    except ModuleNotFoundError as e:
+        failure = missing_extra(e)
+        if failure is None:
+            raise
+        return _needs_extra(name, failure)
     commands = getattr(mod, "COMMANDS", None) or [getattr(mod, name)]
     cmd = next((c for c in commands if c.name == name), None)
     if cmd is not None:
         _document_exit_codes(cmd)
     return cmd
+
+
+def _needs_extra(name: str, failure: CommandFailed) -> click.Command:
+    """A stand-in for a command whose module needs an extra that is not installed: listed in --help
+    with what to install, and failing with that message whatever arguments it is given."""
+
+    def fail(args: tuple[str, ...]) -> None:
+        raise failure
+
+    help_text = f"(not installed: {failure.format_message().split('; ')[-1]})"
+    return click.Command(name, callback=fail, help=help_text, short_help=help_text, add_help_option=False,
+                         params=[click.Argument(["args"], nargs=-1, type=click.UNPROCESSED)],
+                         context_settings={"ignore_unknown_options": True, "allow_extra_args": True})
 
 
 def _document_exit_codes(cmd: click.Command) -> None:
@@ -117,6 +137,11 @@ class SafeGroup(click.Group):
     def invoke(self, ctx: click.Context) -> object:
         try:
             return super().invoke(ctx)
+        except ModuleNotFoundError as e:  # a lazy import of an extra's module inside a command
+            failure = missing_extra(e)
+            if failure is None:
+                raise
+            raise failure from None
         except (SyncgraphError, ProtocolError, OSError) as e:
             raise _as_failure(e) from None
 

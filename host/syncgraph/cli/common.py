@@ -29,6 +29,20 @@ class CommandFailed(click.ClickException):
         self.exit_code = exit_code
 
 
+EXTRA_MODULES = {"matplotlib": "plots", "scipy": "plots"}
+"""Top-level modules that come with an optional extra of the package, and that extra's name."""
+
+
+def missing_extra(e: ModuleNotFoundError) -> CommandFailed | None:
+    """The failure to report when ``e`` is a module of an optional extra (None for any other module)."""
+    module = (e.name or "").split(".")[0]
+    extra = EXTRA_MODULES.get(module)
+    if extra is None:
+        return None
+    return CommandFailed(f"this command needs {module}, which is not installed; install it with "
+                         f"pip install 'syncgraph[{extra}]'", "MissingExtra")
+
+
 out = Console(highlight=False)
 err = Console(stderr=True, highlight=False)
 

@@ -1,4 +1,4 @@
-"""Commands that need no device: ports, replay, plot."""
+"""Commands that need no device: ports, replay (plot, which needs matplotlib, is in plot_cmds)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,6 @@ import click
 from syncgraph.cli.common import emit_json, json_option, out
 from syncgraph.errors import SyncgraphError
 from syncgraph.link.ports import list_serial_ports
-from syncgraph.plots import plot_run
 from syncgraph.recording.files import run_metadata, run_paths, run_summary, save_run
 from syncgraph.recording.replay import replay as replay_log
 
@@ -36,7 +35,7 @@ def ports(as_json: bool) -> None:
         out.print(f"{len(cands)} candidates: pass --port to choose")
 
 
-def _load_run(run: Path):  # noqa: ANN202
+def load_run(run: Path):  # noqa: ANN202
     """Recording of RUN (its .sglog) and its metadata (.json when present)."""
 
 
@@ -55,7 +54,7 @@ def _load_run(run: Path):  # noqa: ANN202
 def replay(run: Path, out_run: Path | None, as_json: bool) -> None:
     """Decode RUN.sglog (the raw frame log) and summarise it; optionally rewrite CSV/JSON from it."""
 
-    paths, meta_log, meta, rec, counts = _load_run(run)
+    paths, meta_log, meta, rec, counts = load_run(run)
     if out_run:
         m = run_metadata(topology=meta.get("topology"), parameters={"replayed_from": str(paths["sglog"])},
                          device=meta.get("device"), recording=rec)
@@ -74,19 +73,4 @@ def replay(run: Path, out_run: Path | None, as_json: bool) -> None:
               f"{len(rec.logs)} log lines")
 
 
-@click.command()
-@click.argument("run", type=click.Path(path_type=Path))
-@click.option("-o", "--out", "png", type=click.Path(dir_okay=False, path_type=Path), help="PNG (default RUN.png)")
-@json_option
-def plot(run: Path, png: Path | None, as_json: bool) -> None:
-    """Draw phases, order parameters and the left-right phase difference of RUN to a PNG."""
-
-    paths, _, _, rec, _ = _load_run(run)
-    if not len(rec):
-        raise SyncgraphError(f"{paths['sglog']} holds no telemetry to plot")
-    target = png or paths["csv"].with_suffix(".png")
-    plot_run(rec, target, title=paths["csv"].stem)
-    emit_json({"png": str(target), "samples": len(rec)}) if as_json else out.print(f"wrote {target}")
-
-
-COMMANDS = [ports, replay, plot]
+COMMANDS = [ports, replay]

@@ -1,9 +1,13 @@
-"""Locate the ``syncgraph-emu`` binary: $SYNCGRAPH_EMU, then PATH, then the repo's build tree."""
+"""Locate the ``syncgraph-emu`` binary: $SYNCGRAPH_EMU, then PATH, then beside this Python's scripts
+(where ``pip install`` puts it, found even when the environment is not activated), then the repo's
+build tree."""
 
 from __future__ import annotations
 
 import os
 import shutil
+import sys
+import sysconfig
 from pathlib import Path
 
 from syncgraph.errors import EmulatorNotFound
@@ -36,8 +40,10 @@ def find_emulator() -> Path:
     found = shutil.which("syncgraph-emu")
     if found:
         return Path(found)
-    local = repo_emulator()
-    if local.is_file() and os.access(local, os.X_OK):
-        return local
-    raise EmulatorNotFound(f"syncgraph-emu not found (looked at ${ENV_VAR}, PATH and {local}); "
-                           "run `make build` in the repository first")
+    beside = [Path(sysconfig.get_path("scripts")) / "syncgraph-emu", Path(sys.executable).parent / "syncgraph-emu"]
+    for p in [*beside, repo_emulator()]:
+        if p.is_file() and os.access(p, os.X_OK):
+            return p
+    raise EmulatorNotFound(f"syncgraph-emu not found (looked at ${ENV_VAR}, PATH, {beside[0].parent} and "
+                           f"{repo_emulator()}); `pip install ./host` builds and installs it, or run "
+                           "`make build` in the repository")

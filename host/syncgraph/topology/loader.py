@@ -57,9 +57,13 @@ from __future__ import annotations
 import math
 import re
 import stat
-import tomllib
 from pathlib import Path
 from typing import Any, Callable
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10: the same parser, before it joined the standard library
+    import tomli as tomllib  # type: ignore[no-redef]
 
 from syncgraph.errors import CalibrationError, TopologyError
 from syncgraph.proto.generated import MAX_EDGES, MAX_MODULES
