@@ -105,6 +105,14 @@ def test_the_plot_breaks_its_lines_at_a_gap(monkeypatch, tmp_path: Path) -> None
     assert len(shaded) == 3  # the gap greyed in each panel
 
 
+def _wait_for(path: Path, limit_s: float = 30.0) -> None:
+    """Until ``record`` has connected and begun its frame log (the CLI's start-up varies with the load)."""
+    deadline = time.monotonic() + limit_s
+    while not path.exists():
+        assert time.monotonic() < deadline, f"{path} never appeared"
+        time.sleep(0.05)
+
+
 def _first_line(text: str, pattern: str) -> re.Match[str]:
     m = re.search(pattern, " ".join(text.split()))  # the console wraps long lines
     assert m, text
@@ -121,7 +129,8 @@ def test_record_across_a_killed_and_restarted_emulator_keeps_one_time_axis(tmp_p
         proc = subprocess.Popen([sys.executable, "-m", "syncgraph", "record", "--port", emu.url, "--topology",
                                  str(topo_file), "--seconds", "3", "--out", str(run)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        time.sleep(1.5)  # well into the run (the CLI starts in under a second)
+        _wait_for(run.with_suffix(".sglog"))
+        time.sleep(0.8)  # well into the run
         emu.kill()
         time.sleep(0.6)
         emu.start()
@@ -141,8 +150,10 @@ def test_record_across_a_killed_and_restarted_emulator_keeps_one_time_axis(tmp_p
     assert t_s == pytest.approx(n * period_ms / 1000, abs=0.01)
     assert span_s == pytest.approx(csv["time_s"][-1] - csv["time_s"][0], abs=0.01)
     assert lost_s >= 0.5  # at least the time the emulator was down
-    _, back, _ = replay(run.with_suffix(".sglog"))
-    assert np.allclose(back.time_s[:n], csv["time_s"], atol=1e-6) and list(back.segment[:n]) == list(csv["segment"])
+    _, back, counts = replay(run.with_suffix(".sglog"))  # the log gives the same recording, to its end note
+    assert len(back) == n and np.allclose(back.time_s, csv["time_s"], atol=1e-6)
+    assert np.array_equal(back.tick, csv["tick"]) and np.array_equal(back.segment, csv["segment"])
+    assert counts["telemetry"] > n  # the ticks sent while `record` stopped the device are counted, not kept
 
 
 @needs_emu
@@ -154,9 +165,7 @@ def test_ctrl_c_exits_130_and_leaves_a_complete_readable_partial_run(tmp_path: P
         proc = subprocess.Popen([sys.executable, "-m", "syncgraph", "record", "--port", emu.url, "--topology",
                                  str(topo_file), "--seconds", "30", "--out", str(run), "--json"],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-        deadline = time.monotonic() + 20
-        while not run.with_suffix(".sglog").exists() and time.monotonic() < deadline:
-            time.sleep(0.05)
+        _wait_for(run.with_suffix(".sglog"))
         time.sleep(1.0)
         os.kill(proc.pid, signal.SIGINT)
         out, err = proc.communicate(timeout=20)
@@ -168,4 +177,4 @@ def test_ctrl_c_exits_130_and_leaves_a_complete_readable_partial_run(tmp_path: P
     assert meta["status"] == "interrupted" and meta["samples"] == len(csv["tick"]) > 5
     assert not list(tmp_path.glob("*.part"))
     _, back, _ = replay(run.with_suffix(".sglog"))
-    assert np.allclose(back.time_s[:len(csv["tick"])], csv["time_s"], atol=1e-6)
+    assert len(back) == len(csv["tick"]) and np.allclose(back.time_s, csv["time_s"], atol=1e-6)

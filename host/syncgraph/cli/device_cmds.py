@@ -117,6 +117,9 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
                 failed, rec = str(e), e.recording  # type: ignore[attr-defined]
             except KeyboardInterrupt:
                 failed, rec = "interrupted", dev.collected()
+        # Where the recording ends in the frame log: the stop's reply and the ticks before it come later,
+        # and a replay of the log must give the recording that was saved, not those too.
+        dev.conn.mark({"type": "recording_end"})
         if failed is None and not no_start:
             dev.stop()
         status = "complete" if failed is None else ("interrupted" if failed == "interrupted" else "device lost")

@@ -16,6 +16,9 @@ def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]
 
     counts: frames from the device, frames to it, frames that failed to decode, link
     gaps, and how many of each message kind arrived.
+
+    A ``recording_end`` note (``record`` writes one where its recording ended) ends the
+    recording: what the device sent after it (while it was being stopped) is counted, not kept.
     """
     meta, frames = read_sglog(path)
     dec = FrameDecoder()
@@ -25,10 +28,15 @@ def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]
     logs: list[Any] = []
     gaps: list[dict[str, Any]] = []
     counts = {"rx_frames": 0, "tx_frames": 0, "bad_frames": 0, "gaps": 0}
+    ended = False
     for f in frames:
         if f.direction == NOTE:
             note = f.note()
-            if note is not None and note.get("type") == "gap":
+            if note is not None and note.get("type") == "recording_end":
+                ended = True
+            elif ended:
+                continue
+            elif note is not None and note.get("type") == "gap":
                 gaps.append(dict(note, after_sample=len(tel)))  # placed by the log's own order
                 counts["gaps"] += 1
             elif note is not None and note.get("type") == "gap_end" and gaps:
@@ -44,6 +52,8 @@ def replay(path: str | Path) -> tuple[dict[str, Any], Recording, dict[str, int]]
                 counts["bad_frames"] += 1
                 continue
             counts[cls.NAME] = counts.get(cls.NAME, 0) + 1
+            if ended:
+                continue
             if cls is g.Telemetry:
                 tel.append(bytes(item.payload))
                 rx_s.append(f.t_ns / 1e9)

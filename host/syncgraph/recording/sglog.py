@@ -10,7 +10,9 @@ Layout (little-endian)::
             u32 length
             length bytes    the frame exactly as on the wire (COBS body and its 0x00),
                             or for a note, UTF-8 JSON with a "type" (e.g. "gap": the link
-                            was lost and came back; fields in syncgraph.session.reconnect)
+                            was lost and came back; fields in syncgraph.session.reconnect;
+                            "recording_end": where `record`'s recording ended, the frames
+                            after it being the stop that followed)
 
 Frames are logged before decoding, so frames the decoder rejects are kept too;
 the bytes of a frame cut by a link loss are logged as one (undecodable) record.
