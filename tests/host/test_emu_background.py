@@ -8,6 +8,7 @@ from __future__ import annotations
 import json
 import os
 import signal
+import socket
 import subprocess
 import sys
 import time
@@ -158,3 +159,14 @@ def test_names_and_urls_are_checked() -> None:
     assert r.exit_code == 1 and "keeps the options it was started with" in r.output
     r = run("emu", "stop")
     assert r.exit_code == 2 and "give either NAME or --all" in r.output
+
+
+def test_a_second_client_is_told_the_emulator_is_busy(state_root: Path) -> None:
+    assert run("emu", "start", "--name", "one", *_words(2)).exit_code == 0
+    port = int(json.loads((state_root / "one" / "state.json").read_text())["port"])
+    with socket.create_connection(("127.0.0.1", port)):  # another program holds the emulator's one slot
+        time.sleep(0.2)
+        r = run("info", "--port", "emu://one")
+    assert r.exit_code == 1 and "port busy: emu://one is used by another program" in r.output
+    assert "serving another client" in r.output
+    assert run("info", "--port", "emu://one").exit_code == 0  # free again once it has left

@@ -15,7 +15,7 @@ from typing import Any, Callable, Sequence
 
 import serial
 
-from syncgraph.errors import DeviceError, DeviceLost, HandshakeError, LinkError, TopologyError
+from syncgraph.errors import DeviceError, DeviceLost, HandshakeError, LinkError, PortBusyError, TopologyError
 from syncgraph.link import open_link
 from syncgraph.link.transports import reconnectable
 from syncgraph.proto import generated as g
@@ -57,11 +57,24 @@ class Device:
         self.gaps: list[dict[str, Any]] = []
         self._clock = clock
         self.modules = 0
-        self.adopt(handshake(self.conn))
+        self.adopt(self._first_handshake())
         # The emulator reports how many modules it simulates (a real coordinator's count is its table's).
         self.emulator_modules: int | None = getattr(port, "emulator_modules", None) if self.is_emulator else None
         if not self.modules and self.emulator_modules:
             self.modules = self.emulator_modules
+
+    def _first_handshake(self) -> Any:
+        """Handshake; a peer that closes the link after an error log (an emulator serving another
+        client refuses a second one that way) is reported with what it said."""
+        try:
+            return handshake(self.conn)
+        except DeviceLost as e:
+            said = [m.text for m in self.conn.events.logs if int(m.level) >= int(g.LogLevel.error)]
+            if not said:
+                raise
+            if "another client" in said[-1]:
+                raise PortBusyError(f"port busy: {self.url} is used by another program ({said[-1]})") from None
+            raise DeviceLost(f"{e}; before closing the device said: {said[-1]}") from None
 
     def adopt(self, info: Any) -> None:
         """Take a (new) handshake answer: after connecting and after every reconnect."""
