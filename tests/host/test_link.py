@@ -119,8 +119,14 @@ def test_missing_emulator_says_run_make_build(monkeypatch, tmp_path: Path) -> No
     monkeypatch.delenv("SYNCGRAPH_EMU", raising=False)
     monkeypatch.setenv("PATH", str(tmp_path))
     monkeypatch.setattr(emu_binary, "repo_emulator", lambda: tmp_path / "absent")
-    with pytest.raises(EmulatorNotFound, match="run `make build`"):
+    monkeypatch.setattr(emu_binary, "installed_emulators", lambda: [tmp_path / "bin" / "syncgraph-emu"])
+    with pytest.raises(EmulatorNotFound, match=r"pip install \./host` builds and installs it, or run `make build`"):
         emu_binary.find_emulator()
+    # Installed beside the interpreter (a venv that is not activated): found without PATH.
+    (tmp_path / "bin").mkdir()
+    (tmp_path / "bin" / "syncgraph-emu").write_text("#!/bin/sh\n")
+    (tmp_path / "bin" / "syncgraph-emu").chmod(0o755)
+    assert emu_binary.find_emulator() == tmp_path / "bin" / "syncgraph-emu"
     monkeypatch.setenv("SYNCGRAPH_EMU", str(tmp_path / "nothing"))
     with pytest.raises(EmulatorNotFound, match="not an executable"):
         emu_binary.find_emulator()

@@ -25,6 +25,11 @@ def repo_emulator() -> Path:
     return repo_root() / "build" / "sim_harness" / "syncgraph-emu"
 
 
+def installed_emulators() -> list[Path]:
+    """Where ``pip install`` puts the emulator: this environment's scripts, and beside its interpreter."""
+    return [Path(sysconfig.get_path("scripts")) / "syncgraph-emu", Path(sys.executable).parent / "syncgraph-emu"]
+
+
 def find_emulator() -> Path:
     """Return the emulator binary to start.
 
@@ -40,10 +45,10 @@ def find_emulator() -> Path:
     found = shutil.which("syncgraph-emu")
     if found:
         return Path(found)
-    beside = [Path(sysconfig.get_path("scripts")) / "syncgraph-emu", Path(sys.executable).parent / "syncgraph-emu"]
+    beside = installed_emulators()
     for p in [*beside, repo_emulator()]:
         if p.is_file() and os.access(p, os.X_OK):
             return p
-    raise EmulatorNotFound(f"syncgraph-emu not found (looked at ${ENV_VAR}, PATH, {beside[0].parent} and "
-                           f"{repo_emulator()}); `pip install ./host` builds and installs it, or run "
-                           "`make build` in the repository")
+    where = ", ".join(str(p.parent) for p in beside)
+    raise EmulatorNotFound(f"syncgraph-emu not found (looked at ${ENV_VAR}, PATH, {where} and {repo_emulator()}); "
+                           "`pip install ./host` builds and installs it, or run `make build` in the repository")
