@@ -100,12 +100,14 @@ NEWER_THAN_310 = {
     "operator": {"call"},
     "math": {"cbrt", "exp2", "sumprod"},
 }
-BUILTINS_NEWER_THAN_310 = {"ExceptionGroup", "BaseExceptionGroup", "EncodingWarning_"}
+BUILTINS_NEWER_THAN_310 = {"ExceptionGroup", "BaseExceptionGroup"}
 
 
 def newer_than_310(source: str) -> list[str]:
     """What ``source`` uses that Python 3.10 lacks: imports and attributes of NEWER_THAN_310 outside a
-    ``try`` that has a fallback, ``except*``, the exception-group builtins, and methods only 3.11+ has."""
+    ``try`` that has a fallback, ``except*``, unpacking in a subscript, the exception-group builtins,
+    and ``add_note``. Syntax newer still (3.12's f-strings, ``type`` statements) does not parse on the
+    3.11 that runs the tests, so it cannot reach this check."""
     tree = ast.parse(source)
     guarded = {id(n) for t in ast.walk(tree) if isinstance(t, ast.Try) and t.handlers for n in ast.walk(t)
                if n in t.body or any(n is d for b in t.body for d in ast.walk(b))}
@@ -126,6 +128,9 @@ def newer_than_310(source: str) -> list[str]:
             found.append(node.id)
         elif type(node).__name__ == "TryStar":
             found.append("except*")
+        elif isinstance(node, ast.Subscript) and any(isinstance(e, ast.Starred) for e in (
+                node.slice.elts if isinstance(node.slice, ast.Tuple) else [node.slice])):
+            found.append("a[*b]")
         elif isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr == "add_note":
             found.append(".add_note()")
     return found
@@ -142,6 +147,8 @@ def test_the_310_check_can_fail() -> None:
     assert newer_than_310("from typing import Self, Any\n") == ["typing.Self"]
     assert newer_than_310("import datetime\nx = datetime.UTC\n") == ["datetime.UTC"]
     assert newer_than_310("raise ExceptionGroup('x', [])\n") == ["ExceptionGroup"]
+    assert newer_than_310("try:\n    pass\nexcept* ValueError:\n    pass\n") == ["except*"]
+    assert newer_than_310("x = a[*b]\n") == ["a[*b]"]
 
 
 def test_the_emulator_only_cmake_tree_needs_no_test_or_cross_tools(tmp_path: Path) -> None:
