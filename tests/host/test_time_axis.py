@@ -25,8 +25,9 @@ from net_rig import Emulator, emulator_built
 from syncgraph import plots
 from syncgraph.proto import generated as g
 from syncgraph.recording.files import read_csv
-from syncgraph.recording.model import from_telemetry
+from syncgraph.recording.model import Recording, from_telemetry
 from syncgraph.recording.replay import replay
+from syncgraph.session.device import Device, connect
 from syncgraph.topology.build import build_family
 
 NODES = 4
@@ -86,6 +87,15 @@ def test_ticks_before_any_module_was_heard_are_not_samples() -> None:
     assert list(rec.device_tick) == [1, 2, 3, 4, 5, 6, 2, 3, 4, 5]
     assert rec.gaps[0]["after_sample"] == 6 and rec.gaps[0]["first_tick"] == 2
     assert (rec.angles[[0, 6]] > 0).all()
+
+
+def test_joined_runs_go_on_in_the_segment_they_ended_in() -> None:
+    a = from_telemetry(_run(range(0, 10)) + _run(range(0, 5), t0_us=5_000), [float(i) for i in range(15)],
+                       modules=NODES // 2, gaps=[{"after_sample": 10, "lockstep": True}])
+    b = from_telemetry(_run(range(5, 10), t0_us=380_000), modules=NODES // 2)
+    both = Recording.concat([a, b])
+    assert list(both.segment) == [0] * 10 + [1] * 10 and list(both.segment_starts()) == [10]
+    assert np.array_equal(both.device_tick, np.concatenate([a.device_tick, b.device_tick]))
 
 
 def test_the_plot_breaks_its_lines_at_a_gap(monkeypatch, tmp_path: Path) -> None:
@@ -178,3 +188,40 @@ def test_ctrl_c_exits_130_and_leaves_a_complete_readable_partial_run(tmp_path: P
     assert not list(tmp_path.glob("*.part"))
     _, back, _ = replay(run.with_suffix(".sglog"))
     assert len(back) == len(csv["tick"]) and np.allclose(back.time_s, csv["time_s"], atol=1e-6)
+
+
+@needs_emu
+def test_a_lockstep_emulator_reset_mid_run_carries_its_own_device_time() -> None:
+    """The lockstep case, through the API: the emulator behind socket:// is killed and started again
+    between two batches of sim_step; the reset device's time follows the samples before it."""
+    topo = build_family("complete", modules=3, k=150.0)
+    with Emulator("--modules", "3", "--radio", "ideal") as emu:
+        dev = connect(emu.url, reconnect_s=10.0)
+        killed: list[float] = []
+
+        def restore(d: Device) -> str:
+            d.push(topo)
+            d.start()
+            return "pushed, started"
+
+        def progress(done: float, total: float) -> None:
+            if done >= 3.0 and not killed:  # a device reset between two batches
+                emu.kill()
+                emu.start()
+                killed.append(done)
+
+        try:
+            dev.restore = restore
+            dev.push(topo)
+            dev.start()
+            rec = dev.run_for(6.0, progress=progress)
+        finally:
+            dev.close()
+    assert killed and len(rec.gaps) == 1
+    gap = rec.gaps[0]
+    a = gap["after_sample"]
+    assert gap["lockstep"] and gap["device_reset"] and rec.device_tick[a] < rec.device_tick[a - 1]
+    assert np.all(np.diff(rec.time_s) > 0) and np.all(np.diff(rec.tick) > 0)
+    # In lockstep the reset device's own count since its boot is the time that passed.
+    assert rec.time_s[a] - rec.time_s[a - 1] == pytest.approx(max(0.075, rec.device_time_s[a]), abs=1e-9)
+    assert rec.tick[a] - rec.tick[a - 1] == max(1, round((rec.time_s[a] - rec.time_s[a - 1]) / 0.075))
