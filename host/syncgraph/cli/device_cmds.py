@@ -19,7 +19,7 @@ from syncgraph.link.endpoints import require_local
 from syncgraph.live.feed import latest_order
 from syncgraph.live.recording_view import RecordingView
 from syncgraph.proto import generated as g
-from syncgraph.recording.files import refuse_existing_run, run_metadata, run_paths, save_run
+from syncgraph.recording.files import refuse_existing_run, run_metadata, run_paths, run_summary, save_run
 from syncgraph.recording.sglog import SglogWriter
 from syncgraph.session.device import connect
 from syncgraph.topology.loader import load_topology
@@ -122,24 +122,25 @@ def record(port: str | None, topo_file: Path | None, seconds: float, run: Path, 
                 failed, rec = str(e), e.recording  # type: ignore[attr-defined]
             except KeyboardInterrupt:
                 failed, rec = "interrupted", dev.collected()
+        # Where the recording ends in the frame log: the stop's reply and the ticks before it come later,
+        # and a replay of the log must give the recording that was saved, not those too.
+        dev.conn.mark({"type": "recording_end"})
         if failed is None and not no_start:
             dev.stop()
         status = "complete" if failed is None else ("interrupted" if failed == "interrupted" else "device lost")
         meta = run_metadata(topology=topo, parameters=params, device=dev.describe(), started=started,
                             recording=rec, status=status)
         save_run(rec, run, meta)
-    gaps = f", {len(rec.gaps)} link gap{'s' if len(rec.gaps) != 1 else ''}" if rec.gaps else ""
+    summary = run_summary(rec)
     if failed is not None:
         error = Interrupted if failed == "interrupted" else SyncgraphError  # Ctrl-C exits 130, a loss 1
-        raise error(f"{failed}; saved {len(rec)} samples ({rec.duration_s():.2f} s{gaps}) to "
-                    f"{paths['csv'].parent / paths['csv'].stem}.*")
-    res = {"samples": len(rec), "device_seconds": rec.duration_s(), "gaps": rec.gaps,
-           "files": {k: str(v) for k, v in paths.items()}}
+        raise error(f"{failed}; saved {summary} to {paths['csv'].parent / paths['csv'].stem}.*")
+    res = {"samples": len(rec), "device_seconds": rec.telemetry_s(), "span_seconds": rec.duration_s(),
+           "tick_period_s": rec.tick_period_s(), "gaps": rec.gaps, "files": {k: str(v) for k, v in paths.items()}}
     emit_json(res) if as_json else out.print(
-        f"recorded {len(rec)} ticks ({rec.duration_s():.2f} s device time{gaps}) to {paths['sglog']}, "
-        f"{paths['csv'].name}, {paths['json'].name}")
+        f"recorded {summary} to {paths['sglog']}, {paths['csv'].name}, {paths['json'].name}")
     for gp in rec.gaps if not as_json else []:
-        err.print(f"link gap: lost {gp['outage_s']:.2f} s ({gp['reason']}); ticks {gp['last_tick']} -> "
+        err.print(f"link gap: lost {gp['outage_s']:.2f} s ({gp['reason']}); device ticks {gp['last_tick']} -> "
                   f"{gp['first_tick']}{' (device reset)' if gp['device_reset'] else ''}"
                   f"{'; ' + gp['restore'] if gp['restore'] else ''}")
 
