@@ -76,10 +76,12 @@ inline RunOp enum_from(const json::Value& v, RunOp*) {
   if (n == "stop") return RunOp::stop;
   if (n == "estop") return RunOp::estop;
   if (n == "arm") return RunOp::arm;
+  if (n == "distributed") return RunOp::distributed;
+  if (n == "centralized") return RunOp::centralized;
   throw std::runtime_error("not a run_op: " + n);
 }
 inline RunOp random_enum(Rng& rng, RunOp*) {
-  static const RunOp all[] = {RunOp::start, RunOp::stop, RunOp::estop, RunOp::arm};
+  static const RunOp all[] = {RunOp::start, RunOp::stop, RunOp::estop, RunOp::arm, RunOp::distributed, RunOp::centralized};
   return all[rng() % (sizeof all / sizeof all[0])];
 }
 inline ModuleOp enum_from(const json::Value& v, ModuleOp*) {
@@ -129,10 +131,11 @@ inline Fault enum_from(const json::Value& v, Fault*) {
   if (n == "encoder_stuck") return Fault::encoder_stuck;
   if (n == "encoder_garbage") return Fault::encoder_garbage;
   if (n == "encoder_ok") return Fault::encoder_ok;
+  if (n == "kill_coordinator") return Fault::kill_coordinator;
   throw std::runtime_error("not a fault: " + n);
 }
 inline Fault random_enum(Rng& rng, Fault*) {
-  static const Fault all[] = {Fault::cut_link, Fault::restore_link, Fault::stall_coordinator, Fault::corrupt_serial, Fault::reboot_module, Fault::reboot_coordinator, Fault::encoder_off, Fault::encoder_stuck, Fault::encoder_garbage, Fault::encoder_ok};
+  static const Fault all[] = {Fault::cut_link, Fault::restore_link, Fault::stall_coordinator, Fault::corrupt_serial, Fault::reboot_module, Fault::reboot_coordinator, Fault::encoder_off, Fault::encoder_stuck, Fault::encoder_garbage, Fault::encoder_ok, Fault::kill_coordinator};
   return all[rng() % (sizeof all / sizeof all[0])];
 }
 inline PlantParam enum_from(const json::Value& v, PlantParam*) {
@@ -153,10 +156,33 @@ inline RadioKind enum_from(const json::Value& v, RadioKind*) {
   if (n == "report") return RadioKind::report;
   if (n == "control") return RadioKind::control;
   if (n == "heartbeat") return RadioKind::heartbeat;
+  if (n == "phase") return RadioKind::phase;
+  if (n == "rows") return RadioKind::rows;
+  if (n == "table_switch") return RadioKind::table_switch;
   throw std::runtime_error("not a radio_kind: " + n);
 }
 inline RadioKind random_enum(Rng& rng, RadioKind*) {
-  static const RadioKind all[] = {RadioKind::command, RadioKind::report, RadioKind::control, RadioKind::heartbeat};
+  static const RadioKind all[] = {RadioKind::command, RadioKind::report, RadioKind::control, RadioKind::heartbeat, RadioKind::phase, RadioKind::rows, RadioKind::table_switch};
+  return all[rng() % (sizeof all / sizeof all[0])];
+}
+inline NetMode enum_from(const json::Value& v, NetMode*) {
+  const std::string& n = v.str();
+  if (n == "centralized") return NetMode::centralized;
+  if (n == "distributed") return NetMode::distributed;
+  throw std::runtime_error("not a net_mode: " + n);
+}
+inline NetMode random_enum(Rng& rng, NetMode*) {
+  static const NetMode all[] = {NetMode::centralized, NetMode::distributed};
+  return all[rng() % (sizeof all / sizeof all[0])];
+}
+inline SwitchOp enum_from(const json::Value& v, SwitchOp*) {
+  const std::string& n = v.str();
+  if (n == "commit") return SwitchOp::commit;
+  if (n == "abort") return SwitchOp::abort;
+  throw std::runtime_error("not a switch_op: " + n);
+}
+inline SwitchOp random_enum(Rng& rng, SwitchOp*) {
+  static const SwitchOp all[] = {SwitchOp::commit, SwitchOp::abort};
   return all[rng() % (sizeof all / sizeof all[0])];
 }
 inline RadioOp enum_from(const json::Value& v, RadioOp*) {
@@ -774,6 +800,88 @@ inline void randomize(Rng& rng, RadioHeartbeat* m) {
   m->state = static_cast<uint8_t>(rng());
 }
 
+inline void from_json(const json::Value& f, RadioPhase* m) {
+  m->local_us = static_cast<uint32_t>(f["local_us"].u64());
+  m->angle_left = static_cast<uint16_t>(f["angle_left"].u64());
+  m->angle_right = static_cast<uint16_t>(f["angle_right"].u64());
+  m->omega_left = static_cast<int32_t>(f["omega_left"].i64());
+  m->omega_right = static_cast<int32_t>(f["omega_right"].i64());
+  m->cmp_left = static_cast<uint16_t>(f["cmp_left"].u64());
+  m->cmp_right = static_cast<uint16_t>(f["cmp_right"].u64());
+  m->table_hash = static_cast<uint32_t>(f["table_hash"].u64());
+  m->staged_hash = static_cast<uint32_t>(f["staged_hash"].u64());
+  m->status = static_cast<uint8_t>(f["status"].u64());
+}
+
+inline void randomize(Rng& rng, RadioPhase* m) {
+  m->local_us = static_cast<uint32_t>(rng());
+  m->angle_left = static_cast<uint16_t>(rng());
+  m->angle_right = static_cast<uint16_t>(rng());
+  m->omega_left = static_cast<int32_t>(rng());
+  m->omega_right = static_cast<int32_t>(rng());
+  m->cmp_left = static_cast<uint16_t>(rng());
+  m->cmp_right = static_cast<uint16_t>(rng());
+  m->table_hash = static_cast<uint32_t>(rng());
+  m->staged_hash = static_cast<uint32_t>(rng());
+  m->status = static_cast<uint8_t>(rng());
+}
+
+inline void from_json(const json::Value& f, RadioRows* m) {
+  m->target = static_cast<uint8_t>(f["target"].u64());
+  m->table_hash = static_cast<uint32_t>(f["table_hash"].u64());
+  m->rows_crc = static_cast<uint32_t>(f["rows_crc"].u64());
+  m->modules = static_cast<uint8_t>(f["modules"].u64());
+  m->tick_period_us = static_cast<uint32_t>(f["tick_period_us"].u64());
+  m->base_left = static_cast<uint16_t>(f["base_left"].u64());
+  m->base_right = static_cast<uint16_t>(f["base_right"].u64());
+  m->edge_total = static_cast<uint16_t>(f["edge_total"].u64());
+  m->part = static_cast<uint8_t>(f["part"].u64());
+  m->parts = static_cast<uint8_t>(f["parts"].u64());
+  {
+    const json::Value& a = f["src"];
+    if (a.size() > 36) throw std::runtime_error("src: too many");
+    m->src.size = static_cast<uint16_t>(a.size());
+    for (size_t i = 0; i < a.size(); ++i) m->src.data[i] = static_cast<uint8_t>(a[i].u64());
+  }
+  {
+    const json::Value& a = f["weight"];
+    if (a.size() > 36) throw std::runtime_error("weight: too many");
+    m->weight.size = static_cast<uint16_t>(a.size());
+    for (size_t i = 0; i < a.size(); ++i) m->weight.data[i] = static_cast<float>(a[i].f64());
+  }
+}
+
+inline void randomize(Rng& rng, RadioRows* m) {
+  m->target = static_cast<uint8_t>(rng());
+  m->table_hash = static_cast<uint32_t>(rng());
+  m->rows_crc = static_cast<uint32_t>(rng());
+  m->modules = static_cast<uint8_t>(rng());
+  m->tick_period_us = static_cast<uint32_t>(rng());
+  m->base_left = static_cast<uint16_t>(rng());
+  m->base_right = static_cast<uint16_t>(rng());
+  m->edge_total = static_cast<uint16_t>(rng());
+  m->part = static_cast<uint8_t>(rng());
+  m->parts = static_cast<uint8_t>(rng());
+  m->src.size = static_cast<uint16_t>(rng() % (36 + 1));
+  for (size_t i = 0; i < m->src.size; ++i) m->src.data[i] = static_cast<uint8_t>(rng());
+  m->weight.size = static_cast<uint16_t>(rng() % (36 + 1));
+  for (size_t i = 0; i < m->weight.size; ++i) m->weight.data[i] = random_f32(rng);
+}
+
+inline void from_json(const json::Value& f, RadioTableSwitch* m) {
+  m->op = enum_from(f["op"], static_cast<SwitchOp*>(nullptr));
+  m->table_hash = static_cast<uint32_t>(f["table_hash"].u64());
+  m->mode = enum_from(f["mode"], static_cast<NetMode*>(nullptr));
+  m->delay_us = static_cast<uint32_t>(f["delay_us"].u64());
+}
+
+inline void randomize(Rng& rng, RadioTableSwitch* m) {
+  m->op = random_enum(rng, static_cast<SwitchOp*>(nullptr));
+  m->table_hash = static_cast<uint32_t>(rng());
+  m->mode = random_enum(rng, static_cast<NetMode*>(nullptr));
+  m->delay_us = static_cast<uint32_t>(rng());
+}
+
 inline void from_json(const json::Value& f, RadioHeader* m) {
   m->version = static_cast<uint8_t>(f["version"].u64());
   m->kind = enum_from(f["kind"], static_cast<RadioKind*>(nullptr));
@@ -970,6 +1078,18 @@ bool visit_by_name(const std::string& name, F&& f) {
     f(static_cast<RadioHeartbeat*>(nullptr));
     return true;
   }
+  if (name == "radio_phase") {
+    f(static_cast<RadioPhase*>(nullptr));
+    return true;
+  }
+  if (name == "radio_rows") {
+    f(static_cast<RadioRows*>(nullptr));
+    return true;
+  }
+  if (name == "radio_table_switch") {
+    f(static_cast<RadioTableSwitch*>(nullptr));
+    return true;
+  }
   if (name == "radio_header") {
     f(static_cast<RadioHeader*>(nullptr));
     return true;
@@ -1024,6 +1144,9 @@ void for_each_type(F&& f) {
   f(static_cast<RadioReport*>(nullptr));
   f(static_cast<RadioControl*>(nullptr));
   f(static_cast<RadioHeartbeat*>(nullptr));
+  f(static_cast<RadioPhase*>(nullptr));
+  f(static_cast<RadioRows*>(nullptr));
+  f(static_cast<RadioTableSwitch*>(nullptr));
   f(static_cast<RadioHeader*>(nullptr));
   f(static_cast<GraphTableHeader*>(nullptr));
   f(static_cast<GraphTableEdge*>(nullptr));
@@ -1221,6 +1344,18 @@ bool visit_radio_by_name(const std::string& name, F&& f) {
     f(static_cast<RadioHeartbeat*>(nullptr));
     return true;
   }
+  if (name == "radio_phase") {
+    f(static_cast<RadioPhase*>(nullptr));
+    return true;
+  }
+  if (name == "radio_rows") {
+    f(static_cast<RadioRows*>(nullptr));
+    return true;
+  }
+  if (name == "radio_table_switch") {
+    f(static_cast<RadioTableSwitch*>(nullptr));
+    return true;
+  }
   return false;
 }
 
@@ -1230,6 +1365,9 @@ void for_each_radio_type(F&& f) {
   f(static_cast<RadioReport*>(nullptr));
   f(static_cast<RadioControl*>(nullptr));
   f(static_cast<RadioHeartbeat*>(nullptr));
+  f(static_cast<RadioPhase*>(nullptr));
+  f(static_cast<RadioRows*>(nullptr));
+  f(static_cast<RadioTableSwitch*>(nullptr));
 }
 
 }  // namespace vf

@@ -20,7 +20,7 @@ PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
 MAX_BODY = 1280
 MAX_RADIO = 250
-FINGERPRINT = 0x085EB75D
+FINGERPRINT = 0xB5711A1F
 SERIAL_HEADER_SIZE = 4
 CRC_SIZE = 4
 MAX_SERIAL_PAYLOAD = 1272
@@ -47,6 +47,8 @@ RADIO_CMP_PER_FRAME = 64  # comparators in one radio command frame
 TABLE_FORMAT = 1  # graph-table blob format byte
 KEY_BYTES = 16  # network key length (SipHash-2-4 key)
 REARM_MAX_FAILSAFE_MS = 600000  # longest fail-safe a re-arm policy may forgive
+ROWS_PER_FRAME = 36  # edges in one radio_rows frame
+MAX_OMEGA_CPS = 1310720  # largest |leg velocity| a phase report may carry, ANGLE_COUNTS per second (20 rev/s)
 STAT_COUNT = 21  # counters a device keeps (the stat enum runs 0..STAT_COUNT-1)
 
 
@@ -65,6 +67,8 @@ class RunOp(IntEnum):
     stop = 2  # stop ticking; legs to comparator 0
     estop = 3  # emergency stop: every leg to 0, latched
     arm = 4  # clear a latched emergency stop and re-arm the modules
+    distributed = 5  # while running: every module computes its own legs from its neighbours' phase reports; the coordinator becomes a gateway
+    centralized = 6  # back to the default: the coordinator computes and broadcasts every comparator
 
 
 class ModuleOp(IntEnum):
@@ -106,6 +110,7 @@ class Fault(IntEnum):
     encoder_stuck = 8  # node's encoder repeats its last angle
     encoder_garbage = 9  # node's encoder returns random angles
     encoder_ok = 10  # node's encoder back to normal
+    kill_coordinator = 11  # coordinator powered off the air for value microseconds, then powered on from cold (the emulator keeps its serial link)
 
 
 class PlantParam(IntEnum):
@@ -124,6 +129,23 @@ class RadioKind(IntEnum):
     report = 2  # module to coordinator: measured angles
     control = 3  # coordinator to modules: deactivate, reactivate, arm, estop
     heartbeat = 4  # coordinator to modules: alive, with run state
+    phase = 5  # module to everyone (distributed mode): its phase report
+    rows = 6  # gateway to one module: its rows of a graph table
+    table_switch = 7  # gateway to modules: switch table and mode at an instant, or abort
+
+
+class NetMode(IntEnum):
+    """how the law gathers its inputs"""
+
+    centralized = 1  # the coordinator hears every module and broadcasts comparators
+    distributed = 2  # every module computes its own legs from its in-neighbours' phase reports
+
+
+class SwitchOp(IntEnum):
+    """radio_switch operation"""
+
+    commit = 1  # switch to the rows of table_hash in mode at the instant
+    abort = 2  # drop the staged rows of table_hash
 
 
 class RadioOp(IntEnum):
@@ -177,6 +199,7 @@ class NodeFlag(IntFlag):
     stale = 1 << 1  # no fresh report this tick; last angle used
     missing = 1 << 2  # module silent for more than missing_ticks
     failsafe = 1 << 3  # module reports it is in fail-safe stop
+    out_of_date = 1 << 4  # distributed mode: the module runs another table than the gateway's
 
 
 class StateFlag(IntFlag):
@@ -196,6 +219,8 @@ class ModuleStatusFlag(IntFlag):
     failsafe = 1 << 1  # stopped because commands stopped arriving
     estop = 1 << 2  # emergency stop latched
     encoder_fault = 1 << 3  # an encoder read failed
+    distributed = 1 << 4  # computing its own legs from its neighbours (distributed mode)
+    unheard = 1 << 5  # hears none of its peers since its boot: a peer that sees this starts a new epoch
 
 
 # ---------------------------------------------------------------- helpers
@@ -365,6 +390,12 @@ _S_RadioControl_0 = struct.Struct('<BBHH')
 _G_RadioControl_0 = (('op', 1, RadioOp), ('target', 1, None), ('base_left', 2, None), ('base_right', 2, None),)
 _S_RadioHeartbeat_0 = struct.Struct('<IB')
 _G_RadioHeartbeat_0 = (('tick', 4, None), ('state', 1, None),)
+_S_RadioPhase_0 = struct.Struct('<IHHiiHHIIB')
+_G_RadioPhase_0 = (('local_us', 4, None), ('angle_left', 2, None), ('angle_right', 2, None), ('omega_left', 4, None), ('omega_right', 4, None), ('cmp_left', 2, None), ('cmp_right', 2, None), ('table_hash', 4, None), ('staged_hash', 4, None), ('status', 1, None),)
+_S_RadioRows_0 = struct.Struct('<BIIBIHHHBB')
+_G_RadioRows_0 = (('target', 1, None), ('table_hash', 4, None), ('rows_crc', 4, None), ('modules', 1, None), ('tick_period_us', 4, None), ('base_left', 2, None), ('base_right', 2, None), ('edge_total', 2, None), ('part', 1, None), ('parts', 1, None),)
+_S_RadioTableSwitch_0 = struct.Struct('<BIBI')
+_G_RadioTableSwitch_0 = (('op', 1, SwitchOp), ('table_hash', 4, None), ('mode', 1, NetMode), ('delay_us', 4, None),)
 _S_RadioHeader_0 = struct.Struct('<BBHBII')
 _G_RadioHeader_0 = (('version', 1, None), ('kind', 1, RadioKind), ('network_id', 2, None), ('sender', 1, None), ('epoch', 4, None), ('counter', 4, None),)
 _S_GraphTableHeader_0 = struct.Struct('<BBHIH')
@@ -2139,6 +2170,183 @@ class RadioHeartbeat:
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)
+class RadioPhase:
+    """a module's phase report, broadcast once per module tick in distributed mode"""
+
+    ID: ClassVar[int] = 0x05
+    LINK: ClassVar[str] = "radio"
+    KIND: ClassVar[str] = "phase"
+    REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    NAME: ClassVar[str] = "radio_phase"
+    SIZE: ClassVar[int] = 29
+    MIN_SIZE: ClassVar[int] = 29
+    MAX_SIZE: ClassVar[int] = 29
+    FIELD_TYPES: ClassVar[dict[str, str]] = {"local_us": "u32", "angle_left": "u16", "angle_right": "u16", "omega_left": "i32", "omega_right": "i32", "cmp_left": "u16", "cmp_right": "u16", "table_hash": "u32", "staged_hash": "u32", "status": "u8"}
+
+    local_us: int = 0
+    angle_left: int = 0
+    angle_right: int = 0
+    omega_left: int = 0
+    omega_right: int = 0
+    cmp_left: int = 0
+    cmp_right: int = 0
+    table_hash: int = 0
+    staged_hash: int = 0
+    status: int = 0
+
+    def encode(self) -> bytes:
+        """The payload bytes; raises ProtocolError naming the first bad field."""
+        parts: list[bytes] = []
+        parts.append(_S_RadioPhase_0.pack(_int(self.local_us, 0, 4294967295, 'radio_phase.local_us'), _int(self.angle_left, 0, 65535, 'radio_phase.angle_left'), _int(self.angle_right, 0, 65535, 'radio_phase.angle_right'), _int(self.omega_left, -2147483648, 2147483647, 'radio_phase.omega_left'), _int(self.omega_right, -2147483648, 2147483647, 'radio_phase.omega_right'), _int(self.cmp_left, 0, 65535, 'radio_phase.cmp_left'), _int(self.cmp_right, 0, 65535, 'radio_phase.cmp_right'), _int(self.table_hash, 0, 4294967295, 'radio_phase.table_hash'), _int(self.staged_hash, 0, 4294967295, 'radio_phase.staged_hash'), _int(self.status, 0, 255, 'radio_phase.status')))
+        return b"".join(parts)
+
+    @classmethod
+    def decode(cls, payload: bytes) -> RadioPhase:
+        """Exact decode: short, long or out-of-range input raises ProtocolError."""
+        p = payload if type(payload) is bytes else bytes(payload)
+        n = len(p)
+        o = 0
+        if n < o + 29:
+            _short('radio_phase', p, o, _G_RadioPhase_0)
+        local_us, angle_left, angle_right, omega_left, omega_right, cmp_left, cmp_right, table_hash, staged_hash, status = _S_RadioPhase_0.unpack_from(p, o)
+        o += 29
+        if o != n:
+            raise _trailing('radio_phase', n, o)
+        return cls(local_us=local_us, angle_left=angle_left, angle_right=angle_right, omega_left=omega_left, omega_right=omega_right, cmp_left=cmp_left, cmp_right=cmp_right, table_hash=table_hash, staged_hash=staged_hash, status=status)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RadioRows:
+    """one part of a module's rows of a graph table (edges into its two nodes)"""
+
+    ID: ClassVar[int] = 0x06
+    LINK: ClassVar[str] = "radio"
+    KIND: ClassVar[str] = "rows"
+    REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    NAME: ClassVar[str] = "radio_rows"
+    MIN_SIZE: ClassVar[int] = 24
+    MAX_SIZE: ClassVar[int] = 204
+    FIELD_TYPES: ClassVar[dict[str, str]] = {"target": "u8", "table_hash": "u32", "rows_crc": "u32", "modules": "u8", "tick_period_us": "u32", "base_left": "u16", "base_right": "u16", "edge_total": "u16", "part": "u8", "parts": "u8", "src": "u8[]", "weight": "f32[]"}
+
+    target: int = 0
+    table_hash: int = 0
+    rows_crc: int = 0
+    modules: int = 0
+    tick_period_us: int = 0
+    base_left: int = 0
+    base_right: int = 0
+    edge_total: int = 0
+    part: int = 0
+    parts: int = 0
+    src: tuple[int, ...] = ()
+    weight: tuple[float, ...] = ()
+
+    def __post_init__(self) -> None:
+        if type(self.src) is not tuple:
+            object.__setattr__(self, 'src', tuple(self.src))
+        if type(self.weight) is not tuple:
+            object.__setattr__(self, 'weight', tuple(self.weight))
+
+    def encode(self) -> bytes:
+        """The payload bytes; raises ProtocolError naming the first bad field."""
+        parts: list[bytes] = []
+        parts.append(_S_RadioRows_0.pack(_int(self.target, 0, 255, 'radio_rows.target'), _int(self.table_hash, 0, 4294967295, 'radio_rows.table_hash'), _int(self.rows_crc, 0, 4294967295, 'radio_rows.rows_crc'), _int(self.modules, 0, 255, 'radio_rows.modules'), _int(self.tick_period_us, 0, 4294967295, 'radio_rows.tick_period_us'), _int(self.base_left, 0, 65535, 'radio_rows.base_left'), _int(self.base_right, 0, 65535, 'radio_rows.base_right'), _int(self.edge_total, 0, 65535, 'radio_rows.edge_total'), _int(self.part, 0, 255, 'radio_rows.part'), _int(self.parts, 0, 255, 'radio_rows.parts')))
+        v = _arr(self.src, 36, 0, 255, 'radio_rows.src')
+        parts.append(bytes((len(v),)) + bytes(v))
+        v = self.weight
+        if len(v) > 36:
+            raise _bad(Status.bad_length, 'radio_rows.weight', f'{len(v)} elements, at most 36')
+        v = tuple(_f32(x, 'radio_rows.weight') for x in v)
+        parts.append(struct.pack(f'<B{len(v)}f', len(v), *v))
+        return b"".join(parts)
+
+    @classmethod
+    def decode(cls, payload: bytes) -> RadioRows:
+        """Exact decode: short, long or out-of-range input raises ProtocolError."""
+        p = payload if type(payload) is bytes else bytes(payload)
+        n = len(p)
+        o = 0
+        if n < o + 22:
+            _short('radio_rows', p, o, _G_RadioRows_0)
+        target, table_hash, rows_crc, modules, tick_period_us, base_left, base_right, edge_total, part, parts = _S_RadioRows_0.unpack_from(p, o)
+        o += 22
+        if n < o + 1:
+            raise _ends('radio_rows', 'src', n, o + 1)
+        c = p[o]
+        o += 1
+        if c > 36:
+            raise _too_many('radio_rows', 'src', c, 36)
+        if n < o + c:
+            raise _ends('radio_rows', 'src', n, o + c)
+        src = tuple(p[o:o + c])
+        o += c
+        if n < o + 1:
+            raise _ends('radio_rows', 'weight', n, o + 1)
+        c = p[o]
+        o += 1
+        if c > 36:
+            raise _too_many('radio_rows', 'weight', c, 36)
+        if n < o + c * 4:
+            raise _ends('radio_rows', 'weight', n, o + c * 4)
+        weight = struct.unpack_from(f'<{c}f', p, o)
+        o += c * 4
+        if o != n:
+            raise _trailing('radio_rows', n, o)
+        return cls(target=target, table_hash=table_hash, rows_crc=rows_crc, modules=modules, tick_period_us=tick_period_us, base_left=base_left, base_right=base_right, edge_total=edge_total, part=part, parts=parts, src=src, weight=weight)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
+class RadioTableSwitch:
+    """switch to staged rows and a mode at an instant, or abort a staging"""
+
+    ID: ClassVar[int] = 0x07
+    LINK: ClassVar[str] = "radio"
+    KIND: ClassVar[str] = "table_switch"
+    REPLY: ClassVar[str | None] = None
+    IDEMPOTENT: ClassVar[bool] = False
+    NAME: ClassVar[str] = "radio_table_switch"
+    SIZE: ClassVar[int] = 10
+    MIN_SIZE: ClassVar[int] = 10
+    MAX_SIZE: ClassVar[int] = 10
+    FIELD_TYPES: ClassVar[dict[str, str]] = {"op": "switch_op", "table_hash": "u32", "mode": "net_mode", "delay_us": "u32"}
+
+    op: SwitchOp
+    table_hash: int = 0
+    mode: NetMode
+    delay_us: int = 0
+
+    def __post_init__(self) -> None:
+        if type(self.op) is not SwitchOp:
+            object.__setattr__(self, 'op', _coerce_enum(SwitchOp, self.op, 'radio_table_switch.op'))
+        if type(self.mode) is not NetMode:
+            object.__setattr__(self, 'mode', _coerce_enum(NetMode, self.mode, 'radio_table_switch.mode'))
+
+    def encode(self) -> bytes:
+        """The payload bytes; raises ProtocolError naming the first bad field."""
+        parts: list[bytes] = []
+        parts.append(_S_RadioTableSwitch_0.pack(_coerce_enum(SwitchOp, self.op, 'radio_table_switch.op'), _int(self.table_hash, 0, 4294967295, 'radio_table_switch.table_hash'), _coerce_enum(NetMode, self.mode, 'radio_table_switch.mode'), _int(self.delay_us, 0, 4294967295, 'radio_table_switch.delay_us')))
+        return b"".join(parts)
+
+    @classmethod
+    def decode(cls, payload: bytes) -> RadioTableSwitch:
+        """Exact decode: short, long or out-of-range input raises ProtocolError."""
+        p = payload if type(payload) is bytes else bytes(payload)
+        n = len(p)
+        o = 0
+        if n < o + 10:
+            _short('radio_table_switch', p, o, _G_RadioTableSwitch_0)
+        op, table_hash, mode, delay_us = _S_RadioTableSwitch_0.unpack_from(p, o)
+        o += 10
+        op = _denum(SwitchOp, op, 'radio_table_switch', 'op')
+        mode = _denum(NetMode, mode, 'radio_table_switch', 'mode')
+        if o != n:
+            raise _trailing('radio_table_switch', n, o)
+        return cls(op=op, table_hash=table_hash, mode=mode, delay_us=delay_us)
+
+
+@dataclass(frozen=True, slots=True, kw_only=True)
 class RadioHeader:
     """radio frame header"""
 
@@ -2263,6 +2471,8 @@ ENUMS: dict[str, type] = {
     "fault": Fault,
     "plant_param": PlantParam,
     "radio_kind": RadioKind,
+    "net_mode": NetMode,
+    "switch_op": SwitchOp,
     "radio_op": RadioOp,
     "log_level": LogLevel,
     "stat": Stat,
@@ -2305,6 +2515,9 @@ FIELD_MAX: dict[str, dict[str, int]] = {  # max count of each variable-length fi
     "radio_report": {},
     "radio_control": {},
     "radio_heartbeat": {},
+    "radio_phase": {},
+    "radio_rows": {"src": 36, "weight": 36},
+    "radio_table_switch": {},
     "radio_header": {},
     "graph_table_header": {},
     "graph_table_edge": {},
@@ -2354,6 +2567,9 @@ RADIO_MESSAGES: dict[int, type] = {
     2: RadioReport,
     3: RadioControl,
     4: RadioHeartbeat,
+    5: RadioPhase,
+    6: RadioRows,
+    7: RadioTableSwitch,
 }
 MESSAGES_BY_NAME: dict[str, type] = {
     "hello": Hello,
@@ -2393,6 +2609,9 @@ MESSAGES_BY_NAME: dict[str, type] = {
     "radio_report": RadioReport,
     "radio_control": RadioControl,
     "radio_heartbeat": RadioHeartbeat,
+    "radio_phase": RadioPhase,
+    "radio_rows": RadioRows,
+    "radio_table_switch": RadioTableSwitch,
     "radio_header": RadioHeader,
     "graph_table_header": GraphTableHeader,
     "graph_table_edge": GraphTableEdge,

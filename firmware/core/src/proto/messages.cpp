@@ -1497,6 +1497,194 @@ bool operator==(const RadioHeartbeat& a, const RadioHeartbeat& b) {
       && a.state == b.state;
 }
 
+Status encode(const RadioPhase& m, uint8_t* out, size_t cap, size_t* len) {
+  if (len == nullptr || (out == nullptr && cap != 0)) return Status::buffer_too_small;
+  Writer w{out, cap, 0, false};
+  put(w, m.local_us);
+  put(w, m.angle_left);
+  put(w, m.angle_right);
+  put(w, m.omega_left);
+  put(w, m.omega_right);
+  put(w, m.cmp_left);
+  put(w, m.cmp_right);
+  put(w, m.table_hash);
+  put(w, m.staged_hash);
+  put(w, m.status);
+  if (w.overflow) return Status::buffer_too_small;
+  *len = w.pos;
+  return Status::ok;
+}
+
+Status decode(const uint8_t* in, size_t len, RadioPhase* m) {
+  if (m == nullptr || (in == nullptr && len != 0)) return Status::bad_length;
+  Reader r{in, len, 0};
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->local_us);
+  if (!r.has(2)) return Status::bad_length;
+  get(r, &m->angle_left);
+  if (!r.has(2)) return Status::bad_length;
+  get(r, &m->angle_right);
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->omega_left);
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->omega_right);
+  if (!r.has(2)) return Status::bad_length;
+  get(r, &m->cmp_left);
+  if (!r.has(2)) return Status::bad_length;
+  get(r, &m->cmp_right);
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->table_hash);
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->staged_hash);
+  if (!r.has(1)) return Status::bad_length;
+  get(r, &m->status);
+  if (r.pos != len) return Status::bad_length;
+  return Status::ok;
+}
+
+bool operator==(const RadioPhase& a, const RadioPhase& b) {
+  return a.local_us == b.local_us
+      && a.angle_left == b.angle_left
+      && a.angle_right == b.angle_right
+      && a.omega_left == b.omega_left
+      && a.omega_right == b.omega_right
+      && a.cmp_left == b.cmp_left
+      && a.cmp_right == b.cmp_right
+      && a.table_hash == b.table_hash
+      && a.staged_hash == b.staged_hash
+      && a.status == b.status;
+}
+
+Status encode(const RadioRows& m, uint8_t* out, size_t cap, size_t* len) {
+  if (len == nullptr || (out == nullptr && cap != 0)) return Status::buffer_too_small;
+  Writer w{out, cap, 0, false};
+  put(w, m.target);
+  put(w, m.table_hash);
+  put(w, m.rows_crc);
+  put(w, m.modules);
+  put(w, m.tick_period_us);
+  put(w, m.base_left);
+  put(w, m.base_right);
+  put(w, m.edge_total);
+  put(w, m.part);
+  put(w, m.parts);
+  if (m.src.size > 36) return Status::bad_length;
+  put(w, static_cast<uint8_t>(m.src.size));
+  for (size_t i = 0; i < m.src.size; ++i) put(w, m.src.data[i]);
+  if (m.weight.size > 36) return Status::bad_length;
+  put(w, static_cast<uint8_t>(m.weight.size));
+  for (size_t i = 0; i < m.weight.size; ++i) put(w, m.weight.data[i]);
+  if (w.overflow) return Status::buffer_too_small;
+  *len = w.pos;
+  return Status::ok;
+}
+
+Status decode(const uint8_t* in, size_t len, RadioRows* m) {
+  if (m == nullptr || (in == nullptr && len != 0)) return Status::bad_length;
+  Reader r{in, len, 0};
+  if (!r.has(1)) return Status::bad_length;
+  get(r, &m->target);
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->table_hash);
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->rows_crc);
+  if (!r.has(1)) return Status::bad_length;
+  get(r, &m->modules);
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->tick_period_us);
+  if (!r.has(2)) return Status::bad_length;
+  get(r, &m->base_left);
+  if (!r.has(2)) return Status::bad_length;
+  get(r, &m->base_right);
+  if (!r.has(2)) return Status::bad_length;
+  get(r, &m->edge_total);
+  if (!r.has(1)) return Status::bad_length;
+  get(r, &m->part);
+  if (!r.has(1)) return Status::bad_length;
+  get(r, &m->parts);
+  {
+    if (!r.has(1)) return Status::bad_length;
+    uint8_t count;
+    get(r, &count);
+    if (count > 36) return Status::bad_length;
+    if (!r.has(static_cast<size_t>(count) * 1)) return Status::bad_length;
+    m->src.size = count;
+    for (size_t i = 0; i < count; ++i) get(r, &m->src.data[i]);
+  }
+  {
+    if (!r.has(1)) return Status::bad_length;
+    uint8_t count;
+    get(r, &count);
+    if (count > 36) return Status::bad_length;
+    if (!r.has(static_cast<size_t>(count) * 4)) return Status::bad_length;
+    m->weight.size = count;
+    for (size_t i = 0; i < count; ++i) get(r, &m->weight.data[i]);
+  }
+  if (r.pos != len) return Status::bad_length;
+  return Status::ok;
+}
+
+bool operator==(const RadioRows& a, const RadioRows& b) {
+  return a.target == b.target
+      && a.table_hash == b.table_hash
+      && a.rows_crc == b.rows_crc
+      && a.modules == b.modules
+      && a.tick_period_us == b.tick_period_us
+      && a.base_left == b.base_left
+      && a.base_right == b.base_right
+      && a.edge_total == b.edge_total
+      && a.part == b.part
+      && a.parts == b.parts
+      && same(a.src, b.src)
+      && same(a.weight, b.weight);
+}
+
+Status encode(const RadioTableSwitch& m, uint8_t* out, size_t cap, size_t* len) {
+  if (len == nullptr || (out == nullptr && cap != 0)) return Status::buffer_too_small;
+  Writer w{out, cap, 0, false};
+  if (!is_valid(m.op)) return Status::bad_field;
+  put(w, static_cast<uint8_t>(m.op));
+  put(w, m.table_hash);
+  if (!is_valid(m.mode)) return Status::bad_field;
+  put(w, static_cast<uint8_t>(m.mode));
+  put(w, m.delay_us);
+  if (w.overflow) return Status::buffer_too_small;
+  *len = w.pos;
+  return Status::ok;
+}
+
+Status decode(const uint8_t* in, size_t len, RadioTableSwitch* m) {
+  if (m == nullptr || (in == nullptr && len != 0)) return Status::bad_length;
+  Reader r{in, len, 0};
+  {
+    if (!r.has(1)) return Status::bad_length;
+    uint8_t raw;
+    get(r, &raw);
+    m->op = static_cast<SwitchOp>(raw);
+    if (!is_valid(m->op)) return Status::bad_field;
+  }
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->table_hash);
+  {
+    if (!r.has(1)) return Status::bad_length;
+    uint8_t raw;
+    get(r, &raw);
+    m->mode = static_cast<NetMode>(raw);
+    if (!is_valid(m->mode)) return Status::bad_field;
+  }
+  if (!r.has(4)) return Status::bad_length;
+  get(r, &m->delay_us);
+  if (r.pos != len) return Status::bad_length;
+  return Status::ok;
+}
+
+bool operator==(const RadioTableSwitch& a, const RadioTableSwitch& b) {
+  return a.op == b.op
+      && a.table_hash == b.table_hash
+      && a.mode == b.mode
+      && a.delay_us == b.delay_us;
+}
+
 Status encode(const RadioHeader& m, uint8_t* out, size_t cap, size_t* len) {
   if (len == nullptr || (out == nullptr && cap != 0)) return Status::buffer_too_small;
   Writer w{out, cap, 0, false};
@@ -1770,6 +1958,18 @@ Status check_radio(uint8_t kind, const uint8_t* body, size_t len) {
       RadioHeartbeat m;
       return decode(body, len, &m);
     }
+    case RadioPhase::kId: {
+      RadioPhase m;
+      return decode(body, len, &m);
+    }
+    case RadioRows::kId: {
+      RadioRows m;
+      return decode(body, len, &m);
+    }
+    case RadioTableSwitch::kId: {
+      RadioTableSwitch m;
+      return decode(body, len, &m);
+    }
     default:
       return Status::unknown_message;
   }
@@ -1820,6 +2020,9 @@ const char* radio_message_name(uint8_t kind) {
     case 0x02: return "radio_report";
     case 0x03: return "radio_control";
     case 0x04: return "radio_heartbeat";
+    case 0x05: return "radio_phase";
+    case 0x06: return "radio_rows";
+    case 0x07: return "radio_table_switch";
     default: return nullptr;
   }
 }

@@ -17,7 +17,7 @@ inline constexpr uint8_t kProtocolVersion = 1;
 inline constexpr uint8_t kRadioVersion = 1;
 inline constexpr size_t kMaxBody = 1280;  ///< serial body limit, version..crc
 inline constexpr size_t kMaxRadio = 250;  ///< radio frame limit (ESP-NOW payload)
-inline constexpr uint32_t kFingerprint = 0x085EB75Du;  ///< CRC-32C of the canonical schema
+inline constexpr uint32_t kFingerprint = 0xB5711A1Fu;  ///< CRC-32C of the canonical schema
 inline constexpr size_t kSerialHeaderSize = 4;  ///< version, msg_id, seq
 inline constexpr size_t kCrcSize = 4;
 inline constexpr size_t kMaxSerialPayload = 1272;
@@ -43,6 +43,8 @@ inline constexpr uint32_t kRadioCmpPerFrame = 64u;  ///< comparators in one radi
 inline constexpr uint32_t kTableFormat = 1u;  ///< graph-table blob format byte
 inline constexpr uint32_t kKeyBytes = 16u;  ///< network key length (SipHash-2-4 key)
 inline constexpr uint32_t kRearmMaxFailsafeMs = 600000u;  ///< longest fail-safe a re-arm policy may forgive
+inline constexpr uint32_t kRowsPerFrame = 36u;  ///< edges in one radio_rows frame
+inline constexpr uint32_t kMaxOmegaCps = 1310720u;  ///< largest |leg velocity| a phase report may carry, ANGLE_COUNTS per second (20 rev/s)
 inline constexpr size_t kStatCount = 21;  ///< counters a device keeps (Stat runs 0..kStatCount-1)
 
 /// what answers the handshake
@@ -57,6 +59,8 @@ enum class RunOp : uint8_t {
   stop = 2,  ///< stop ticking; legs to comparator 0
   estop = 3,  ///< emergency stop: every leg to 0, latched
   arm = 4,  ///< clear a latched emergency stop and re-arm the modules
+  distributed = 5,  ///< while running: every module computes its own legs from its neighbours' phase reports; the coordinator becomes a gateway
+  centralized = 6,  ///< back to the default: the coordinator computes and broadcasts every comparator
 };
 /// module_control operation
 enum class ModuleOp : uint8_t {
@@ -90,6 +94,7 @@ enum class Fault : uint8_t {
   encoder_stuck = 8,  ///< node's encoder repeats its last angle
   encoder_garbage = 9,  ///< node's encoder returns random angles
   encoder_ok = 10,  ///< node's encoder back to normal
+  kill_coordinator = 11,  ///< coordinator powered off the air for value microseconds, then powered on from cold (the emulator keeps its serial link)
 };
 /// simulation-only plant parameter
 enum class PlantParam : uint8_t {
@@ -104,6 +109,19 @@ enum class RadioKind : uint8_t {
   report = 2,  ///< module to coordinator: measured angles
   control = 3,  ///< coordinator to modules: deactivate, reactivate, arm, estop
   heartbeat = 4,  ///< coordinator to modules: alive, with run state
+  phase = 5,  ///< module to everyone (distributed mode): its phase report
+  rows = 6,  ///< gateway to one module: its rows of a graph table
+  table_switch = 7,  ///< gateway to modules: switch table and mode at an instant, or abort
+};
+/// how the law gathers its inputs
+enum class NetMode : uint8_t {
+  centralized = 1,  ///< the coordinator hears every module and broadcasts comparators
+  distributed = 2,  ///< every module computes its own legs from its in-neighbours' phase reports
+};
+/// radio_switch operation
+enum class SwitchOp : uint8_t {
+  commit = 1,  ///< switch to the rows of table_hash in mode at the instant
+  abort = 2,  ///< drop the staged rows of table_hash
 };
 /// radio control operation
 enum class RadioOp : uint8_t {
@@ -168,7 +186,7 @@ inline const char* to_string(Role v) {
 }
 inline bool is_valid(RunOp v) {
   switch (static_cast<uint8_t>(v)) {
-    case 1: case 2: case 3: case 4: return true;
+    case 1: case 2: case 3: case 4: case 5: case 6: return true;
     default: return false;
   }
 }
@@ -178,6 +196,8 @@ inline const char* to_string(RunOp v) {
     case RunOp::stop: return "stop";
     case RunOp::estop: return "estop";
     case RunOp::arm: return "arm";
+    case RunOp::distributed: return "distributed";
+    case RunOp::centralized: return "centralized";
   }
   return "unknown";
 }
@@ -227,7 +247,7 @@ inline const char* to_string(LearnerAction v) {
 }
 inline bool is_valid(Fault v) {
   switch (static_cast<uint8_t>(v)) {
-    case 1: case 2: case 3: case 4: case 5: case 6: case 7: case 8: case 9: case 10: return true;
+    case 1: case 2: case 3: case 4: case 5: case 6: case 7: case 8: case 9: case 10: case 11: return true;
     default: return false;
   }
 }
@@ -243,6 +263,7 @@ inline const char* to_string(Fault v) {
     case Fault::encoder_stuck: return "encoder_stuck";
     case Fault::encoder_garbage: return "encoder_garbage";
     case Fault::encoder_ok: return "encoder_ok";
+    case Fault::kill_coordinator: return "kill_coordinator";
   }
   return "unknown";
 }
@@ -263,7 +284,7 @@ inline const char* to_string(PlantParam v) {
 }
 inline bool is_valid(RadioKind v) {
   switch (static_cast<uint8_t>(v)) {
-    case 1: case 2: case 3: case 4: return true;
+    case 1: case 2: case 3: case 4: case 5: case 6: case 7: return true;
     default: return false;
   }
 }
@@ -273,6 +294,35 @@ inline const char* to_string(RadioKind v) {
     case RadioKind::report: return "report";
     case RadioKind::control: return "control";
     case RadioKind::heartbeat: return "heartbeat";
+    case RadioKind::phase: return "phase";
+    case RadioKind::rows: return "rows";
+    case RadioKind::table_switch: return "table_switch";
+  }
+  return "unknown";
+}
+inline bool is_valid(NetMode v) {
+  switch (static_cast<uint8_t>(v)) {
+    case 1: case 2: return true;
+    default: return false;
+  }
+}
+inline const char* to_string(NetMode v) {
+  switch (v) {
+    case NetMode::centralized: return "centralized";
+    case NetMode::distributed: return "distributed";
+  }
+  return "unknown";
+}
+inline bool is_valid(SwitchOp v) {
+  switch (static_cast<uint8_t>(v)) {
+    case 1: case 2: return true;
+    default: return false;
+  }
+}
+inline const char* to_string(SwitchOp v) {
+  switch (v) {
+    case SwitchOp::commit: return "commit";
+    case SwitchOp::abort: return "abort";
   }
   return "unknown";
 }
@@ -345,6 +395,7 @@ struct NodeFlag {
   static constexpr uint8_t stale = 1u << 1;  ///< no fresh report this tick; last angle used
   static constexpr uint8_t missing = 1u << 2;  ///< module silent for more than missing_ticks
   static constexpr uint8_t failsafe = 1u << 3;  ///< module reports it is in fail-safe stop
+  static constexpr uint8_t out_of_date = 1u << 4;  ///< distributed mode: the module runs another table than the gateway's
 };
 /// device run-state flags in telemetry
 struct StateFlag {
@@ -360,6 +411,8 @@ struct ModuleStatusFlag {
   static constexpr uint8_t failsafe = 1u << 1;  ///< stopped because commands stopped arriving
   static constexpr uint8_t estop = 1u << 2;  ///< emergency stop latched
   static constexpr uint8_t encoder_fault = 1u << 3;  ///< an encoder read failed
+  static constexpr uint8_t distributed = 1u << 4;  ///< computing its own legs from its neighbours (distributed mode)
+  static constexpr uint8_t unheard = 1u << 5;  ///< hears none of its peers since its boot: a peer that sees this starts a new epoch
 };
 
 /// Counted array on the wire: a count prefix, then `size` elements.
@@ -1042,6 +1095,73 @@ struct RadioHeartbeat {
 bool operator==(const RadioHeartbeat& a, const RadioHeartbeat& b);
 inline bool operator!=(const RadioHeartbeat& a, const RadioHeartbeat& b) { return !(a == b); }
 
+/// radio_phase (radio phase, kind 5): a module's phase report, broadcast once per module tick in distributed mode
+struct RadioPhase {
+  static constexpr uint8_t kId = 0x05;
+  static constexpr const char* kName = "radio_phase";
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
+  static constexpr size_t kSize = 29;
+  static constexpr size_t kMinSize = 29;
+  static constexpr size_t kMaxSize = 29;
+  uint32_t local_us = {};  ///< module clock at the sample (low 32 bits) [us]
+  uint16_t angle_left = {};  ///< left leg angle [ANGLE_COUNTS]
+  uint16_t angle_right = {};  ///< right leg angle [ANGLE_COUNTS]
+  int32_t omega_left = {};  ///< left leg velocity estimate, |.| <= MAX_OMEGA_CPS [ANGLE_COUNTS/s]
+  int32_t omega_right = {};  ///< right leg velocity estimate, |.| <= MAX_OMEGA_CPS [ANGLE_COUNTS/s]
+  uint16_t cmp_left = {};  ///< comparator applied to the left leg [comparator]
+  uint16_t cmp_right = {};  ///< comparator applied to the right leg [comparator]
+  uint32_t table_hash = {};  ///< hash of the table whose rows the module runs (0: none)
+  uint32_t staged_hash = {};  ///< hash of the rows staged and verified (0: none)
+  uint8_t status = {};  ///< module_status flags
+};
+[[nodiscard]] Status encode(const RadioPhase& m, uint8_t* out, size_t cap, size_t* len);
+[[nodiscard]] Status decode(const uint8_t* in, size_t len, RadioPhase* m);
+bool operator==(const RadioPhase& a, const RadioPhase& b);
+inline bool operator!=(const RadioPhase& a, const RadioPhase& b) { return !(a == b); }
+
+/// radio_rows (radio rows, kind 6): one part of a module's rows of a graph table (edges into its two nodes)
+struct RadioRows {
+  static constexpr uint8_t kId = 0x06;
+  static constexpr const char* kName = "radio_rows";
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
+  static constexpr size_t kMinSize = 24;
+  static constexpr size_t kMaxSize = 204;
+  uint8_t target = {};  ///< module id
+  uint32_t table_hash = {};  ///< CRC-32C of the whole table blob
+  uint32_t rows_crc = {};  ///< CRC-32C of base_left, base_right and every (src, weight) of all parts
+  uint8_t modules = {};  ///< modules in the table
+  uint32_t tick_period_us = {};  ///< the module's tick in distributed mode [us]
+  uint16_t base_left = {};  ///< base comparator of the left leg [comparator]
+  uint16_t base_right = {};  ///< base comparator of the right leg [comparator]
+  uint16_t edge_total = {};  ///< edges in all parts
+  uint8_t part = {};  ///< this part, 0..parts-1
+  uint8_t parts = {};  ///< parts in all
+  Array<uint8_t, 36> src = {};  ///< bit 7: into the right leg; bits 0..6: source node
+  Array<float, 36> weight = {};  ///< weight of each edge [comparator]
+};
+[[nodiscard]] Status encode(const RadioRows& m, uint8_t* out, size_t cap, size_t* len);
+[[nodiscard]] Status decode(const uint8_t* in, size_t len, RadioRows* m);
+bool operator==(const RadioRows& a, const RadioRows& b);
+inline bool operator!=(const RadioRows& a, const RadioRows& b) { return !(a == b); }
+
+/// radio_table_switch (radio table_switch, kind 7): switch to staged rows and a mode at an instant, or abort a staging
+struct RadioTableSwitch {
+  static constexpr uint8_t kId = 0x07;
+  static constexpr const char* kName = "radio_table_switch";
+  static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
+  static constexpr size_t kSize = 10;
+  static constexpr size_t kMinSize = 10;
+  static constexpr size_t kMaxSize = 10;
+  SwitchOp op = SwitchOp::commit;  ///< commit or abort
+  uint32_t table_hash = {};  ///< the rows to switch to or to drop
+  NetMode mode = NetMode::centralized;  ///< mode from the instant on
+  uint32_t delay_us = {};  ///< the instant: this long after the frame was sent [us]
+};
+[[nodiscard]] Status encode(const RadioTableSwitch& m, uint8_t* out, size_t cap, size_t* len);
+[[nodiscard]] Status decode(const uint8_t* in, size_t len, RadioTableSwitch* m);
+bool operator==(const RadioTableSwitch& a, const RadioTableSwitch& b);
+inline bool operator!=(const RadioTableSwitch& a, const RadioTableSwitch& b) { return !(a == b); }
+
 /// radio_header (radio frame header): radio frame header
 struct RadioHeader {
   static constexpr size_t kSize = 13;
@@ -1274,6 +1394,24 @@ template <class Handler>
       const Status st = decode(body, len, &m);
       if (st != Status::ok) return st;
       return h.on(static_cast<const RadioHeartbeat&>(m), hdr);
+    }
+    case RadioPhase::kId: {
+      RadioPhase m;
+      const Status st = decode(body, len, &m);
+      if (st != Status::ok) return st;
+      return h.on(static_cast<const RadioPhase&>(m), hdr);
+    }
+    case RadioRows::kId: {
+      RadioRows m;
+      const Status st = decode(body, len, &m);
+      if (st != Status::ok) return st;
+      return h.on(static_cast<const RadioRows&>(m), hdr);
+    }
+    case RadioTableSwitch::kId: {
+      RadioTableSwitch m;
+      const Status st = decode(body, len, &m);
+      if (st != Status::ok) return st;
+      return h.on(static_cast<const RadioTableSwitch&>(m), hdr);
     }
     default:
       return Status::unknown_message;
@@ -1552,6 +1690,27 @@ template <class Visitor>
       const Status st = decode(data, len, &m);
       if (st != Status::ok) return st;
       v(static_cast<const RadioHeartbeat&>(m));
+      return Status::ok;
+    }
+    case RadioPhase::kId: {
+      RadioPhase m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RadioPhase&>(m));
+      return Status::ok;
+    }
+    case RadioRows::kId: {
+      RadioRows m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RadioRows&>(m));
+      return Status::ok;
+    }
+    case RadioTableSwitch::kId: {
+      RadioTableSwitch m;
+      const Status st = decode(data, len, &m);
+      if (st != Status::ok) return st;
+      v(static_cast<const RadioTableSwitch&>(m));
       return Status::ok;
     }
     default:
