@@ -104,6 +104,13 @@ Status RadioChannel::transmit(uint32_t src, const uint8_t* frame, size_t len) {
     for (uint32_t m = 0; m < cut_down_.size(); ++m) send_on_link(2 * m, m + 1, f);
   } else {
     send_on_link(2 * (src - 1) + 1, 0, f);
+    // Distributed mode: every module hears every other one, over its own
+    // downlink's model (the coordinator being off the air does not matter).
+    if (module_broadcast_) {
+      for (uint32_t m = 0; m < cut_down_.size(); ++m) {
+        if (m + 1 != src && !cut_up_[src - 1]) send_on_link(2 * m, m + 1, f, true);
+      }
+    }
   }
   unref(f);
   return Status::ok;
@@ -121,11 +128,11 @@ bool RadioChannel::lose(Link& l, const RadioParams& p) {
   return l.bad;
 }
 
-void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame) {
+void RadioChannel::send_on_link(uint32_t link, uint32_t dst, uint32_t frame, bool from_peer) {
   const size_t module = link / 2;
   const Direction dir = direction_of_link(link);
   const bool link_cut = dir == Direction::down ? cut_down_[module] : cut_up_[module];
-  if (link_cut || coordinator_cut_) {
+  if (link_cut || (coordinator_cut_ && !from_peer)) {
     ++stats_.cut;
     return;
   }

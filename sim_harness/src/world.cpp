@@ -210,6 +210,11 @@ void World::step() {
   if (stall_until_us_ != 0 && !stalled()) {
     stall_until_us_ = 0;
     radio_->set_coordinator_cut(false);
+    if (reboot_after_stall_) {
+      reboot_after_stall_ = false;
+      ++boots_;
+      (void)power_on_coordinator();
+    }
   }
 
   radio_->deliver_due();
@@ -219,7 +224,9 @@ void World::step() {
     if (s->module == nullptr) continue;  // powered off
     poll_module(m);
     silence_cut_device();
-    if (!ideal_radio) s->module->update();
+    // Distributed mode: a module runs its own tick on its own clock, so it is
+    // updated every step even on the ideal radio.
+    if (!ideal_radio || s->module->state() == ModuleState::distributed) s->module->update();
     silence_cut_device();
     restart_cut_device();
   }
@@ -282,6 +289,10 @@ void World::follow_provisioning() {
 
 void World::after_coordinator_poll() {
   follow_provisioning();
+  // The modules start hearing each other once the coordinator asks for
+  // distributed mode, and keep doing so (also when it is gone).
+  const RunState rs = coordinator_->run_state();
+  if (rs == RunState::distributing || rs == RunState::distributed) radio_->set_module_broadcast(true);
   if (pending_corrupt_ > 0 && fd_link_ != nullptr) {
     fd_link_->corrupt_next(pending_corrupt_, opt_.seed ^ now_us_);
     pending_corrupt_ = 0;
@@ -373,6 +384,15 @@ Status World::fault(proto::Fault f, uint32_t target, uint32_t value) {
       if (!stalled()) stall_next_slot_us_ = next_tick_world_us();
       stall_until_us_ = now_us_ + value;
       radio_->set_coordinator_cut(value > 0);
+      return Status::ok;
+    case proto::Fault::kill_coordinator:
+      // Off the air and frozen like a stall, then a cold start (RAM lost).
+      // The serial link stays so that lockstep time can still be driven.
+      if (value == 0) return Status::bad_field;
+      if (!stalled()) stall_next_slot_us_ = next_tick_world_us();
+      stall_until_us_ = now_us_ + value;
+      radio_->set_coordinator_cut(true);
+      reboot_after_stall_ = true;
       return Status::ok;
     case proto::Fault::corrupt_serial:
       if (fd_link_ == nullptr) return Status::unsupported;

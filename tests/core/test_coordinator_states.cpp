@@ -22,8 +22,11 @@ namespace proto = sg::proto;
 
 namespace {
 
-constexpr RunState kStates[] = {RunState::stopped, RunState::running, RunState::estopped};
-constexpr RunEvent kEvents[] = {RunEvent::start, RunEvent::stop, RunEvent::estop, RunEvent::arm};
+constexpr RunState kStates[] = {RunState::stopped, RunState::running, RunState::estopped, RunState::distributing,
+                                RunState::distributed};
+constexpr RunEvent kEvents[] = {RunEvent::start,      RunEvent::stop,        RunEvent::estop,
+                                RunEvent::arm,        RunEvent::distribute,  RunEvent::centralize,
+                                RunEvent::rows_staged, RunEvent::rows_timeout};
 constexpr RadioTrust kTrusts[] = {RadioTrust::ready, RadioTrust::not_provisioned, RadioTrust::epoch_untrusted,
                                   RadioTrust::floors_unknown};
 static_assert(sizeof kStates / sizeof kStates[0] == sg::kRunStateCount, "every state is listed");
@@ -35,6 +38,8 @@ const char* name(RunState s) {
     case RunState::stopped: return "stopped";
     case RunState::running: return "running";
     case RunState::estopped: return "estopped";
+    case RunState::distributing: return "distributing";
+    case RunState::distributed: return "distributed";
   }
   return "?";
 }
@@ -44,19 +49,37 @@ const char* name(RunEvent e) {
     case RunEvent::stop: return "stop";
     case RunEvent::estop: return "estop";
     case RunEvent::arm: return "arm";
+    case RunEvent::distribute: return "distribute";
+    case RunEvent::centralize: return "centralize";
+    case RunEvent::rows_staged: return "rows_staged";
+    case RunEvent::rows_timeout: return "rows_timeout";
   }
   return "?";
 }
 
 // With a trusted radio; rows in kStates order, columns in kEvents order.
-//                                start          stop             estop              arm
-const RunState kNext[3][4] = {
-    /* stopped  */ {RunState::running, RunState::stopped, RunState::estopped, RunState::stopped},
-    /* running  */ {RunState::running, RunState::stopped, RunState::estopped, RunState::running},
-    /* estopped */ {RunState::estopped, RunState::estopped, RunState::estopped, RunState::stopped},
+using R = RunState;
+//                  start            stop        estop        arm         distribute       centralize  rows_staged     rows_timeout
+const RunState kNext[5][8] = {
+    /* stopped  */ {R::running, R::stopped, R::estopped, R::stopped, R::stopped, R::stopped, R::stopped, R::stopped},
+    /* running  */ {R::running, R::stopped, R::estopped, R::running, R::distributing, R::running, R::running,
+                    R::running},
+    /* estopped */ {R::estopped, R::estopped, R::estopped, R::stopped, R::estopped, R::estopped, R::estopped,
+                    R::estopped},
+    /* distrib- */ {R::distributing, R::stopped, R::estopped, R::running, R::distributing, R::running,
+                    R::distributed, R::running},
+    /* distrib. */ {R::distributed, R::stopped, R::estopped, R::running, R::distributed, R::running, R::distributed,
+                    R::distributed},
 };
 
-/// The refusal of start in each case; every other event is always taken.
+/// The refusal of distribute: it runs the law, so only from a running state.
+Status distribute_refusal(RunState s) {
+  if (s == RunState::stopped) return Status::bad_state;
+  if (s == RunState::estopped) return Status::estop_latched;
+  return Status::ok;
+}
+
+/// The refusal of start in each case; every other event but distribute is always taken.
 Status start_refusal(RunState s, RadioTrust t) {
   switch (t) {
     case RadioTrust::ready: return s == RunState::estopped ? Status::estop_latched : Status::ok;
@@ -73,6 +96,10 @@ proto::RunOp op_of(RunEvent e) {
     case RunEvent::stop: return proto::RunOp::stop;
     case RunEvent::estop: return proto::RunOp::estop;
     case RunEvent::arm: return proto::RunOp::arm;
+    case RunEvent::distribute: return proto::RunOp::distributed;
+    case RunEvent::centralize: return proto::RunOp::centralized;
+    case RunEvent::rows_staged:
+    case RunEvent::rows_timeout: break;  // the gateway's own events, not the host's
   }
   return proto::RunOp::stop;
 }
@@ -116,6 +143,18 @@ struct Rig : LoneCoordinator {
     coord->tick();
     (void)drain_frames(serial);
   }
+  /// Module 0 reports the rows of the table staged: the push completes at
+  /// the next tick (rows_staged), the coordinator becomes a gateway.
+  void report_staged() {
+    proto::RadioReport rep;
+    rep.status = proto::ModuleStatusFlag::armed;
+    rep.staged_hash = coord->table_hash();
+    radio.hear(seal(rep, 5, report_counter++, 0));
+    coord->poll();
+    tick();
+  }
+  uint32_t report_counter = 1;
+
   /// Radio frames of the last tick that are estop control frames.
   size_t estop_frames_in_tick() {
     radio.sent.clear();
@@ -148,7 +187,9 @@ TEST_CASE("coordinator transition function: every (state, event, radio trust) as
         CAPTURE(pair_name(kStates[i], kEvents[j]));
         CAPTURE(static_cast<int>(t));
         const sg::RunStep step = sg::coordinator_run_next(kStates[i], kEvents[j], t);
-        const Status want = kEvents[j] == RunEvent::start ? start_refusal(kStates[i], t) : Status::ok;
+        const Status want = kEvents[j] == RunEvent::start        ? start_refusal(kStates[i], t)
+                            : kEvents[j] == RunEvent::distribute ? distribute_refusal(kStates[i])
+                                                                 : Status::ok;
         CHECK(step.refusal == want);
         CHECK(step.next == (want == Status::ok ? kNext[i][j] : kStates[i]));
         CHECK((step.reason[0] == '\0') == (want == Status::ok));
@@ -161,12 +202,16 @@ TEST_CASE("coordinator output rule: only running runs the law, only estopped sen
   for (RunState s : kStates) {
     CAPTURE(name(s));
     const sg::RunOutputs o = sg::coordinator_run_outputs(s);
-    CHECK(o.law == (s == RunState::running));
-    CHECK(o.resend_host_arm == (s != RunState::estopped));
-    CHECK(o.arm_by_policy == (s == RunState::running));
+    const bool centrally_running = s == RunState::running || s == RunState::distributing;
+    CHECK(o.law == centrally_running);
+    CHECK(o.commands == (s != RunState::distributed));
+    CHECK(o.gateway == (s == RunState::distributing || s == RunState::distributed));
+    CHECK(o.resend_host_arm == (s != RunState::estopped && s != RunState::distributed));
+    CHECK(o.arm_by_policy == centrally_running);
     CHECK(o.learner == (s == RunState::running));
     CHECK(o.estop_frames == (s == RunState::estopped));
-    const uint8_t want = (s == RunState::running ? proto::StateFlag::running : 0) |
+    const bool runs = centrally_running || s == RunState::distributed;
+    const uint8_t want = (runs ? proto::StateFlag::running : 0) |
                          (s == RunState::estopped ? proto::StateFlag::estop : 0);
     CHECK(o.state_flags == want);
   }
@@ -178,21 +223,30 @@ TEST_CASE("a real coordinator walks every (state, event) pair over serial, with 
       for (size_t j = 0; j < sg::kRunEventCount; ++j) {
         const RunState from = kStates[i];
         const RunEvent e = kEvents[j];
-        // Without a key the coordinator never runs: that row does not exist.
-        if (!provisioned && from == RunState::running) continue;
+        const bool runs_from = from != RunState::stopped && from != RunState::estopped;
+        // Without a key the coordinator never runs: those rows do not exist.
+        if (!provisioned && runs_from) continue;
+        // The push's outcomes are the gateway's own events (walked below).
+        if (e == RunEvent::rows_staged || e == RunEvent::rows_timeout) continue;
         CAPTURE(pair_name(from, e));
         CAPTURE(provisioned);
         Rig r(provisioned);
-        if (from == RunState::running) REQUIRE(r.event(RunEvent::start) == Status::ok);
+        if (runs_from) REQUIRE(r.event(RunEvent::start) == Status::ok);
+        if (from == RunState::distributing || from == RunState::distributed) {
+          REQUIRE(r.event(RunEvent::distribute) == Status::ok);
+        }
+        if (from == RunState::distributed) r.report_staged();
         if (from == RunState::estopped) REQUIRE(r.event(RunEvent::estop) == Status::ok);
         REQUIRE(r.coord->run_state() == from);
 
         const RadioTrust trust = provisioned ? RadioTrust::ready : RadioTrust::not_provisioned;
-        const Status want = e == RunEvent::start ? start_refusal(from, trust) : Status::ok;
+        const Status want = e == RunEvent::start        ? start_refusal(from, trust)
+                            : e == RunEvent::distribute ? distribute_refusal(from)
+                                                        : Status::ok;
         CHECK(r.event(e) == want);
         const RunState to = want == Status::ok ? kNext[i][j] : from;
         CHECK(r.coord->run_state() == to);
-        CHECK(r.coord->running() == (to == RunState::running));
+        CHECK(r.coord->running() == (to != RunState::stopped && to != RunState::estopped));
         CHECK(r.coord->estopped() == (to == RunState::estopped));
 
         // Outputs of the next tick.
@@ -228,11 +282,13 @@ TEST_CASE("arm rule: every module status, pending host arm and fail-safe age in 
           CAPTURE(age_us);
           const bool plain_armed = st == MF::armed;
           bool want = false;
+          // A gateway arms nobody: an arm returns a module to centralized mode.
+          const bool central = s == RunState::running || s == RunState::distributing;
           if (plain_armed) want = false;                                 // it moves already
-          else if (pending) want = s != RunState::estopped;              // the host asked
+          else if (pending) want = s != RunState::estopped && s != RunState::distributed;  // the host asked
           else if (st & MF::estop) want = false;                         // never on its own
-          else if (st & MF::failsafe) want = s == RunState::running && age_us <= 500000;
-          else want = s == RunState::running;                            // booted: joins
+          else if (st & MF::failsafe) want = central && age_us <= 500000;
+          else want = central;                                           // booted: joins
           CHECK(sg::coordinator_sends_arm(o, {st, pending, age_us}, max_ms) == want);
           // Policy 0: no fail-safe is ever forgiven, whatever its age.
           if (!pending && (st & MF::failsafe)) CHECK_FALSE(sg::coordinator_sends_arm(o, {st, pending, 0}, 0));

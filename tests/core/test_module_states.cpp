@@ -26,9 +26,11 @@ constexpr ModuleState kStates[] = {
     ModuleState::failsafe,    ModuleState::estop,
     ModuleState::deactivated, ModuleState::deactivated_disarmed,
     ModuleState::deactivated_failsafe, ModuleState::deactivated_estop,
+    ModuleState::distributed,
 };
-constexpr ModuleEvent kEvents[] = {ModuleEvent::arm,        ModuleEvent::estop,   ModuleEvent::deactivate,
-                                   ModuleEvent::reactivate, ModuleEvent::command, ModuleEvent::link_timeout};
+constexpr ModuleEvent kEvents[] = {ModuleEvent::arm,          ModuleEvent::estop,          ModuleEvent::deactivate,
+                                   ModuleEvent::reactivate,   ModuleEvent::command,        ModuleEvent::link_timeout,
+                                   ModuleEvent::go_distributed, ModuleEvent::go_centralized};
 static_assert(sizeof kStates / sizeof kStates[0] == sg::kModuleStateCount, "every state is listed");
 static_assert(sizeof kEvents / sizeof kEvents[0] == sg::kModuleEventCount, "every event is listed");
 
@@ -42,6 +44,7 @@ const char* name(ModuleState s) {
     case ModuleState::deactivated_disarmed: return "deactivated_disarmed";
     case ModuleState::deactivated_failsafe: return "deactivated_failsafe";
     case ModuleState::deactivated_estop: return "deactivated_estop";
+    case ModuleState::distributed: return "distributed";
   }
   return "?";
 }
@@ -53,30 +56,38 @@ const char* name(ModuleEvent e) {
     case ModuleEvent::reactivate: return "reactivate";
     case ModuleEvent::command: return "command";
     case ModuleEvent::link_timeout: return "link_timeout";
+    case ModuleEvent::go_distributed: return "go_distributed";
+    case ModuleEvent::go_centralized: return "go_centralized";
   }
   return "?";
 }
 
 // Expected next state, rows in kStates order, columns in kEvents order:
-//                       arm       estop     deactivate  reactivate  command   link_timeout
+//                       arm       estop     deactivate  reactivate  command   link_timeout  go_distributed go_centralized
 using S = ModuleState;
-const ModuleState kExpected[8][6] = {
-    /* disarmed */ {S::armed, S::estop, S::deactivated_disarmed, S::disarmed, S::disarmed, S::disarmed},
-    /* armed    */ {S::armed, S::estop, S::deactivated, S::armed, S::armed, S::failsafe},
-    /* failsafe */ {S::armed, S::estop, S::deactivated_failsafe, S::failsafe, S::failsafe, S::failsafe},
-    /* estop    */ {S::armed, S::estop, S::deactivated_estop, S::estop, S::estop, S::estop},
+const ModuleState kExpected[9][8] = {
+    /* disarmed */ {S::armed, S::estop, S::deactivated_disarmed, S::disarmed, S::disarmed, S::disarmed, S::disarmed,
+                    S::disarmed},
+    /* armed    */ {S::armed, S::estop, S::deactivated, S::armed, S::armed, S::failsafe, S::distributed, S::armed},
+    /* failsafe */ {S::armed, S::estop, S::deactivated_failsafe, S::failsafe, S::failsafe, S::failsafe, S::failsafe,
+                    S::failsafe},
+    /* estop    */ {S::armed, S::estop, S::deactivated_estop, S::estop, S::estop, S::estop, S::estop, S::estop},
     /* deact    */ {S::deactivated, S::deactivated_estop, S::deactivated, S::armed, S::deactivated,
-                    S::deactivated_failsafe},
+                    S::deactivated_failsafe, S::deactivated, S::deactivated},
     /* deact_dis*/ {S::deactivated_disarmed, S::deactivated_estop, S::deactivated_disarmed, S::disarmed,
-                    S::deactivated_disarmed, S::deactivated_failsafe},
+                    S::deactivated_disarmed, S::deactivated_failsafe, S::deactivated_disarmed, S::deactivated_disarmed},
     /* deact_fs */ {S::deactivated_failsafe, S::deactivated_estop, S::deactivated_failsafe, S::failsafe,
-                    S::deactivated_failsafe, S::deactivated_failsafe},
+                    S::deactivated_failsafe, S::deactivated_failsafe, S::deactivated_failsafe, S::deactivated_failsafe},
     /* deact_es */ {S::deactivated_estop, S::deactivated_estop, S::deactivated_estop, S::estop, S::deactivated_estop,
-                    S::deactivated_estop},
+                    S::deactivated_estop, S::deactivated_estop, S::deactivated_estop},
+    /* distrib  */ {S::distributed, S::estop, S::deactivated, S::distributed, S::distributed, S::failsafe,
+                    S::distributed, S::armed},
 };
 
 constexpr uint16_t kBaseL = 700, kBaseR = 800;  // bases of every deactivate frame here
 constexpr uint16_t kCmdL = 900, kCmdR = 1100;   // comparators of every command frame here
+constexpr uint16_t kOwnL = 600, kOwnR = 650;    // bases of the rows of every go_distributed here
+constexpr uint32_t kRowsHash = 0x5EED1234u;
 
 struct Rig : LoneModule {
   std::unique_ptr<sg::Module> mod;
@@ -129,8 +140,44 @@ struct Rig : LoneModule {
           mod->update();
         }
         break;
+      case ModuleEvent::go_distributed: {
+        // Module 3's rows of a 4-module table (one edge into each leg, from
+        // module 2), then a switch into distributed mode 2 ms ahead.
+        sg::ModuleRows rows;
+        rows.table_hash = kRowsHash;
+        rows.module = 3;
+        rows.modules = 4;
+        rows.tick_period_us = 75000;
+        rows.base[0] = kOwnL;
+        rows.base[1] = kOwnR;
+        rows.src[0] = 4;
+        rows.weight[0] = 50.0f;
+        rows.src[1] = 5;
+        rows.weight[1] = -50.0f;
+        rows.row_begin[0] = 0;
+        rows.row_begin[1] = 1;
+        rows.row_begin[2] = 2;
+        sg::proto::RadioRows part;
+        sg::rows_part(rows, 0, &part);
+        deliver(part);
+        switch_to(sg::proto::NetMode::distributed);
+        break;
+      }
+      case ModuleEvent::go_centralized: switch_to(sg::proto::NetMode::centralized); break;
     }
     mod->update();
+  }
+  void switch_to(sg::proto::NetMode mode) {
+    sg::proto::RadioTableSwitch sw;
+    sw.op = sg::proto::SwitchOp::commit;
+    sw.table_hash = kRowsHash;
+    sw.mode = mode;
+    sw.delay_us = 2000;
+    deliver(sw);
+    for (int i = 0; i < 3; ++i) {
+      now_us += 1000;
+      mod->update();
+    }
   }
 };
 
@@ -146,6 +193,7 @@ std::vector<ModuleEvent> path_to(ModuleState s) {
     case S::deactivated_disarmed: return {E::deactivate};
     case S::deactivated_failsafe: return {E::deactivate, E::link_timeout};
     case S::deactivated_estop: return {E::deactivate, E::estop};
+    case S::distributed: return {E::arm, E::go_distributed};
   }
   return {};
 }
@@ -166,12 +214,17 @@ TEST_CASE("module output rule: legs move only when armed or deactivated, a deact
     CAPTURE(name(s));
     const sg::ModuleOutputs o = sg::module_outputs(s);
     const bool deact = sg::module_deactivated(s);
-    CHECK(o.legs == (s == S::armed ? LegDrive::command : s == S::deactivated ? LegDrive::base : LegDrive::stopped));
+    CHECK(o.legs == (s == S::armed         ? LegDrive::command
+                     : s == S::deactivated ? LegDrive::base
+                     : s == S::distributed ? LegDrive::own_law
+                                           : LegDrive::stopped));
     CHECK(o.reports == !deact);
+    CHECK(o.phase_reports == (s == S::distributed));
     CHECK(o.takes_command == (s == S::armed));
-    CHECK(o.watchdog == (s == S::armed || s == S::deactivated || s == S::deactivated_disarmed));
+    CHECK(o.watchdog == (s == S::armed || s == S::deactivated || s == S::deactivated_disarmed || s == S::distributed));
     namespace F = sg::proto;
-    const uint8_t want = (s == S::armed || s == S::deactivated ? F::ModuleStatusFlag::armed : 0) |
+    const uint8_t want = (s == S::armed || s == S::deactivated || s == S::distributed ? F::ModuleStatusFlag::armed : 0) |
+                         (s == S::distributed ? F::ModuleStatusFlag::distributed : 0) |
                          (s == S::failsafe || s == S::deactivated_failsafe ? F::ModuleStatusFlag::failsafe : 0) |
                          (s == S::estop || s == S::deactivated_estop ? F::ModuleStatusFlag::estop : 0);
     CHECK(o.status == want);
@@ -200,6 +253,11 @@ TEST_CASE("a real module walks every (state, event) pair as the table says, with
       switch (sg::module_outputs(to).legs) {
         case LegDrive::stopped: break;
         case LegDrive::base: want[0] = kBaseL; want[1] = kBaseR; break;
+        case LegDrive::own_law:
+          // No neighbour heard: the sources pull on nobody and the law gives the bases.
+          want[0] = kOwnL;
+          want[1] = kOwnR;
+          break;
         case LegDrive::command:
           if (e == ModuleEvent::command) {
             want[0] = kCmdL;
@@ -215,7 +273,7 @@ TEST_CASE("a real module walks every (state, event) pair as the table says, with
       }
       CHECK(r.pwm.comparator(sg::Side::left) == want[0]);
       CHECK(r.pwm.comparator(sg::Side::right) == want[1]);
-      CHECK((r.mod->status_flags() & 0x7) == sg::module_outputs(to).status);
+      CHECK((r.mod->status_flags() & 0x17) == sg::module_outputs(to).status);
       CHECK(r.mod->deactivated() == sg::module_deactivated(to));
 
       // The latch on flash follows the state.
@@ -223,9 +281,9 @@ TEST_CASE("a real module walks every (state, event) pair as the table says, with
       const bool has = sg::load_u32(r.store, sg::StoreKey::estop, &latched) == sg::Status::ok;
       CHECK((has && latched != 0) == sg::module_estopped(to));
 
-      // Reports: sent at the report period unless the state is silent.
+      // Reports: sent at the report period (distributed: the own tick) unless the state is silent.
       const size_t sent = r.radio.sent.size();
-      for (int k = 0; k < 40; ++k) {
+      for (int k = 0; k < 80; ++k) {
         r.now_us += 1000;
         r.mod->update();
       }

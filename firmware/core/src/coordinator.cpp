@@ -98,6 +98,7 @@ void Coordinator::poll() {
   serve_host();
   drain_radio();
   run_bursts(clock_.now_us());
+  run_switch(clock_.now_us());
 }
 
 RequestResult Coordinator::run_control(proto::RunOp op) {
@@ -107,11 +108,18 @@ RequestResult Coordinator::run_control(proto::RunOp op) {
     case proto::RunOp::stop: e = RunEvent::stop; break;
     case proto::RunOp::estop: e = RunEvent::estop; break;
     case proto::RunOp::arm: e = RunEvent::arm; break;
+    case proto::RunOp::distributed: e = RunEvent::distribute; break;
+    case proto::RunOp::centralized: e = RunEvent::centralize; break;
   }
   const RunState from = run_;
   const RunStep step = coordinator_run_next(from, e, radio_trust());
   if (step.refusal != Status::ok) return RequestResult::refused(step.refusal, kNoDetail, step.reason);
+  if (e == RunEvent::distribute) {
+    const RequestResult ok = distribute();
+    if (!ok.ok()) return ok;
+  }
   run_ = step.next;
+  gateway_after_event(from, e);
   // Actions that belong to the event, not to the state: every estop request
   // stops again (a host repeating estop must never be ignored), every arm
   // is broadcast (modules stopped or in fail-safe need it to move again).
@@ -140,13 +148,21 @@ void Coordinator::enter_estop() {
 void Coordinator::tick() {
   const uint64_t now = clock_.now_us();
   if (now >= ticks_.next_us + ticks_.period_us) stats_.count(proto::Stat::tick_overruns);
-  if (tables_.apply_pending(&table_, &ticks_.period_us, stats_)) law_.prepare(table_, learner_);
+  // In distributed mode a committed table is pushed to the modules and
+  // swapped in at the switch instant (gateway_tick), not here.
+  const bool gateway = coordinator_run_outputs(run_).gateway;
+  if (!gateway && tables_.apply_pending(&table_, &ticks_.period_us, stats_)) law_.prepare(table_, learner_);
+  if (gateway) gateway_tick(now);
   const RunOutputs out = coordinator_run_outputs(run_);
 
   track_modules();
-  LawInputs in{nodes_.angle, nodes_.known, extra_, 0, nodes_.hold_base, nodes_.in_order, out.law};
-  if (out.law) in.extra_count = learner_.extra_edges(extra_, sizeof extra_ / sizeof extra_[0]);
-  law_.tick(table_, in, nodes_.cmp, &order_);
+  if (run_ == RunState::distributed) {
+    relay_phases(now);
+  } else {
+    LawInputs in{nodes_.angle, nodes_.known, extra_, 0, nodes_.hold_base, nodes_.in_order, out.law};
+    if (out.law) in.extra_count = learner_.extra_edges(extra_, sizeof extra_ / sizeof extra_[0]);
+    law_.tick(table_, in, nodes_.cmp, &order_);
+  }
 
   send_commands();
   if (cfg_.telemetry) send_telemetry();

@@ -85,7 +85,8 @@ void Coordinator::send_commands() {
   const size_t nodes = table_.nodes();
   const uint8_t state = state_flags();
   if (coordinator_run_outputs(run_).estop_frames) send_control(proto::RadioOp::estop, kBroadcastId, 0, 0);
-  if (nodes == 0) {
+  if (nodes == 0 || !coordinator_run_outputs(run_).commands) {
+    // Distributed mode: no commands, but the modules still learn our epoch.
     proto::RadioHeartbeat hb;
     hb.tick = ticks_.index;
     hb.state = state;
@@ -124,14 +125,28 @@ void Coordinator::on_radio_frame(size_t len) {
   size_t body_len = 0;
   if (session_.open(radio_buf_, len, &h, &body, &body_len) != Status::ok) return;
   if (h.sender == kCoordinatorId) return;  // our own broadcast echoed back
+  // A module's estop re-broadcast is for its peers: the stop came from us.
+  if (h.kind == proto::RadioKind::control && h.sender < table_.modules()) return;
   proto::RadioReport r;
-  if (h.sender >= table_.modules() || h.kind != proto::RadioKind::report ||
-      proto::decode(body, body_len, &r) != Status::ok) {
+  proto::RadioPhase p;
+  bool ok = h.sender < table_.modules();
+  if (ok && h.kind == proto::RadioKind::report) {
+    ok = proto::decode(body, body_len, &r) == Status::ok;
+  } else if (ok && h.kind == proto::RadioKind::phase) {
+    ok = proto::decode(body, body_len, &p) == Status::ok;
+  } else {
+    ok = false;
+  }
+  if (!ok) {
     stats_.count(proto::Stat::radio_malformed);
     return;
   }
   if (session_.accept(h.sender, h, nullptr) != Status::ok) return;
-  on_report(h, r);
+  if (h.kind == proto::RadioKind::phase) {
+    on_phase(h, p);
+  } else {
+    on_report(h, r);
+  }
 }
 
 void Coordinator::on_report(const proto::RadioHeader& h, const proto::RadioReport& r) {
@@ -151,8 +166,16 @@ void Coordinator::on_report(const proto::RadioHeader& h, const proto::RadioRepor
   t.fresh = true;
   t.status = r.status;
   t.last_heard_tick = r.tick;
+  t.staged_hash = r.staged_hash;
+  t.running_hash = 0;  // a plain report: centralized
   nodes_.angle[2u * h.sender] = r.angle_left;
   nodes_.angle[2u * h.sender + 1] = r.angle_right;
 }
 
+}  // namespace sg
+
+namespace sg {
+// The gateway's frames (coordinator_gateway.cpp) are sealed here too.
+template Status Coordinator::send_radio<proto::RadioRows>(const proto::RadioRows&);
+template Status Coordinator::send_radio<proto::RadioTableSwitch>(const proto::RadioTableSwitch&);
 }  // namespace sg

@@ -204,6 +204,9 @@ void Coordinator::serve_host() {
 
 RequestResult Coordinator::module_control(uint8_t module, proto::ModuleOp op) {
   if (module >= table_.modules()) return RequestResult::refused(Status::bad_module, module, "module not in the active table");
+  if (coordinator_run_outputs(run_).gateway) {
+    return RequestResult::refused(Status::bad_state, kNoDetail, "deactivation runs in centralized mode only");
+  }
   ModuleTrack& t = track_[module];
   if (op == proto::ModuleOp::deactivate) {
     t.deactivated = true;

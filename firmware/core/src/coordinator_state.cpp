@@ -21,10 +21,21 @@ RunStep coordinator_run_next(RunState s, RunEvent e, RadioTrust trust) {
           return {s, Status::store_error, "replay floors corrupt: radio off (see log)"};
       }
       if (s == S::estopped) return {s, Status::estop_latched, "emergency stop latched: arm first"};
+      if (s == S::distributing || s == S::distributed) return {s, Status::ok, ""};  // running already
       return {S::running, Status::ok, ""};
+    // Stop, estop and arm always end distributed mode: the collective is
+    // stopped, or re-armed, under the coordinator.
     case RunEvent::stop: return {s == S::estopped ? S::estopped : S::stopped, Status::ok, ""};
     case RunEvent::estop: return {S::estopped, Status::ok, ""};
-    case RunEvent::arm: return {s == S::running ? S::running : S::stopped, Status::ok, ""};
+    case RunEvent::arm: return {s == S::stopped || s == S::estopped ? S::stopped : S::running, Status::ok, ""};
+    case RunEvent::distribute:
+      if (s == S::estopped) return {s, Status::estop_latched, "emergency stop latched: arm first"};
+      if (s == S::stopped) return {s, Status::bad_state, "distributed mode runs the law: start first"};
+      return {s == S::running ? S::distributing : s, Status::ok, ""};
+    case RunEvent::centralize:
+      return {s == S::distributing || s == S::distributed ? S::running : s, Status::ok, ""};
+    case RunEvent::rows_staged: return {s == S::distributing ? S::distributed : s, Status::ok, ""};
+    case RunEvent::rows_timeout: return {s == S::distributing ? S::running : s, Status::ok, ""};
   }
   return {s, Status::bad_field, "no such run operation"};
 }
@@ -32,12 +43,15 @@ RunStep coordinator_run_next(RunState s, RunEvent e, RadioTrust trust) {
 RunOutputs coordinator_run_outputs(RunState s) {
   using F = proto::StateFlag;
   switch (s) {
-    // law, estop_frames, resend_host_arm, arm_by_policy, learner, flags
-    case RunState::stopped: return {false, false, true, false, false, 0};
-    case RunState::running: return {true, false, true, true, true, F::running};
-    case RunState::estopped: return {false, true, false, false, false, F::estop};
+    // law, commands, gateway, estop_frames, resend_host_arm, arm_by_policy, learner, flags
+    case RunState::stopped: return {false, true, false, false, true, false, false, 0};
+    case RunState::running: return {true, true, false, false, true, true, true, F::running};
+    case RunState::estopped: return {false, true, false, true, false, false, false, F::estop};
+    case RunState::distributing: return {true, true, true, false, true, true, false, F::running};
+    // The learner stays off in distributed mode (it would need the gateway in the loop).
+    case RunState::distributed: return {false, false, true, false, false, false, false, F::running};
   }
-  return {false, false, false, false, false, 0};
+  return {false, true, false, false, false, false, false, 0};
 }
 
 bool coordinator_sends_arm(const RunOutputs& out, const ArmFacts& f, uint32_t max_failsafe_ms) {

@@ -24,15 +24,9 @@ void compute_law(const GraphTable& table, const PhaseVectors& phase, const Extra
   float acc_s[kMaxNodes];
   float acc_c[kMaxNodes];
   for (size_t i = 0; i < nodes; ++i) {
-    float a = 0.0f;
-    float b = 0.0f;
-    for (size_t e = row[i]; e < row[i + 1]; ++e) {
-      const uint8_t j = src[e];
-      a += w[e] * sv[j];
-      b += w[e] * cv[j];
-    }
-    acc_s[i] = a;
-    acc_c[i] = b;
+    const RowSums r = row_sums(src, w, row[i], row[i + 1], sv, cv);
+    acc_s[i] = r.a;
+    acc_c[i] = r.b;
   }
   // Learned links come after the table's edges, in their own fixed order.
   for (size_t k = 0; k < extra_count; ++k) {
@@ -47,8 +41,7 @@ void compute_law(const GraphTable& table, const PhaseVectors& phase, const Extra
       cmp_out[i] = base;
       continue;
     }
-    const float coupling = cv[i] * acc_s[i] - sv[i] * acc_c[i];
-    cmp_out[i] = to_comparator(static_cast<float>(base) + coupling, base);
+    cmp_out[i] = row_comparator(base, sv[i], cv[i], RowSums{acc_s[i], acc_c[i]});
   }
 }
 

@@ -77,6 +77,12 @@ Status Module::begin() {
   const uint64_t now = clock_.now_us();
   last_valid_us_ = now;
   next_report_us_ = now;
+  stage_.drop();
+  rows_ = ModuleRows{};
+  peers_.clear();
+  switch_.set = false;
+  heard_peer_ = false;
+  estop_until_us_ = 0;
   return result;
 }
 
@@ -91,9 +97,9 @@ void Module::note_boot(const char* text) {
 }
 
 uint64_t Module::failsafe_deadline_us() const {
-  uint64_t hold = static_cast<uint64_t>(period_us_) * cfg_.hold_ticks_x2 / 2;
-  if (hold > cfg_.failsafe_max_us) hold = cfg_.failsafe_max_us;
-  return last_valid_us_ + hold;
+  // Distributed mode watches the in-neighbours, not the coordinator.
+  const uint64_t last = module_outputs(state_).phase_reports ? last_peer_us_ : last_valid_us_;
+  return last + hold_us();
 }
 
 void Module::set_output(uint16_t left, uint16_t right) {
@@ -109,6 +115,7 @@ void Module::drive_outputs() {
     case LegDrive::stopped: set_output(0, 0); break;
     case LegDrive::command: set_output(cmd_[0], cmd_[1]); break;
     case LegDrive::base: set_output(base_[0], base_[1]); break;
+    case LegDrive::own_law: set_output(own_cmp_[0], own_cmp_[1]); break;
   }
 }
 
@@ -121,6 +128,16 @@ void Module::handle(ModuleEvent e) {
   // wait for the next tick's values instead of resuming old ones.
   if (module_estopped(to) && !module_estopped(from)) (void)save_u32(store_, StoreKey::estop, 1);
   if (module_estopped(from) && !module_estopped(to) && e == ModuleEvent::arm) (void)save_u32(store_, StoreKey::estop, 0);
+  const uint64_t now = clock_.now_us();
+  // Distributed mode: the neighbours may not hear the gateway, so a stop we
+  // accepted is said again under our own sender and counter.
+  if (module_estopped(to) && from == ModuleState::distributed) {
+    estop_until_us_ = now + cfg_.estop_rebroadcast_us;
+    estop_next_us_ = now;
+    rebroadcast_estop(now);
+  }
+  if (to == ModuleState::distributed && from != ModuleState::distributed) enter_distributed(now);
+  if (from == ModuleState::distributed && to != ModuleState::distributed) switch_.set = false;
   if (to == ModuleState::armed && from != ModuleState::armed) {
     if (e == ModuleEvent::reactivate) {
       // Keep turning at the base comparators, held like a command (so the
@@ -151,17 +168,25 @@ void Module::on_frame(const uint8_t* frame, size_t len) {
   const uint8_t* body = nullptr;
   size_t body_len = 0;
   if (session_.open(frame, len, &h, &body, &body_len) != Status::ok) return;
-  if (h.sender != kCoordinatorId) return;  // another module's report: normal traffic, not for us
+  if (h.sender != kCoordinatorId) {
+    // Another module: its phase reports and estop re-broadcasts (distributed mode).
+    if (h.sender < kMaxModules && h.sender != session_.device_id()) on_peer_frame(h, body, body_len);
+    return;
+  }
   if (session_.check(0, h) != Status::ok) return;
   // Decode completely before accepting: a frame that fails changes nothing.
   proto::RadioCommand cmd;
   proto::RadioControl ctl;
   proto::RadioHeartbeat hb;
+  proto::RadioRows rows;
+  proto::RadioTableSwitch sw;
   Status dec = Status::unknown_message;
   switch (h.kind) {
     case proto::RadioKind::command: dec = proto::decode(body, body_len, &cmd); break;
     case proto::RadioKind::control: dec = proto::decode(body, body_len, &ctl); break;
     case proto::RadioKind::heartbeat: dec = proto::decode(body, body_len, &hb); break;
+    case proto::RadioKind::rows: dec = proto::decode(body, body_len, &rows); break;
+    case proto::RadioKind::table_switch: dec = proto::decode(body, body_len, &sw); break;
     default: break;
   }
   if (dec != Status::ok) {
@@ -170,6 +195,7 @@ void Module::on_frame(const uint8_t* frame, size_t len) {
   }
   bool new_session = false;
   if (session_.accept(0, h, &new_session) != Status::ok) return;
+  heard_peer_ = true;
   // See module.hpp: a new epoch of our own lets a rebooted coordinator refuse old reports.
   if (new_session) (void)session_.new_epoch();
   switch (h.kind) {
@@ -180,6 +206,8 @@ void Module::on_frame(const uint8_t* frame, size_t len) {
       if (hb.state & proto::StateFlag::estop) handle(ModuleEvent::estop);
       note_liveness();
       break;
+    case proto::RadioKind::rows: on_rows(rows); break;
+    case proto::RadioKind::table_switch: on_switch(sw); break;
     default: break;
   }
 }
@@ -194,7 +222,7 @@ void Module::on_command(const proto::RadioCommand& c) {
   const bool has_right = left + 1 >= first && left + 1 < end;
   if (!has_left && !has_right) return;  // not addressed: says nothing about our liveness
   note_liveness();
-  period_us_ = clamp_period(c.period_us);
+  if (!module_outputs(state_).phase_reports) period_us_ = clamp_period(c.period_us);  // distributed: the rows say
   if (module_outputs(state_).takes_command) {
     if (has_left) cmd_[0] = clamp_cmp(c.cmp.data[left - first]);
     if (has_right) cmd_[1] = clamp_cmp(c.cmp.data[left + 1 - first]);
@@ -222,7 +250,15 @@ void Module::on_control(const proto::RadioControl& c) {
 
 void Module::update() {
   const uint64_t now = clock_.now_us();
+  run_switch(now);
   if (module_outputs(state_).watchdog && now >= failsafe_deadline_us()) handle(ModuleEvent::link_timeout);
+  rebroadcast_estop(now);
+  if (module_outputs(state_).phase_reports) {
+    // Our own tick: no coordinator tick to follow.
+    if (now >= next_own_tick_us_ && session_.sending()) distributed_tick(now);
+    drive_outputs();
+    return;
+  }
   drive_outputs();  // also retries a PWM write that failed
   if (!session_.sending() || !module_outputs(state_).reports || now < next_report_us_) return;
   next_report_us_ += cfg_.report_period_us;
@@ -231,22 +267,14 @@ void Module::update() {
 }
 
 void Module::send_report() {
-  bool fault = false;
-  for (size_t side = 0; side < 2; ++side) {
-    float a = 0.0f;
-    if (encoder_.read_angle(static_cast<Side>(side), &a) == Status::ok && is_finite(a)) {
-      angle_rad_[side] = a;
-    } else {
-      fault = true;  // report the last good angle and say so
-    }
-  }
-  encoder_fault_ = fault;
+  read_angles();
   proto::RadioReport r;
   r.tick = last_tick_;
   r.sample_us = static_cast<uint32_t>(clock_.now_us());
   r.angle_left = rad_to_counts(angle_rad_[0]);
   r.angle_right = rad_to_counts(angle_rad_[1]);
   r.status = status_flags();
+  r.staged_hash = stage_.staged_hash();
   size_t len = 0;
   if (session_.seal(r, radio_buf_, sizeof radio_buf_, &len) != Status::ok) return;
   if (radio_.send(radio_buf_, len) == Status::ok) stats_.count(proto::Stat::radio_tx);

@@ -8,9 +8,31 @@ namespace sg {
 namespace {
 
 // The coordinator's floors: version u8 (1), then u32 per module slot. A slot
-// never heard holds 0. A module's single floor is a plain u32 record.
+// never heard holds 0. A module's coordinator floor is a plain u32 record, its
+// neighbours' floors a record of the coordinator's layout.
 constexpr uint8_t kModuleEpochsVersion = 1;
 constexpr size_t kModuleEpochsBytes = 1 + 4 * kMaxModules;
+
+// Loads a per-module floor record into floor[0..kMaxModules); not_found
+// leaves zeros.
+Status load_epochs_record(Store& store, StoreKey key, uint32_t* floor) {
+  uint8_t rec[kModuleEpochsBytes + 1];
+  size_t len = 0;
+  const Status s = store.load(key, rec, sizeof rec, &len);
+  if (s != Status::ok && s != Status::not_found) return Status::store_error;
+  if (s == Status::ok) {
+    if (len != kModuleEpochsBytes || rec[0] != kModuleEpochsVersion) return Status::store_error;
+    for (size_t p = 0; p < kMaxModules; ++p) floor[p] = load_u32(rec + 1 + 4 * p);
+  }
+  return Status::ok;
+}
+
+Status save_epochs_record(Store& store, StoreKey key, const uint32_t* floor, size_t peer, uint32_t epoch) {
+  uint8_t rec[kModuleEpochsBytes];
+  rec[0] = kModuleEpochsVersion;
+  for (size_t p = 0; p < kMaxModules; ++p) store_u32(rec + 1 + 4 * p, p == peer ? epoch : floor[p]);
+  return store.save(key, rec, sizeof rec) == Status::ok ? Status::ok : Status::store_error;
+}
 
 }  // namespace
 
@@ -33,15 +55,9 @@ Status RadioSession<R>::load_floors() {
     const Status s = load_u32(store_, StoreKey::peer_epoch, &v);
     if (s != Status::ok && s != Status::not_found) return Status::store_error;
     floor_[0] = s == Status::ok ? v : 0;
+    if (load_epochs_record(store_, StoreKey::neighbour_epochs, floor_ + 1) != Status::ok) return Status::store_error;
   } else {
-    uint8_t rec[kModuleEpochsBytes + 1];
-    size_t len = 0;
-    const Status s = store_.load(StoreKey::module_epochs, rec, sizeof rec, &len);
-    if (s != Status::ok && s != Status::not_found) return Status::store_error;
-    if (s == Status::ok) {
-      if (len != kModuleEpochsBytes || rec[0] != kModuleEpochsVersion) return Status::store_error;
-      for (size_t p = 0; p < kPeers; ++p) floor_[p] = load_u32(rec + 1 + 4 * p);
-    }
+    if (load_epochs_record(store_, StoreKey::module_epochs, floor_) != Status::ok) return Status::store_error;
   }
   // Strictly newer sessions only: the epoch that was current before our
   // restart may have been recorded in full.
@@ -116,12 +132,13 @@ Status RadioSession<R>::accept(size_t peer, const proto::RadioHeader& h, bool* n
 template <SessionRole R>
 Status RadioSession<R>::save_floor(size_t peer, uint32_t epoch) {
   if constexpr (R == SessionRole::module) {
-    if (save_u32(store_, StoreKey::peer_epoch, epoch) != Status::ok) return Status::store_error;
+    if (peer == 0) {
+      if (save_u32(store_, StoreKey::peer_epoch, epoch) != Status::ok) return Status::store_error;
+    } else if (save_epochs_record(store_, StoreKey::neighbour_epochs, floor_ + 1, peer - 1, epoch) != Status::ok) {
+      return Status::store_error;
+    }
   } else {
-    uint8_t rec[kModuleEpochsBytes];
-    rec[0] = kModuleEpochsVersion;
-    for (size_t p = 0; p < kPeers; ++p) store_u32(rec + 1 + 4 * p, p == peer ? epoch : floor_[p]);
-    if (store_.save(StoreKey::module_epochs, rec, sizeof rec) != Status::ok) return Status::store_error;
+    if (save_epochs_record(store_, StoreKey::module_epochs, floor_, peer, epoch) != Status::ok) return Status::store_error;
   }
   floor_[peer] = epoch;
   return Status::ok;
@@ -132,6 +149,13 @@ Status RadioSession<R>::clear_floors() {
   Status s = Status::ok;
   if constexpr (R == SessionRole::module) {
     s = save_u32(store_, StoreKey::peer_epoch, 0);
+    // A neighbour record exists only once distributed mode heard a module.
+    uint8_t probe[kModuleEpochsBytes + 1];
+    size_t len = 0;
+    if (s == Status::ok && store_.load(StoreKey::neighbour_epochs, probe, sizeof probe, &len) != Status::not_found) {
+      const uint32_t zeros[kMaxModules] = {};
+      s = save_epochs_record(store_, StoreKey::neighbour_epochs, zeros, kMaxModules, 0);
+    }
   } else {
     uint8_t rec[kModuleEpochsBytes] = {};
     rec[0] = kModuleEpochsVersion;

@@ -29,6 +29,11 @@ inline void store_u16(uint8_t* p, uint16_t v) {
 inline void store_u32(uint8_t* p, uint32_t v) {
   for (int i = 0; i < 4; ++i) p[i] = static_cast<uint8_t>(v >> (8 * i));
 }
+inline void store_f32(uint8_t* p, float f) {
+  uint32_t bits;
+  copy_bytes(&bits, &f, sizeof bits);
+  store_u32(p, bits);
+}
 
 }  // namespace sg
 

@@ -13,6 +13,13 @@
 // index of the offending item (0xFFFF if none) and a short reason; nothing is
 // changed by a refused request.
 //
+// Distributed mode (protocol SPEC 3.3, coordinator_gateway.cpp): the
+// coordinator becomes a gateway. It pushes every module its rows, schedules
+// one switch for all of them once every module reports the rows staged (or
+// aborts the push everywhere), relays telemetry built from the phase reports
+// it hears, marks modules that run another table as out of date, and keeps
+// the estop. It sends no commands: losing it changes nothing for the modules.
+//
 // State: whether the law runs is one RunState (coordinator_state.hpp), moved
 // only by coordinator_run_next(); the radio's security is the RadioSession,
 // the serial link's framing and handshake the SerialEndpoint, table transfer
@@ -31,6 +38,8 @@
 #include "sg/law.hpp"
 #include "sg/law_engine.hpp"
 #include "sg/learner.hpp"
+#include "sg/module_rows.hpp"
+#include "sg/neighbour_table.hpp"
 #include "sg/order.hpp"
 #include "sg/proto/messages.hpp"
 #include "sg/proto/status.hpp"
@@ -64,6 +73,14 @@ struct CoordinatorConfig {
   /// Also run the other arithmetic every tick and record how far the two
   /// differ (law_comparison()); a diagnostic for the emulator.
   bool compare_laws = false;
+  /// Distributed mode: gateway ticks a push of rows may take before it is
+  /// aborted everywhere, the switch instant in ticks ahead of the last
+  /// module's staging, copies of each switch frame (one every
+  /// repeat_interval_us), and rows frames sent per gateway tick at most.
+  uint16_t push_timeout_ticks = 40;
+  uint8_t switch_lead_ticks = 3;
+  uint8_t switch_copies = 6;
+  uint16_t rows_frames_per_tick = 24;
 };
 
 /// Simulation-only requests, implemented by the emulator's world. On
@@ -110,7 +127,13 @@ class Coordinator {
   // ---- read-only state for the emulator, the ESP32 glue and tests
   bool provisioned() const { return session_.provisioned(); }
   RunState run_state() const { return run_; }
-  bool running() const { return run_ == RunState::running; }
+  bool running() const { return run_ == RunState::running || run_ == RunState::distributing || run_ == RunState::distributed; }
+  /// Distributed mode (the modules run the law; this is a gateway).
+  bool distributed() const { return run_ == RunState::distributed; }
+  /// Modules whose phase reports show another table than ours (bit m).
+  uint64_t out_of_date_modules() const { return out_of_date_; }
+  /// Hash of the rows being pushed (0: no push in progress).
+  uint32_t push_hash() const { return push_.hash; }
   bool estopped() const { return run_ == RunState::estopped; }
   bool fingerprint_locked() const { return host_.locked(); }
   bool table_pending() const { return tables_.pending(); }
@@ -164,6 +187,27 @@ class Coordinator {
     uint32_t last_heard_tick = 0; ///< our tick echoed in its latest report
     uint64_t halted_since_us = 0;  ///< its last report before that (or the first, if that shows the fail-safe)
     uint64_t last_report_us = 0;   ///< device time of the tick that took its latest report
+    uint32_t staged_hash = 0;      ///< rows it reports staged (distributed-mode push)
+    uint32_t running_hash = 0;     ///< table its phase reports say it runs (0: centralized)
+  };
+
+  /// A push of rows in progress (hash 0: none).
+  struct Push {
+    uint32_t hash = 0;
+    bool of_pending = false;     ///< rows of the pending table (else of the active one)
+    uint32_t deadline_tick = 0;
+    uint16_t cursor = 0;         ///< next module to send rows to (round robin)
+  };
+  /// A scheduled switch whose copies are still going out.
+  struct SwitchBurst {
+    bool used = false;
+    proto::SwitchOp op = proto::SwitchOp::commit;
+    proto::NetMode mode = proto::NetMode::centralized;
+    uint32_t hash = 0;
+    uint64_t at_us = 0;          ///< the instant (commit)
+    bool apply_pending = false;  ///< our own pending table is swapped in at the instant
+    uint8_t remaining = 0;
+    uint64_t next_us = 0;
   };
 
   /// What the law reads and writes per node, and what telemetry reports.
@@ -224,6 +268,20 @@ class Coordinator {
   void track_modules();
   void send_commands();
 
+  // gateway side (coordinator_gateway.cpp)
+  RequestResult distribute();
+  void on_phase(const proto::RadioHeader& h, const proto::RadioPhase& p);
+  /// Effects of a run event on distributed mode: a push started, a switch
+  /// back to centralized, an abort.
+  void gateway_after_event(RunState from, RunEvent e);
+  void gateway_tick(uint64_t now_us);
+  void start_push(const TableBlob& blob, bool of_pending);
+  void send_rows_round();
+  void start_switch(proto::SwitchOp op, proto::NetMode mode, uint32_t hash, uint64_t at_us, bool apply_pending);
+  void run_switch(uint64_t now_us);
+  void relay_phases(uint64_t now_us);
+  uint32_t stale_us() const;
+
   void enter_estop();
   /// The learned links' weight or candidates changed: they bound the integer
   /// law's scale, so its weights are quantized again.
@@ -255,6 +313,12 @@ class Coordinator {
   Calibration calib_;
   uint8_t radio_buf_[proto::kMaxRadio] = {};
   proto::Telemetry telemetry_;  // member, not stack: it is ~700 bytes
+  // gateway
+  Push push_;
+  SwitchBurst switch_;
+  NeighbourTable peers_;
+  ModuleRows rows_scratch_;     // member, not stack: 1.3 KiB
+  uint64_t out_of_date_ = 0;
 };
 
 }  // namespace sg

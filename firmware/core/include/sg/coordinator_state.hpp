@@ -14,11 +14,20 @@ enum class RunState : uint8_t {
   stopped,   ///< legs commanded to 0, modules kept alive by heartbeats or zero commands
   running,   ///< the law runs every tick and its comparators go out
   estopped,  ///< emergency stop latched on flash; estop frames go out every tick
+  /// Running centrally while every module is sent its rows; a switch into
+  /// distributed mode follows once all of them report the rows staged.
+  distributing,
+  /// Distributed mode: the modules run the law; the coordinator is a gateway
+  /// (no commands; telemetry relayed from the phase reports it hears).
+  distributed,
 };
-inline constexpr size_t kRunStateCount = 3;
+inline constexpr size_t kRunStateCount = 5;
 
-enum class RunEvent : uint8_t { start, stop, estop, arm };
-inline constexpr size_t kRunEventCount = 4;
+/// The host's run_control operations, and the two outcomes of a push of
+/// rows: every module staged them (a switch is scheduled), or the push ran
+/// out of time (aborted everywhere).
+enum class RunEvent : uint8_t { start, stop, estop, arm, distribute, centralize, rows_staged, rows_timeout };
+inline constexpr size_t kRunEventCount = 8;
 
 /// Whether the radio may be used (RadioSession): start is refused otherwise,
 /// each reason with its own status and text.
@@ -39,6 +48,8 @@ RunStep coordinator_run_next(RunState s, RunEvent e, RadioTrust trust);
 /// What the state decides every tick.
 struct RunOutputs {
   bool law;           ///< comparators come from the law (else every node gets 0)
+  bool commands;      ///< command frames go out every tick (not in distributed mode)
+  bool gateway;       ///< rows are pushed, phase reports relayed as telemetry
   bool estop_frames;  ///< an estop control frame is broadcast every tick
   /// The host's last arm is sent again to a module that still reports not
   /// armed: one burst can miss a module on a lossy radio, and the host asked.

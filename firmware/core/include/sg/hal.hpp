@@ -90,6 +90,7 @@ enum class StoreKey : uint8_t {
   calibration = 4,  ///< per-leg comparator -> frequency curves
   estop = 5,        ///< latched emergency stop survives reboots
   module_epochs = 6,///< coordinator: highest radio epoch accepted from each module (replay floor after a reboot)
+  neighbour_epochs = 7,///< module: highest radio epoch accepted from each other module (distributed mode)
 };
 
 /// Largest record the core ever stores (the calibration record is 2177 bytes);

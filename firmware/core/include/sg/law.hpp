@@ -34,6 +34,33 @@ struct ExtraEdge {
 /// maps a non-finite value (never expected) to the base.
 uint16_t to_comparator(float value, uint16_t base);
 
+/// One node's coupling sums over its row: edges [begin, end) of src/weight,
+/// in that order. The centralized law (compute_law) and a module's own tick
+/// in distributed mode both go through this, so the same inputs give the
+/// same bits whichever way they were gathered.
+struct RowSums {
+  float a;  ///< sum w_ji sin_j
+  float b;  ///< sum w_ji cos_j
+};
+inline RowSums row_sums(const uint8_t* src, const float* weight, size_t begin, size_t end, const float* sin_v,
+                        const float* cos_v) {
+  float a = 0.0f;
+  float b = 0.0f;
+  for (size_t e = begin; e < end; ++e) {
+    const uint8_t j = src[e];
+    a += weight[e] * sin_v[j];
+    b += weight[e] * cos_v[j];
+  }
+  return {a, b};
+}
+
+/// The law's last step for one node: base + cos_i A - sin_i B, rounded and
+/// clamped to 0..TOP (to_comparator).
+inline uint16_t row_comparator(uint16_t base, float sin_i, float cos_i, const RowSums& sums) {
+  const float coupling = cos_i * sums.a - sin_i * sums.b;
+  return to_comparator(static_cast<float>(base) + coupling, base);
+}
+
 /// Runs the law for nodes 0..table.nodes()-1 into cmp_out. Nodes with
 /// hold_base[i] != 0 (deactivated or missing module) get their base instead.
 /// Extra edges naming nodes outside the table are ignored.

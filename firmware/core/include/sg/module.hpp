@@ -18,7 +18,17 @@
 //  - Which of these holds is one ModuleState (module_state.hpp): the legs,
 //    the reports and the status flags are read from it, never weighed from
 //    several flags.
-//  - Replay protection (RadioSession): after a reboot only coordinator epochs
+//  - Distributed mode (protocol SPEC 3.3, module_dist.cpp): armed, the module
+//    runs its own tick on its own clock: it broadcasts a phase report and
+//    computes its two legs with the core's law from its rows of the table and
+//    its in-neighbours' latest reports, extrapolated to the tick instant. The
+//    fail-safe then watches its in-neighbours, not the coordinator, and an
+//    estop it accepts is re-broadcast under its own sender and counter (the
+//    latch deduplicates: only the first estop starts a re-broadcast).
+//    Rows are staged and verified before a scheduled switch may use them; a
+//    rejected part never touches the active rows.
+//  - Replay protection (RadioSession): one window and persisted floor per
+//    sender, the coordinator and every other module. After a reboot only coordinator epochs
 //    strictly greater than the one persisted are trusted. When the
 //    coordinator moves to a new epoch (it rebooted, wrapped or restarted a
 //    session), the module starts a new epoch of its own too, so that the
@@ -32,7 +42,10 @@
 #include "sg/config.hpp"
 #include "sg/hal.hpp"
 #include "sg/identity.hpp"
+#include "sg/law.hpp"
+#include "sg/module_rows.hpp"
 #include "sg/module_state.hpp"
+#include "sg/neighbour_table.hpp"
 #include "sg/proto/messages.hpp"
 #include "sg/proto/status.hpp"
 #include "sg/radio_session.hpp"
@@ -50,6 +63,10 @@ struct ModuleConfig {
   /// Radio counter of the first frame after begin(). The protocol starts at 0;
   /// reliability tests start near 2^32 to exercise the epoch bump at the wrap.
   uint32_t first_counter = 0;
+  /// Distributed mode: an accepted estop is re-broadcast this long, every
+  /// estop_repeat_us (the coordinator's burst, from the module).
+  uint32_t estop_rebroadcast_us = 200000;
+  uint32_t estop_repeat_us = 10000;
 };
 
 class Module {
@@ -91,6 +108,14 @@ class Module {
   uint32_t stat(proto::Stat s) const { return stats_.get(s); }
   uint32_t epoch() const { return session_.epoch(); }
   uint32_t peer_epoch() const { return session_.peer_floor(0); }
+  /// Highest epoch accepted from module m and persisted (0: never heard).
+  uint32_t neighbour_epoch(size_t m) const { return session_.peer_floor(1 + m); }
+  /// Distributed mode: the rows in use (table_hash 0: none) and the staging.
+  const ModuleRows& rows() const { return rows_; }
+  uint32_t staged_hash() const { return stage_.staged_hash(); }
+  const NeighbourTable& neighbours() const { return peers_; }
+  /// Comparators of the last own tick of the law (distributed mode).
+  uint16_t own_comparator(Side side) const { return own_cmp_[static_cast<size_t>(side)]; }
   /// Device time at which the fail-safe trips if no valid frame arrives.
   uint64_t failsafe_deadline_us() const;
   /// Why begin() chose safe defaults ("" if every record was sound): a static
@@ -113,6 +138,26 @@ class Module {
   void send_report();
   void note_boot(const char* text);
 
+  // distributed mode (module_dist.cpp)
+  void on_peer_frame(const proto::RadioHeader& h, const uint8_t* body, size_t body_len);
+  void on_rows(const proto::RadioRows& r);
+  void on_switch(const proto::RadioTableSwitch& s);
+  void run_switch(uint64_t now);
+  void distributed_tick(uint64_t now);
+  void read_angles();
+  void send_phase();
+  void rebroadcast_estop(uint64_t now);
+  void enter_distributed(uint64_t now);
+  uint32_t hold_us() const;
+
+  /// A scheduled table switch (radio_table_switch commit), at a local instant.
+  struct PendingSwitch {
+    bool set = false;
+    uint32_t table_hash = 0;
+    proto::NetMode mode = proto::NetMode::centralized;
+    uint64_t at_us = 0;
+  };
+
   ModuleConfig cfg_;
   Clock& clock_;
   PwmOutput& pwm_;
@@ -134,6 +179,24 @@ class Module {
   uint64_t last_valid_us_ = 0;
   uint64_t next_report_us_ = 0;
   uint8_t radio_buf_[proto::kMaxRadio] = {};
+
+  // distributed mode
+  RowsStage stage_;
+  ModuleRows rows_;
+  NeighbourTable peers_;
+  PhaseVectors phase_ = {};
+  PendingSwitch switch_;
+  uint16_t own_cmp_[2] = {};
+  uint16_t tick_angle_[2] = {};   ///< angles sampled at the last own tick
+  int32_t omega_[2] = {};         ///< their velocity over the last own tick
+  bool tick_sampled_ = false;
+  uint64_t tick_sample_us_ = 0;
+  uint64_t next_own_tick_us_ = 0;
+  uint64_t last_peer_us_ = 0;     ///< the last valid phase report of an in-neighbour
+  uint64_t estop_until_us_ = 0;   ///< re-broadcast the estop until then
+  uint64_t estop_next_us_ = 0;
+  bool heard_peer_ = false;       ///< accepted a frame of any peer since boot (else: unheard)
+  uint32_t bumped_for_[kMaxModules] = {};  ///< a peer's epoch we started a new epoch for
 
   const char* boot_note_ = "";
   bool boot_note_sent_ = false;

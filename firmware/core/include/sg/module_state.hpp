@@ -19,8 +19,9 @@ enum class ModuleState : uint8_t {
   deactivated_disarmed,  ///< deactivated before it was armed: legs at 0, silent
   deactivated_failsafe,  ///< went quiet while deactivated: legs at 0, silent
   deactivated_estop,     ///< stopped while deactivated: legs at 0, silent, latched
+  distributed,           ///< armed in distributed mode: legs run the law of its own rows, phase reports
 };
-inline constexpr size_t kModuleStateCount = 8;
+inline constexpr size_t kModuleStateCount = 9;
 
 enum class ModuleEvent : uint8_t {
   arm,           ///< control frame `arm` for us or for all
@@ -28,9 +29,11 @@ enum class ModuleEvent : uint8_t {
   deactivate,    ///< control frame `deactivate` (carries the base comparators)
   reactivate,    ///< control frame `reactivate`
   command,       ///< a command frame that carries our comparators
-  link_timeout,  ///< no valid coordinator frame for the fail-safe hold time
+  link_timeout,  ///< no valid coordinator frame (distributed: no in-neighbour's phase report) for the hold time
+  go_distributed,  ///< a table switch into distributed mode reached its instant, with the rows staged
+  go_centralized,  ///< a table switch back into centralized mode reached its instant
 };
-inline constexpr size_t kModuleEventCount = 6;
+inline constexpr size_t kModuleEventCount = 8;
 
 /// The next state. Events a state does not act on leave it unchanged.
 ModuleState module_next(ModuleState s, ModuleEvent e);
@@ -40,12 +43,14 @@ enum class LegDrive : uint8_t {
   stopped,  ///< comparator 0
   command,  ///< the comparators of the last command (0 until one arrived)
   base,     ///< the base comparators of the deactivate frame
+  own_law,  ///< the comparators of the module's own tick of the law (distributed mode)
 };
 
 /// Everything the state decides, so that no caller weighs flags against each other.
 struct ModuleOutputs {
   LegDrive legs;
   bool reports;        ///< sends angle reports (a deactivated module is silent)
+  bool phase_reports;  ///< the reports are phase reports, sent on the module's own tick
   bool takes_command;  ///< a command's comparators are stored
   bool watchdog;       ///< the fail-safe timer can trip in this state
   uint8_t status;      ///< proto::ModuleStatusFlag bits armed / failsafe / estop

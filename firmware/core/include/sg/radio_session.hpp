@@ -5,8 +5,10 @@
 // The coordinator and the modules own one each. They differ in two facts that
 // go together, so the role (a template parameter) says both: a coordinator
 // sends as kCoordinatorId and tracks one floor per module slot
-// (StoreKey::module_epochs); a module sends as its device id and tracks one
-// floor, its coordinator's (StoreKey::peer_epoch), and holds room for no more.
+// (StoreKey::module_epochs); a module sends as its device id and tracks its
+// coordinator's floor as peer 0 (StoreKey::peer_epoch) and every other
+// module's as peer 1 + m (StoreKey::neighbour_epochs), which distributed mode
+// needs: phase reports come from the other modules.
 //
 // Epoch rule (protocol SPEC, replay rule): every boot and every counter wrap
 // starts a new epoch that is persisted before its first frame. A receiver
@@ -46,7 +48,7 @@ template <SessionRole R>
 class RadioSession {
  public:
   /// Peers whose windows are kept: every module slot, or the coordinator.
-  static constexpr size_t kPeers = R == SessionRole::coordinator ? kMaxModules : 1;
+  static constexpr size_t kPeers = R == SessionRole::coordinator ? kMaxModules : 1 + kMaxModules;
 
   RadioSession(Store& store, StatCounters& stats) : store_(store), stats_(stats) {}
   RadioSession(const RadioSession&) = delete;

@@ -29,6 +29,10 @@ class TableStage {
   RequestResult commit(uint32_t hash, StatCounters& stats);
   /// Drops an unfinished transfer (a pending table stays pending).
   void abort();
+  /// Drops a pending table (its push was aborted); the running one stays.
+  void drop_pending() {
+    if (phase_ == Phase::pending) phase_ = Phase::idle;
+  }
   /// New base comparators for nodes first..first+n-1 of the pending table,
   /// or of a copy of the running one.
   RequestResult set_bases(uint16_t first, const uint16_t* bases, size_t n);
@@ -40,6 +44,8 @@ class TableStage {
   bool pending() const { return phase_ == Phase::pending; }
   /// The running table's blob, nullptr before the first table.
   const TableBlob* active() const { return has_table_ ? &blob_[active_] : nullptr; }
+  /// The committed table waiting for its tick boundary, nullptr if none.
+  const TableBlob* pending_blob() const { return phase_ == Phase::pending ? &blob_[active_ ^ 1u] : nullptr; }
 
  private:
   TableBlob& staging() { return blob_[active_ ^ 1u]; }

@@ -121,6 +121,10 @@ class RadioChannel {
   void set_cut(size_t module, bool cut);
   void set_cut(size_t module, Direction d, bool cut);
   bool cut(size_t module) const { return cut_down_[module] || cut_up_[module]; }
+  /// Distributed mode: a module's frames also reach every other module
+  /// (off by default: centralized runs need only the coordinator to hear them).
+  void set_module_broadcast(bool on) { module_broadcast_ = on; }
+  bool module_broadcast() const { return module_broadcast_; }
   /// The coordinator hears and sends nothing (a stalled coordinator).
   void set_coordinator_cut(bool cut) { coordinator_cut_ = cut; }
   /// A silenced endpoint (0 coordinator, 1 + m module m) is powered off: what
@@ -184,7 +188,7 @@ class RadioChannel {
 
   Status transmit(uint32_t src, const uint8_t* frame, size_t len);
   Status take(uint32_t endpoint, uint8_t* buf, size_t cap, size_t* len);
-  void send_on_link(uint32_t link, uint32_t dst, uint32_t frame);
+  void send_on_link(uint32_t link, uint32_t dst, uint32_t frame, bool from_peer = false);
   bool store_frame(const uint8_t* data, size_t len, uint32_t* index);
   void unref(uint32_t frame);
   bool lose(Link& l, const RadioParams& p);
@@ -195,6 +199,7 @@ class RadioChannel {
   uint32_t hold_timeout_of(uint32_t link) const { return params_[link % 2].hold_timeout_us; }
 
   RadioParams params_[2];
+  bool module_broadcast_ = false;
   const uint64_t* now_us_;
   std::vector<std::unique_ptr<SimRadio>> radios_;
   std::vector<Inbox> inbox_;

@@ -188,6 +188,7 @@ class World final : public SimHooks {
   uint64_t stall_until_us_ = 0;
   uint64_t stall_next_slot_us_ = 0; // tick slots counted while stalled
   bool reboot_coordinator_ = false;
+  bool reboot_after_stall_ = false;  // kill_coordinator: power on again when the stall ends
   uint32_t pending_corrupt_ = 0;    // corrupt_serial bytes, armed after the fault's ack
   uint32_t boots_ = 0;
   uint32_t coordinator_boots_ = 0;
