@@ -151,7 +151,9 @@ void Coordinator::tick() {
   // In distributed mode a committed table is pushed to the modules and
   // swapped in at the switch instant (gateway_tick), not here.
   const bool gateway = coordinator_run_outputs(run_).gateway;
-  if (!gateway && tables_.apply_pending(&table_, &ticks_.period_us, stats_)) law_.prepare(table_, learner_);
+  if (run_ != RunState::distributed && tables_.apply_pending(&table_, &ticks_.period_us, stats_)) {
+    law_.prepare(table_, learner_);
+  }
   if (gateway) gateway_tick(now);
   const RunOutputs out = coordinator_run_outputs(run_);
 

@@ -30,7 +30,10 @@ uint32_t Coordinator::stale_us() const {
 }
 
 RequestResult Coordinator::distribute() {
-  if (table_.modules() == 0) return RequestResult::refused(Status::bad_state, kNoDetail, "no graph table: push one first");
+  // A table committed but not yet swapped in is pushed instead (gateway_tick).
+  if (table_.modules() == 0 && !tables_.pending()) {
+    return RequestResult::refused(Status::bad_state, kNoDetail, "no graph table: push one first");
+  }
   if (!session_.sending()) return RequestResult::refused(Status::not_provisioned, kNoDetail, "radio off: provision first");
   return RequestResult::done();
 }
@@ -38,12 +41,7 @@ RequestResult Coordinator::distribute() {
 void Coordinator::gateway_after_event(RunState from, RunEvent e) {
   const bool was = coordinator_run_outputs(from).gateway;
   const bool is = coordinator_run_outputs(run_).gateway;
-  if (!was && is) {
-    // Into distributed mode with the table in use (a pending one is pushed
-    // after it, from gateway_tick).
-    if (tables_.active() != nullptr) start_push(*tables_.active(), false);
-    return;
-  }
+  if (!was && is) return;  // gateway_tick starts the push
   if (was && !is) {
     if (push_.hash != 0) start_switch(proto::SwitchOp::abort, proto::NetMode::centralized, push_.hash, 0, false);
     push_ = Push{};
@@ -120,10 +118,16 @@ void Coordinator::run_switch(uint64_t now_us) {
 }
 
 void Coordinator::gateway_tick(uint64_t now_us) {
-  // A table committed by the host while in distributed mode is pushed, not
-  // swapped in at the tick boundary.
-  const TableBlob* pend = tables_.pending_blob();
-  if (pend != nullptr && push_.hash != pend->info.hash && !switch_.apply_pending) start_push(*pend, true);
+  // Distributing (still centralized): the table in use is pushed. In
+  // distributed mode a table the host commits is pushed, not swapped in at
+  // the tick boundary, and swapped in at the switch instant.
+  if (run_ == RunState::distributing) {
+    const TableBlob* act = tables_.active();
+    if (act != nullptr && push_.hash != act->info.hash) start_push(*act, false);
+  } else {
+    const TableBlob* pend = tables_.pending_blob();
+    if (pend != nullptr && push_.hash != pend->info.hash && !switch_.apply_pending) start_push(*pend, true);
+  }
   if (push_.hash == 0) return;
   const TableBlob* blob = push_.of_pending ? tables_.pending_blob() : tables_.active();
   if (blob == nullptr || blob->info.hash != push_.hash) {
@@ -132,7 +136,12 @@ void Coordinator::gateway_tick(uint64_t now_us) {
   }
   uint64_t missing = 0;
   for (size_t m = 0; m < blob->info.modules; ++m) {
-    if (track_[m].staged_hash != push_.hash && track_[m].running_hash != push_.hash) missing |= uint64_t{1} << m;
+    // Staged, and armed (a module that is not would ignore the switch and stay stopped).
+    const ModuleTrack& t = track_[m];
+    const uint8_t st = t.status;
+    const bool armed = (st & proto::ModuleStatusFlag::armed) != 0 &&
+                       (st & (proto::ModuleStatusFlag::failsafe | proto::ModuleStatusFlag::estop)) == 0;
+    if (!armed || (t.staged_hash != push_.hash && t.running_hash != push_.hash)) missing |= uint64_t{1} << m;
   }
   const bool all = missing == 0;
   if (all) {
