@@ -146,6 +146,7 @@ struct Rig : LoneCoordinator {
   /// Module 0 reports the rows of the table staged: the push completes at
   /// the next tick (rows_staged), the coordinator becomes a gateway.
   void report_staged() {
+    tick();  // the push starts at a tick; reports from then on count
     proto::RadioReport rep;
     rep.status = proto::ModuleStatusFlag::armed;
     rep.staged_hash = coord->table_hash();
