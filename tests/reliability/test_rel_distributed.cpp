@@ -61,3 +61,91 @@ TEST_CASE("9 modules in distributed mode synchronise like centralized; killing t
   CHECK(driving_after[1] == kDistModules);
   CHECK(driving_after[0] == 0);
 }
+
+namespace {
+
+/// Frames from the coordinator to module m are dropped (m cannot hear the gateway).
+void deafen_to_gateway(DistRun& e, uint32_t m, int kind = -1) {
+  e.world->radio().filter = [m, kind](uint32_t dst, const sg::sim::RadioFrame& f) {
+    const bool from_gateway = f.len > 4 && f.data[4] == sg::kCoordinatorId;
+    const bool kind_ok = kind < 0 || (f.len > 1 && f.data[1] == static_cast<uint8_t>(kind));
+    return dst == m + 1 && from_gateway && kind_ok;
+  };
+}
+
+/// Whether a log event with this text prefix reached the host since the last call.
+bool logged(DistRun& e, const std::string& prefix) {
+  bool seen = false;
+  for (const auto& f : sgtest::drain_frames(e.serial)) {
+    if (f.msg_id != proto::Log::kId) continue;
+    proto::Log lg;
+    REQUIRE(proto::decode(f.payload.data(), f.payload.size(), &lg) == Status::ok);
+    const std::string text(lg.text.data, lg.text.data + lg.text.size);
+    if (text.rfind(prefix, 0) == 0) seen = true;
+  }
+  return seen;
+}
+
+}  // namespace
+
+TEST_CASE("distributed: a module that cannot hear the gateway is stopped by its neighbours' re-broadcast of the estop") {
+  DistRun e(seed_base() * 100 + 7);
+  e.push_and_start(true);
+  REQUIRE(e.time_to_sync(0.9, 15.0) >= 0);
+  deafen_to_gateway(e, 4);
+  e.run_s(1.0);
+  REQUIRE(e.world->module(4).state() == sg::ModuleState::distributed);  // the gateway is not needed
+  REQUIRE(e.modules_driving() == kDistModules);
+  const uint64_t t0 = e.world->now_us();
+  REQUIRE(e.request(proto::RunControl{proto::RunOp::estop}) == Status::ok);
+  while (!e.world->module(4).estopped() && e.world->now_us() - t0 < 1000000) e.world->step();
+  const double ms = static_cast<double>(e.world->now_us() - t0) / 1000.0;
+  figure("time for the estop to reach a module deaf to the gateway, by re-broadcast", ms, "ms", "<= 100", ms <= 100.0, 1);
+  CHECK(e.world->module(4).estopped());
+  CHECK(ms <= 100.0);
+  e.run_s(0.2);
+  CHECK(e.modules_driving() == 0);
+  for (size_t m = 0; m < kDistModules; ++m) CHECK(e.world->module(m).estopped());
+}
+
+TEST_CASE("distributed: a push a module cannot stage aborts everywhere; one that misses the switch is reported out of date") {
+  DistRun e(seed_base() * 100 + 8);
+  e.push_and_start(true);
+  REQUIRE(e.time_to_sync(0.9, 15.0) >= 0);
+  const uint32_t old_hash = e.coord().table_hash();
+  const Bytes next = complete_two_subgraph_table(kDistModules, 250.0f, 1000, 75000);
+  const uint32_t next_hash = sg::crc32c(next.data(), next.size());
+  {
+    // Module 2 hears nothing of the gateway: it never stages the rows.
+    deafen_to_gateway(e, 2);
+    REQUIRE(sgtest::upload_table(next, [&e](const auto& m) { return e.request(m); }) == Status::ok);
+    e.serial.out.clear();
+    e.run_s(4.0);  // past the push timeout (40 ticks)
+    CHECK(logged(e, "table push aborted, rows not staged by modules 2"));
+    CHECK(e.coord().table_hash() == old_hash);
+    CHECK(e.coord().push_hash() == 0);
+    for (size_t m = 0; m < kDistModules; ++m) {
+      CAPTURE(m);
+      CHECK(e.world->module(m).rows().table_hash == old_hash);
+      CHECK(e.world->module(m).staged_hash() == 0);  // the abort dropped every staging
+      CHECK(e.world->module(m).state() == sg::ModuleState::distributed);
+    }
+    CHECK(e.r_min() > 0.9);
+  }
+  {
+    // Module 6 stages the rows but misses every switch frame.
+    deafen_to_gateway(e, 6, static_cast<int>(proto::RadioKind::table_switch));
+    REQUIRE(sgtest::upload_table(next, [&e](const auto& m) { return e.request(m); }) == Status::ok);
+    e.serial.out.clear();
+    e.run_s(3.0);
+    CHECK(e.coord().table_hash() == next_hash);
+    for (size_t m = 0; m < kDistModules; ++m) {
+      CAPTURE(m);
+      CHECK(e.world->module(m).rows().table_hash == (m == 6 ? old_hash : next_hash));
+    }
+    CHECK(e.coord().out_of_date_modules() == (uint64_t{1} << 6));
+    CHECK((e.coord().node_flags(12) & proto::NodeFlag::out_of_date) != 0);
+    CHECK((e.coord().node_flags(10) & proto::NodeFlag::out_of_date) == 0);
+    CHECK(logged(e, "modules out of date (another table): 6"));
+  }
+}
