@@ -72,12 +72,8 @@ const RunState kNext[5][8] = {
                     R::distributed},
 };
 
-/// The refusal of distribute: it runs the law, so only from a running state.
-Status distribute_refusal(RunState s) {
-  if (s == RunState::stopped) return Status::bad_state;
-  if (s == RunState::estopped) return Status::estop_latched;
-  return Status::ok;
-}
+/// distribute is always taken: stopped, the mode is kept for the next start.
+Status distribute_refusal(RunState) { return Status::ok; }
 
 /// The refusal of start in each case; every other event but distribute is always taken.
 Status start_refusal(RunState s, RadioTrust t) {
@@ -297,4 +293,24 @@ TEST_CASE("arm rule: every module status, pending host arm and fail-safe age in 
       }
     }
   }
+}
+
+TEST_CASE("the mode chosen while stopped is the one a start enters; stop keeps it, centralized clears it") {
+  Rig r(true);
+  REQUIRE(r.coord->start_mode() == proto::NetMode::centralized);
+  CHECK(r.event(RunEvent::distribute) == Status::ok);
+  CHECK(r.coord->run_state() == RunState::stopped);
+  CHECK(r.coord->start_mode() == proto::NetMode::distributed);
+  CHECK(r.event(RunEvent::start) == Status::ok);
+  CHECK(r.coord->run_state() == RunState::distributing);
+  CHECK(r.event(RunEvent::stop) == Status::ok);
+  CHECK(r.coord->run_state() == RunState::stopped);
+  CHECK(r.event(RunEvent::start) == Status::ok);
+  CHECK(r.coord->run_state() == RunState::distributing);
+  CHECK(r.event(RunEvent::centralize) == Status::ok);
+  CHECK(r.coord->run_state() == RunState::running);
+  CHECK(r.coord->start_mode() == proto::NetMode::centralized);
+  CHECK(r.event(RunEvent::stop) == Status::ok);
+  CHECK(r.event(RunEvent::start) == Status::ok);
+  CHECK(r.coord->run_state() == RunState::running);
 }

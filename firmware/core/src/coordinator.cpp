@@ -17,6 +17,7 @@ Coordinator::Coordinator(const CoordinatorConfig& cfg, Clock& clock, Radio& radi
       store_(store),
       sim_(sim),
       session_(store, stats_) {
+  start_mode_ = cfg_.start_mode;
   ticks_.period_us = cfg_.tick_period_us;
   if (ticks_.period_us < proto::kTickMinUs || ticks_.period_us > proto::kTickMaxUs) {
     ticks_.period_us = proto::kTickDefaultUs;
@@ -114,12 +115,21 @@ RequestResult Coordinator::run_control(proto::RunOp op) {
   const RunState from = run_;
   const RunStep step = coordinator_run_next(from, e, radio_trust());
   if (step.refusal != Status::ok) return RequestResult::refused(step.refusal, kNoDetail, step.reason);
-  if (e == RunEvent::distribute) {
+  if (e == RunEvent::distribute && step.next == RunState::distributing) {
     const RequestResult ok = distribute();
     if (!ok.ok()) return ok;
   }
+  if (e == RunEvent::distribute) start_mode_ = proto::NetMode::distributed;
+  if (e == RunEvent::centralize) start_mode_ = proto::NetMode::centralized;
   run_ = step.next;
   gateway_after_event(from, e);
+  // A start in distributed mode goes on into it (when there is a table to push).
+  if (e == RunEvent::start && from != run_ && start_mode_ == proto::NetMode::distributed &&
+      distribute().ok()) {
+    const RunState started = run_;
+    run_ = coordinator_run_next(started, RunEvent::distribute, radio_trust()).next;
+    gateway_after_event(started, RunEvent::distribute);
+  }
   // Actions that belong to the event, not to the state: every estop request
   // stops again (a host repeating estop must never be ignored), every arm
   // is broadcast (modules stopped or in fail-safe need it to move again).

@@ -28,10 +28,9 @@ RunStep coordinator_run_next(RunState s, RunEvent e, RadioTrust trust) {
     case RunEvent::stop: return {s == S::estopped ? S::estopped : S::stopped, Status::ok, ""};
     case RunEvent::estop: return {S::estopped, Status::ok, ""};
     case RunEvent::arm: return {s == S::stopped || s == S::estopped ? S::stopped : S::running, Status::ok, ""};
-    case RunEvent::distribute:
-      if (s == S::estopped) return {s, Status::estop_latched, "emergency stop latched: arm first"};
-      if (s == S::stopped) return {s, Status::bad_state, "distributed mode runs the law: start first"};
-      return {s == S::running ? S::distributing : s, Status::ok, ""};
+    // Stopped or stopped hard, the mode is remembered for the next start
+    // (Coordinator), and nothing moves.
+    case RunEvent::distribute: return {s == S::running ? S::distributing : s, Status::ok, ""};
     case RunEvent::centralize:
       return {s == S::distributing || s == S::distributed ? S::running : s, Status::ok, ""};
     case RunEvent::rows_staged: return {s == S::distributing ? S::distributed : s, Status::ok, ""};

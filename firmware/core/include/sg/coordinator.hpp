@@ -81,6 +81,9 @@ struct CoordinatorConfig {
   uint8_t switch_lead_ticks = 3;
   uint8_t switch_copies = 6;
   uint16_t rows_frames_per_tick = 24;
+  /// The mode a start enters (run_control distributed / centralized change
+  /// it; RAM only, this after every boot).
+  proto::NetMode start_mode = proto::NetMode::centralized;
 };
 
 /// Simulation-only requests, implemented by the emulator's world. On
@@ -132,6 +135,8 @@ class Coordinator {
   bool distributed() const { return run_ == RunState::distributed; }
   /// Modules whose phase reports show another table than ours (bit m).
   uint64_t out_of_date_modules() const { return out_of_date_; }
+  /// The mode the next start enters.
+  proto::NetMode start_mode() const { return start_mode_; }
   /// Hash of the rows being pushed (0: no push in progress).
   uint32_t push_hash() const { return push_.hash; }
   bool estopped() const { return run_ == RunState::estopped; }
@@ -319,6 +324,7 @@ class Coordinator {
   NeighbourTable peers_;
   ModuleRows rows_scratch_;     // member, not stack: 1.3 KiB
   uint64_t out_of_date_ = 0;
+  proto::NetMode start_mode_ = proto::NetMode::centralized;
 };
 
 }  // namespace sg
