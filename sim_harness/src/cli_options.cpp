@@ -23,6 +23,7 @@ constexpr Names kFaults[] = {
     {"encoder_stuck", proto::Fault::encoder_stuck},
     {"encoder_garbage", proto::Fault::encoder_garbage},
     {"encoder_ok", proto::Fault::encoder_ok},
+    {"kill_coordinator", proto::Fault::kill_coordinator},
 };
 
 bool parse_double(const char* s, double lo, double hi, double* out) {
@@ -88,6 +89,7 @@ const char* emu_usage() {
          "  --clock-offset-us US     devices power on at random clock offsets up to US (default 20000)\n"
          "  --law float|fixed        the coordinator's law: float (default) or the integer law of FPU-less chips\n"
          "  --law-compare            also run the other law each tick; stats count ticks and the largest difference\n"
+         "  --mode centralized|distributed  the mode a start enters (default centralized; the host can change it)\n"
          "  --fault TICK:NAME:TARGET[:VALUE]  inject a fault (schema fault name) when TICK ticks have run\n"
          "  --stdio                  serial protocol on stdin/stdout (diagnostics on stderr)\n"
          "  --pty                    open a pseudo-terminal and print its path on stdout\n"
@@ -216,6 +218,11 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
       else return bad("float or fixed");
     } else if (a == "--law-compare") {
       o.world.compare_laws = true;
+    } else if (a == "--mode") {
+      if (!need("centralized or distributed")) return false;
+      if (!std::strcmp(v, "centralized")) o.world.start_mode = proto::NetMode::centralized;
+      else if (!std::strcmp(v, "distributed")) o.world.start_mode = proto::NetMode::distributed;
+      else return bad("centralized or distributed");
     } else if (a == "--floor") {
       o.world.floor.enabled = true;
     } else if (a == "--backbone") {
@@ -269,10 +276,10 @@ bool parse_emu_options(int argc, const char* const* argv, EmuOptions* out, std::
   o.world.spread.viscous *= spread_scale;
   o.world.spread.inertia *= spread_scale;
   for (const ScheduledFault& f : o.faults) {
-    const bool encoder = f.fault >= proto::Fault::encoder_off;
+    const bool encoder = f.fault >= proto::Fault::encoder_off && f.fault <= proto::Fault::encoder_ok;
     const uint32_t limit = static_cast<uint32_t>(encoder ? 2 * o.world.modules : o.world.modules);
     const bool needs_target = f.fault != proto::Fault::stall_coordinator && f.fault != proto::Fault::corrupt_serial &&
-                              f.fault != proto::Fault::reboot_coordinator;
+                              f.fault != proto::Fault::reboot_coordinator && f.fault != proto::Fault::kill_coordinator;
     if (needs_target && f.target >= limit) {
       return fail("--fault: target " + std::to_string(f.target) + " outside 0.." + std::to_string(limit - 1));
     }

@@ -79,6 +79,7 @@ Status World::begin() {
   coordinator_cfg_.tick_period_us = opt_.tick_us;
   coordinator_cfg_.law = opt_.law;
   coordinator_cfg_.compare_laws = opt_.compare_laws;
+  coordinator_cfg_.start_mode = opt_.start_mode;
   if (opt_.coordinator_config) coordinator_cfg_ = *opt_.coordinator_config;
 
   // Provisioning is the factory's, not part of a power-cut plan.

@@ -65,6 +65,7 @@ struct WorldOptions {
   bool lockstep = true;                ///< sim_step is refused in realtime mode
   LawArithmetic law = LawArithmetic::float32;  ///< the coordinator's law (fixed: the C6's integer law)
   bool compare_laws = false;           ///< also run the other arithmetic and count the differences
+  proto::NetMode start_mode = proto::NetMode::centralized;  ///< the mode a start enters (--mode)
 
   // For tests that use the world as their rig; the emulator leaves these alone.
   std::optional<CoordinatorConfig> coordinator_config;  ///< used as given instead of the emulator's
