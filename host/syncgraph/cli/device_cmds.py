@@ -55,13 +55,20 @@ def info(port: str | None, stats_only: bool, as_json: bool) -> None:
 @click.command()
 @click.argument("file", type=click.Path(dir_okay=False, path_type=Path))
 @port_option
+@click.option("--mode", type=click.Choice(["centralized", "distributed"]), default=None,
+              help="also choose the mode: distributed lets every module compute its own legs, the "
+                   "coordinator only bridges (default: keep the device's mode)")
 @json_option
-def push(file: Path, port: str | None, as_json: bool) -> None:
+def push(file: Path, port: str | None, mode: str | None, as_json: bool) -> None:
     """Validate topology FILE, then send it, commit it and verify the read-back."""
     topo = load_topology(file)  # before the port is opened: a bad file never reaches a device
     with _connect(port) as dev, progress_bar("pushing", 1) as bar:
         h = dev.push(topo, progress=bar)
+        if mode is not None:
+            dev.set_mode(mode)
     res = {"file": str(file), "modules": topo.modules, "edges": len(topo.edges), "table_hash": f"0x{h:08X}"}
+    if mode is not None:
+        res["mode"] = mode
     emit_json(res) if as_json else out.print(
         f"pushed {file}: {topo.modules} modules, {len(topo.edges)} edges, table hash 0x{h:08X}")
 

@@ -228,6 +228,26 @@ class Device:
         """
         self._run(g.RunOp.arm)
 
+    def set_mode(self, mode: str) -> None:
+        """Choose how the law gathers its inputs: ``"centralized"`` (the default after every boot) or ``"distributed"``.
+
+        Distributed: every module computes its own legs from its in-neighbours'
+        phase reports and the coordinator becomes a gateway (telemetry is
+        relayed from the reports it hears; losing it does not stop the
+        collective). Chosen while stopped, the mode is the one the next
+        :meth:`start` enters; while running, the rows are pushed to every module
+        and all switch at one instant. Stop, estop and arm return the modules
+        to centralized mode until the next start.
+
+        Raises:
+            ValueError: ``mode`` is not one of the two names.
+            DeviceError: the device refused (e.g. no table to push).
+        """
+        ops = {"centralized": g.RunOp.centralized, "distributed": g.RunOp.distributed}
+        if mode not in ops:
+            raise ValueError(f"mode must be 'centralized' or 'distributed', got {mode!r}")
+        self._run(ops[mode])
+
     def set_rearm_policy(self, max_failsafe_s: float) -> None:
         """Let the running coordinator re-arm a module whose fail-safe lasted at most ``max_failsafe_s``.
 
