@@ -10,14 +10,14 @@ import click
 from syncgraph.cli.common import CommandFailed, emit_json, json_option, out, progress_bar
 from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import SyncgraphError
-from syncgraph.experiments import MODULES, run_experiment
+from syncgraph.experiments import EXTRA, MODULES, run_experiment
 from syncgraph.experiments.common import DEFAULT_URL as EXPERIMENT_URL
 from syncgraph.experiments.common import jsonable
 from syncgraph.experiments.reproduce import reproduce
 
 
 @click.command("experiment")
-@click.argument("name", type=click.Choice(list(MODULES)))
+@click.argument("name", type=click.Choice([*MODULES, *EXTRA]))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="output folder")
 @click.option("--port", "port", default=None,
               help="device URL: a serial port, socket://..., or emu://... (default: the emulator)")
@@ -27,7 +27,7 @@ from syncgraph.experiments.reproduce import reproduce
 @click.option("--json", "as_json", is_flag=True, help="print results.json to stdout")
 def experiment_cmd(name: str, out_dir: str, port: str | None, trials: int | None, seed: int, quick: bool,
                    as_json: bool) -> None:
-    """Run one of the paper's experiments (sweep, phase, gait, sparse, faults, cbe, lf-compare)."""
+    """Run one of the paper's experiments (sweep, phase, gait, sparse, faults, cbe, lf-compare), or coordinator-loss."""
     try:
         res = run_experiment(name, port, out_dir, trials, seed, quick, quiet=as_json)
     except (SyncgraphError, ValueError, OSError) as e:

@@ -12,7 +12,7 @@ from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from . import cbe, faults, gait, lf_compare, phase, sparse, sweep
+from . import cbe, coordinator_loss, faults, gait, lf_compare, phase, sparse, sweep
 from .common import DEFAULT_URL
 
 MODULES: dict[str, ModuleType] = {
@@ -27,6 +27,12 @@ MODULES: dict[str, ModuleType] = {
 """Experiment name (as on the command line) -> its module in this package."""
 
 
+EXTRA: dict[str, ModuleType] = {
+    "coordinator-loss": coordinator_loss,
+}
+"""Experiments beyond the paper's: run by name, not part of ``reproduce``."""
+
+
 def experiment(name: str) -> ModuleType:
     """The module of experiment ``name``.
 
@@ -34,9 +40,9 @@ def experiment(name: str) -> ModuleType:
         KeyError: no such experiment (the message lists the known ones).
     """
     try:
-        return MODULES[name]
+        return MODULES[name] if name in MODULES else EXTRA[name]
     except KeyError:
-        raise KeyError(f"unknown experiment {name!r}; known: {', '.join(MODULES)}") from None
+        raise KeyError(f"unknown experiment {name!r}; known: {', '.join([*MODULES, *EXTRA])}") from None
 
 
 def run_experiment(name: str, device_url: str | None = None, out_dir: str | Path = "out", trials: int | None = None,
