@@ -45,11 +45,26 @@ struct DistRun {
     }
     return Status::timeout;
   }
-  void push_and_start(bool distributed) {
-    const Bytes blob = complete_two_subgraph_table(kDistModules, kDistK, 1000, 75000);
-    REQUIRE(sgtest::upload_table(blob, [this](const auto& m) { return request(m); }) == Status::ok);
+  void push_and_start(bool distributed, float k = kDistK) {
+    push(k);
     REQUIRE(request(proto::RunControl{proto::RunOp::start}) == Status::ok);
     if (distributed) REQUIRE(request(proto::RunControl{proto::RunOp::distributed}) == Status::ok);
+  }
+  /// Pushes the two-subgraph table with coupling k; returns its hash.
+  uint32_t push(float k) {
+    const Bytes blob = complete_two_subgraph_table(kDistModules, k, 1000, 75000);
+    REQUIRE(sgtest::upload_table(blob, [this](const auto& m) { return request(m); }) == Status::ok);
+    return sg::crc32c(blob.data(), blob.size());
+  }
+  /// Runs until the coordinator runs the table with this hash (at most limit_s); false if it never did.
+  bool run_until_table(uint32_t hash, double limit_s) {
+    const uint64_t start = world->now_us();
+    while (coord().table_hash() != hash) {
+      if (world->now_us() - start > static_cast<uint64_t>(limit_s * 1e6)) return false;
+      world->step();
+      if (serial.out.size() > 1000000) serial.out.clear();
+    }
+    return true;
   }
   void run_s(double s) {
     const uint64_t until = world->now_us() + static_cast<uint64_t>(s * 1e6);

@@ -9,9 +9,13 @@
 using namespace rel;
 
 TEST_CASE("9 modules in distributed mode synchronise like centralized; killing the coordinator stops only the centralized collective") {
+  // Per seed and mode: the legs run uncoupled (k = 0) for 5 s, then the
+  // coupled table is pushed; the sync time counts from the instant the
+  // collective runs it (distributed: the scheduled switch, every module on
+  // its own tick). Then the steady r, then the coordinator is killed.
   const uint64_t seeds = trials(2, 20);
-  double worst_sync[2] = {0, 0}, mean_r[2] = {0, 0}, low_r[2] = {1, 1};
-  double r_before[2] = {1, 1}, r_after[2] = {1, 1};
+  double worst_sync[2] = {0, 0}, sum_sync[2] = {0, 0}, mean_r[2] = {0, 0}, low_r[2] = {1, 1};
+  double r_after[2] = {1, 1}, r_at_switch_max = 0;
   size_t driving_after[2] = {kDistModules, kDistModules};
   int synced[2] = {0, 0};
   for (uint64_t s = 0; s < seeds; ++s) {
@@ -19,15 +23,27 @@ TEST_CASE("9 modules in distributed mode synchronise like centralized; killing t
       CAPTURE(s);
       CAPTURE(dist);
       DistRun e(seed_base() * 100 + s);
-      e.push_and_start(dist == 1);
+      e.push_and_start(dist == 1, 0.0f);
+      e.run_s(5.0);
+      if (dist == 1) REQUIRE(e.coord().distributed());
+      const uint32_t coupled = e.push(kDistK);
+      REQUIRE(e.run_until_table(coupled, 10.0));
+      r_at_switch_max = std::max(r_at_switch_max, e.r_min());
       const double t = e.time_to_sync(0.9, 15.0);
-      if (t >= 0) ++synced[dist];
+      if (t >= 0) {
+        ++synced[dist];
+        sum_sync[dist] += t;
+      }
       worst_sync[dist] = std::max(worst_sync[dist], t < 0 ? 1e9 : t);
-      if (dist == 1) CHECK(e.coord().distributed());
+      if (dist == 1) {
+        // Every module switched at the gateway's instant (within the radio latency).
+        CHECK(e.coord().distributed());
+        for (size_t m = 0; m < kDistModules; ++m) CHECK(e.world->module(m).rows().table_hash == coupled);
+      }
+      e.run_s(2.0);  // settle
       const auto steady = e.steady_r(5.0);
       mean_r[dist] += steady.first / static_cast<double>(seeds);
       low_r[dist] = std::min(low_r[dist], steady.second);
-      r_before[dist] = std::min(r_before[dist], steady.second);
       // The coordinator off the air for 10 s, then a cold start.
       REQUIRE(e.world->fault(proto::Fault::kill_coordinator, 0, 10000000) == Status::ok);
       e.run_s(1.0);  // past every fail-safe hold time
@@ -44,19 +60,21 @@ TEST_CASE("9 modules in distributed mode synchronise like centralized; killing t
   const char* mode[2] = {"centralized", "distributed"};
   for (int d = 0; d < 2; ++d) {
     const std::string m = mode[d];
-    figure(m + ": seeds reaching r > 0.9 (both subgraphs, true leg angles) within 15 s", 100.0 * synced[d] / seeds, "%",
+    figure(m + ": seeds reaching r > 0.9 (both subgraphs, true leg angles) within 15 s of the coupled table", 100.0 * synced[d] / seeds, "%",
            "100", synced[d] == static_cast<int>(seeds), seeds);
-    figure(m + ": slowest sync time", worst_sync[d], "s", "<= 15", worst_sync[d] <= 15.0, seeds);
-    figure(m + ": mean steady r (min of both sides, 5 s after sync)", mean_r[d], "", "(info)", true, seeds);
-    figure(m + ": lowest steady r before the coordinator was killed", r_before[d], "", "> 0.9", r_before[d] > 0.9, seeds);
-    figure(m + ": lowest r in the 8 s after the kill (legs stopped keep their last angles)", r_after[d], "", "(info)",
-           true, seeds);
+    figure(m + ": mean sync time from the table swap", synced[d] ? sum_sync[d] / synced[d] : 1e9, "s", "(info)", true, seeds);
+    figure(m + ": slowest sync time from the table swap", worst_sync[d], "s", "<= 15", worst_sync[d] <= 15.0, seeds);
+    figure(m + ": mean steady r (min of both sides, 5 s, 2 s after sync)", mean_r[d], "", "(info)", true, seeds);
+    figure(m + ": lowest steady r before the coordinator was killed", low_r[d], "", "> 0.9", low_r[d] > 0.9, seeds);
+    figure(m + ": lowest r in the 8 s after the kill (stopped legs keep their last angles)", r_after[d], "", d == 1 ? "> 0.9" : "(info)",
+           d == 0 || r_after[d] > 0.9, seeds);
     figure(m + ": fewest modules still driving their legs after the kill", static_cast<double>(driving_after[d]), "",
            d == 1 ? "9" : "0", d == 1 ? driving_after[d] == kDistModules : driving_after[d] == 0, seeds);
   }
+  figure("highest r when the coupled table took over (the uncoupled start)", r_at_switch_max, "", "(info)", true, seeds);
   CHECK(synced[0] == static_cast<int>(seeds));
   CHECK(synced[1] == static_cast<int>(seeds));
-  CHECK(r_before[1] > 0.9);
+  CHECK(low_r[1] > 0.9);
   CHECK(r_after[1] > 0.9);
   CHECK(driving_after[1] == kDistModules);
   CHECK(driving_after[0] == 0);
