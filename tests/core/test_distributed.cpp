@@ -466,3 +466,39 @@ TEST_CASE("an estop accepted in distributed mode is re-broadcast under the modul
   CHECK(r.left() == 0);
   CHECK(r.right() == 0);
 }
+
+TEST_CASE("a module keeps a persisted replay floor per neighbour: after its reboot no report recorded before is taken") {
+  DistModule r;
+  r.hear(seal(r.phase(16384, 16384), 5, 10, 2));
+  REQUIRE(r.mod->neighbours().heard(2));
+  CHECK(r.mod->neighbour_epoch(2) == 5);
+  CHECK(r.mod->neighbour_epoch(1) == 0);
+  // Reboot: RAM gone, the store kept.
+  r.mod = std::make_unique<sg::Module>(sg::ModuleConfig{}, r.clock, r.pwm, r.enc, r.radio, r.store);
+  REQUIRE(r.mod->begin() == Status::ok);
+  CHECK(r.mod->neighbour_epoch(2) == 5);
+  const uint32_t replayed0 = r.mod->stat(proto::Stat::radio_replayed);
+  r.hear(seal(r.phase(16384, 16384), 5, 11, 2));  // a later counter of the recorded epoch: could be a recording
+  CHECK(r.mod->stat(proto::Stat::radio_replayed) == replayed0 + 1);
+  CHECK_FALSE(r.mod->neighbours().heard(2));
+  r.hear(seal(r.phase(16384, 16384), 6, 0, 2));  // a newer epoch is trusted
+  CHECK(r.mod->neighbours().heard(2));
+  CHECK(r.mod->neighbour_epoch(2) == 6);
+}
+
+TEST_CASE("a neighbour that hears nobody since its boot gets one new epoch of ours per epoch of its own") {
+  DistModule r;
+  const uint32_t e0 = r.mod->epoch();
+  proto::RadioPhase p = r.phase(0, 0);
+  p.status |= proto::ModuleStatusFlag::unheard;
+  r.hear(seal(p, 5, 1, 2));
+  CHECK(r.mod->epoch() == e0 + 1);
+  r.hear(seal(p, 5, 2, 2));  // the same epoch of it again: no second bump
+  CHECK(r.mod->epoch() == e0 + 1);
+  r.hear(seal(p, 6, 0, 2));  // it rebooted again
+  CHECK(r.mod->epoch() == e0 + 2);
+  p.status = proto::ModuleStatusFlag::armed;
+  r.hear(seal(p, 7, 0, 2));  // hears fine: nothing to do
+  CHECK(r.mod->epoch() == e0 + 2);
+  CHECK(sgtest::stored_u32(r.store, sg::StoreKey::boot_epoch) == e0 + 2);  // persisted before use
+}
