@@ -195,7 +195,6 @@ void Module::on_frame(const uint8_t* frame, size_t len) {
   }
   bool new_session = false;
   if (session_.accept(0, h, &new_session) != Status::ok) return;
-  heard_peer_ = true;
   // See module.hpp: a new epoch of our own lets a rebooted coordinator refuse old reports.
   if (new_session) (void)session_.new_epoch();
   switch (h.kind) {

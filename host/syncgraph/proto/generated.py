@@ -220,7 +220,7 @@ class ModuleStatusFlag(IntFlag):
     estop = 1 << 2  # emergency stop latched
     encoder_fault = 1 << 3  # an encoder read failed
     distributed = 1 << 4  # computing its own legs from its neighbours (distributed mode)
-    unheard = 1 << 5  # hears none of its peers since its boot: a peer that sees this starts a new epoch
+    unheard = 1 << 5  # has heard no other module since its boot: a module that sees this starts a new epoch
 
 
 # ---------------------------------------------------------------- helpers

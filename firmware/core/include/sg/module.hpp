@@ -195,7 +195,7 @@ class Module {
   uint64_t last_peer_us_ = 0;     ///< the last valid phase report of an in-neighbour
   uint64_t estop_until_us_ = 0;   ///< re-broadcast the estop until then
   uint64_t estop_next_us_ = 0;
-  bool heard_peer_ = false;       ///< accepted a frame of any peer since boot (else: unheard)
+  bool heard_peer_ = false;       ///< accepted a frame of another module since boot (else: unheard)
   uint32_t bumped_for_[kMaxModules] = {};  ///< a peer's epoch we started a new epoch for
 
   const char* boot_note_ = "";

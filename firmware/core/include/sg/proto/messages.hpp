@@ -412,7 +412,7 @@ struct ModuleStatusFlag {
   static constexpr uint8_t estop = 1u << 2;  ///< emergency stop latched
   static constexpr uint8_t encoder_fault = 1u << 3;  ///< an encoder read failed
   static constexpr uint8_t distributed = 1u << 4;  ///< computing its own legs from its neighbours (distributed mode)
-  static constexpr uint8_t unheard = 1u << 5;  ///< hears none of its peers since its boot: a peer that sees this starts a new epoch
+  static constexpr uint8_t unheard = 1u << 5;  ///< has heard no other module since its boot: a module that sees this starts a new epoch
 };
 
 /// Counted array on the wire: a count prefix, then `size` elements.
