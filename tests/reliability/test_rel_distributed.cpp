@@ -167,3 +167,26 @@ TEST_CASE("distributed: a push a module cannot stage aborts everywhere; one that
     CHECK(logged(e, "modules out of date (another table): 6"));
   }
 }
+
+TEST_CASE("distributed: a module that reboots is armed, sent its rows and switched back in by the gateway") {
+  DistRun e(seed_base() * 100 + 9);
+  e.push_and_start(true);
+  REQUIRE(e.time_to_sync(0.9, 15.0) >= 0);
+  e.run_s(2.0);
+  REQUIRE(e.coord().distributed());
+  REQUIRE(e.world->fault(proto::Fault::reboot_module, 3, 0) == Status::ok);
+  CHECK(e.world->module(3).state() == sg::ModuleState::disarmed);
+  const uint64_t t0 = e.world->now_us();
+  while (e.world->module(3).state() != sg::ModuleState::distributed && e.world->now_us() - t0 < 10000000) e.world->step();
+  const double back_s = static_cast<double>(e.world->now_us() - t0) * 1e-6;
+  figure("a rebooted module back in distributed mode after", back_s, "s", "<= 5", back_s <= 5.0, 1);
+  CHECK(e.world->module(3).state() == sg::ModuleState::distributed);
+  CHECK(e.coord().distributed());
+  e.run_s(5.0);
+  // It hears its neighbours again (they started new epochs for it) and is locked in.
+  CHECK(e.world->module(3).state() == sg::ModuleState::distributed);
+  CHECK(e.world->module(3).neighbours().heard(0));
+  const auto steady = e.steady_r(3.0);
+  CHECK(steady.second > 0.9);
+  for (size_t m = 0; m < kDistModules; ++m) CHECK(e.world->module(m).state() == sg::ModuleState::distributed);
+}

@@ -127,6 +127,25 @@ void Coordinator::gateway_tick(uint64_t now_us) {
   } else {
     const TableBlob* pend = tables_.pending_blob();
     if (pend != nullptr && push_.hash != pend->info.hash && !switch_.apply_pending) start_push(*pend, true);
+    // A module heard outside distributed mode that did not stop for a
+    // reason (it rebooted: disarmed) rejoins: armed, sent its rows, switched.
+    // One in fail-safe or estop waits for the host, as in centralized mode.
+    const TableBlob* act = tables_.active();
+    if (push_.hash == 0 && !switch_.used && act != nullptr) {
+      bool rejoin = false;
+      for (size_t m = 0; m < table_.modules(); ++m) {
+        const ModuleTrack& t = track_[m];
+        const uint8_t stop = proto::ModuleStatusFlag::failsafe | proto::ModuleStatusFlag::estop;
+        rejoin = rejoin || (t.fresh && (t.status & (proto::ModuleStatusFlag::distributed | stop)) == 0);
+      }
+      if (rejoin) start_push(*act, false);
+    }
+  }
+  if (run_ == RunState::distributed && push_.hash != 0) {
+    for (size_t m = 0; m < table_.modules(); ++m) {
+      const ModuleTrack& t = track_[m];
+      if (t.fresh && t.status == 0) send_control(proto::RadioOp::arm, static_cast<uint8_t>(m), 0, 0);  // booted
+    }
   }
   if (push_.hash == 0) return;
   const TableBlob* blob = push_.of_pending ? tables_.pending_blob() : tables_.active();
