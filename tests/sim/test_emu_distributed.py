@@ -41,7 +41,9 @@ def test_distributed_collective_synchronises_and_the_gateway_relays_its_telemetr
         r_left, r_right = synced_r(c, ticks(2))
         cmp = c.comparators()[-ticks(2):]
         flags = c.flags()[-1]
+        state = c.telemetry[-1].state
         stats = c.request(g.GetStats())
+    assert state & g.StateFlag.distributed and state & g.StateFlag.running
     assert r_left > 0.9 and r_right > 0.9
     # The comparators the modules applied, relayed: the law moves them off the bases.
     assert (cmp > 0).all() and (cmp != 1000).any()

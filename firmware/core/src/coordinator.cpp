@@ -84,6 +84,7 @@ uint8_t Coordinator::state_flags() const {
   if (learner_.running()) f |= proto::StateFlag::learner;
   if (tables_.pending()) f |= proto::StateFlag::table_pending;
   if (learner_.locked()) f |= proto::StateFlag::locked;
+  if (run_ == RunState::distributed) f |= proto::StateFlag::distributed;
   return f;
 }
 

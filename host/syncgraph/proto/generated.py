@@ -20,7 +20,7 @@ PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
 MAX_BODY = 1280
 MAX_RADIO = 250
-FINGERPRINT = 0x89A54FFA
+FINGERPRINT = 0xA7B1B379
 SERIAL_HEADER_SIZE = 4
 CRC_SIZE = 4
 MAX_SERIAL_PAYLOAD = 1272
@@ -210,6 +210,7 @@ class StateFlag(IntFlag):
     learner = 1 << 2  # edge learner running
     table_pending = 1 << 3  # a committed table waits for the next tick boundary
     locked = 1 << 4  # edge learner locked in to its target
+    distributed = 1 << 5  # distributed mode: the modules run the law, the coordinator is a gateway
 
 
 class ModuleStatusFlag(IntFlag):

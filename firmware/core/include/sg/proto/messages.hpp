@@ -17,7 +17,7 @@ inline constexpr uint8_t kProtocolVersion = 1;
 inline constexpr uint8_t kRadioVersion = 1;
 inline constexpr size_t kMaxBody = 1280;  ///< serial body limit, version..crc
 inline constexpr size_t kMaxRadio = 250;  ///< radio frame limit (ESP-NOW payload)
-inline constexpr uint32_t kFingerprint = 0x89A54FFAu;  ///< CRC-32C of the canonical schema
+inline constexpr uint32_t kFingerprint = 0xA7B1B379u;  ///< CRC-32C of the canonical schema
 inline constexpr size_t kSerialHeaderSize = 4;  ///< version, msg_id, seq
 inline constexpr size_t kCrcSize = 4;
 inline constexpr size_t kMaxSerialPayload = 1272;
@@ -404,6 +404,7 @@ struct StateFlag {
   static constexpr uint8_t learner = 1u << 2;  ///< edge learner running
   static constexpr uint8_t table_pending = 1u << 3;  ///< a committed table waits for the next tick boundary
   static constexpr uint8_t locked = 1u << 4;  ///< edge learner locked in to its target
+  static constexpr uint8_t distributed = 1u << 5;  ///< distributed mode: the modules run the law, the coordinator is a gateway
 };
 /// module state carried in its radio report
 struct ModuleStatusFlag {
