@@ -4,6 +4,7 @@
 // the host which modules run another table. Not in the control loop.
 #include "sg/coordinator.hpp"
 #include "sg/fast_math.hpp"
+#include "sg/module.hpp"
 
 namespace sg {
 namespace {
@@ -24,9 +25,10 @@ void module_list(const char* prefix, uint64_t mask, char* out, size_t cap) {
 }  // namespace
 
 uint32_t Coordinator::stale_us() const {
-  // The modules' own stale time (3.5 ticks, at most the fail-safe maximum).
-  const uint64_t hold = static_cast<uint64_t>(ticks_.period_us) * 7 / 2;
-  return static_cast<uint32_t>(hold > 450000 ? 450000 : hold);
+  // The modules' own stale time: their fail-safe hold with the firmware's defaults.
+  const ModuleConfig m{};
+  const uint64_t hold = static_cast<uint64_t>(ticks_.period_us) * m.hold_ticks_x2 / 2;
+  return static_cast<uint32_t>(hold > m.failsafe_max_us ? m.failsafe_max_us : hold);
 }
 
 RequestResult Coordinator::distribute() {
