@@ -18,6 +18,7 @@ TARGETS=(
   "radio_open fuzz_radio_open.cpp"
   "graph_table fuzz_graph_table.cpp"
   "dispatch fuzz_dispatch.cpp"
+  "distributed fuzz_distributed.cpp"
 )
 
 SECS=${1:-20}
