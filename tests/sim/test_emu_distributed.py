@@ -92,3 +92,14 @@ def test_killing_the_coordinator_stops_only_the_centralized_collective() -> None
     # stays stopped until the host arms (heard again: not missing).
     assert (flags_central & g.NodeFlag.failsafe).all()
     assert not (flags_central & g.NodeFlag.missing).any()
+
+
+def test_distributed_runs_are_reproducible_for_a_seed() -> None:
+    def one() -> list[tuple]:
+        with EmuClient(modules=N, seed=7) as c:
+            start(c, g.RunOp.distributed)
+            c.step(ticks(6))
+            return [(t.tick, t.time_us, tuple(t.angle), tuple(t.cmp), tuple(t.node_flags)) for t in c.telemetry]
+    a, b = one(), one()
+    assert len(a) >= ticks(6) - 1
+    assert a == b
