@@ -1,6 +1,7 @@
-// Radio channel, distributed mode: with module broadcast on, a module's frame
-// reaches every other module (not itself) as well as the coordinator, also
-// while the coordinator is off the air; a module cut from the air reaches nobody.
+// Radio channel, distributed mode chosen at run time: the peers links carry a
+// module's frame to every other module (not itself) only once they are on,
+// also while the coordinator is off the air; a module cut from the air
+// reaches nobody; a channel built without them cannot turn them on.
 #include <doctest/doctest.h>
 
 #include "sg/sim/radio_channel.hpp"
@@ -19,19 +20,22 @@ size_t drain(sg::Radio& r) {
 
 }  // namespace
 
-TEST_CASE("module broadcast: a module's frame reaches every other module, also with the coordinator off the air") {
+TEST_CASE("peers on at run time: a module's frame reaches every other module, also with the coordinator off the air") {
   uint64_t now = 0;
   RadioParams p;
   p.ideal = true;
-  RadioChannel ch(3, p, 1, &now);
+  p.module_broadcast = true;
+  RadioChannel ch(3, p, AirParams{}, 1, &now);
+  REQUIRE(ch.peers_on());
+  REQUIRE(ch.set_peers_on(false));
   const uint8_t f[3] = {1, 2, 3};
   REQUIRE(ch.module(0).send(f, sizeof f) == Status::ok);
   ch.deliver_due();
   CHECK(drain(ch.coordinator()) == 1);
-  CHECK(drain(ch.module(1)) == 0);  // off by default: centralized needs only the coordinator
+  CHECK(drain(ch.module(1)) == 0);  // off: centralized needs only the coordinator
   CHECK(drain(ch.module(2)) == 0);
 
-  ch.set_module_broadcast(true);
+  REQUIRE(ch.set_peers_on(true));
   REQUIRE(ch.module(0).send(f, sizeof f) == Status::ok);
   ch.deliver_due();
   CHECK(drain(ch.coordinator()) == 1);
@@ -53,4 +57,17 @@ TEST_CASE("module broadcast: a module's frame reaches every other module, also w
   ch.deliver_due();
   CHECK(drain(ch.module(1)) == 1);  // module 0's only
   CHECK(drain(ch.module(2)) == 0);
+}
+
+TEST_CASE("a channel built without the peers links cannot turn them on") {
+  uint64_t now = 0;
+  RadioParams p;
+  p.ideal = true;
+  RadioChannel ch(2, p, AirParams{}, 1, &now);
+  CHECK_FALSE(ch.set_peers_on(true));
+  CHECK_FALSE(ch.peers_on());
+  const uint8_t f[3] = {1, 2, 3};
+  REQUIRE(ch.module(0).send(f, sizeof f) == Status::ok);
+  ch.deliver_due();
+  CHECK(drain(ch.module(1)) == 0);
 }

@@ -13,11 +13,12 @@ from urllib.parse import parse_qsl, urlencode, urlsplit
 
 import numpy as np
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import (BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn,
+                           TimeRemainingColumn)
 from rich.table import Table
 
 from .rig import Rig
-from .session_rig import SessionRig
+from .session_rig import SessionRig, plant_of
 
 DEFAULT_URL = "emu://?plant=realistic&radio=realistic"
 """Where experiments run when no --port is given: the emulator with its realistic models."""
@@ -66,6 +67,8 @@ class Meter:
         self.device_seconds = 0.0
         self.law = LawComparison()
         self.rig_settings: dict[str, Any] = {}
+        self.plant: str | None = None
+        """The plant the trials ran on, as the rigs report it."""
 
     def rig_choices(self) -> dict[str, Any]:
         """The settings the rigs chose on the device (the re-arm policy and why), for results.json "choices"."""
@@ -108,11 +111,32 @@ def rig_for(url: str, modules: int, seed: int, meter: Meter | None = None) -> It
     finally:
         if meter is not None:
             meter.device_seconds += float(getattr(rig, "device_seconds", 0.0))
+            meter.plant = str(getattr(rig, "plant", plant_of(url)))
             meter.rig_settings.update(getattr(rig, "choices", {}))
             read = getattr(rig, "device_stats", None)
             if read is not None:
                 meter.law.add(LawComparison.from_stats(read()))
         rig.close()
+
+
+def with_query(url: str, **options: Any) -> str:
+    """``url`` with these query options set (replacing any given), e.g. ``plant="ideal"``."""
+    parts = urlsplit(url)
+    query = dict(parse_qsl(parts.query, keep_blank_values=True))
+    query.update({k.replace("_", "-"): str(v) for k, v in options.items()})
+    frag = f"#{parts.fragment}" if parts.fragment else ""
+    return f"{parts.scheme}://{parts.netloc}{parts.path}?{urlencode(query)}{frag}"
+
+
+def header(name: str, protocol: Mapping[str, Any], trials: int, trials_reason: str, url: str, seed: int,
+           quick: bool, meter: "Meter") -> dict[str, Any]:
+    """The keys every results.json starts with: the protocol, the trial count behind each headline
+    number and why, the plant, and the run's bookkeeping."""
+    return {"experiment": name, "protocol": dict(protocol), "trials": trials, "trials_reason": trials_reason,
+            "plant": meter.plant or plant_of(url), "quick": quick, "seed": seed, "device": url,
+            "device_seconds": meter.device_seconds, "choices": meter.rig_choices(), "sensitivity": [],
+            "sensitivity_note": "filled by syncgraph reproduce; syncgraph experiment NAME --vary PARAM=... writes "
+                                "one entry to OUT/sensitivity.json", **meter.law_summary()}
 
 
 def trial_seed(seed: int, *parts: int) -> int:
@@ -183,24 +207,29 @@ def _fmt(v: Any) -> str:
 
 
 class Steps:
-    """Progress over a known number of steps: a rich bar, or nothing when quiet."""
+    """Progress over a known number of steps: a rich bar with its ETA and the r of the last
+    step's recording, or nothing when quiet."""
 
     def __init__(self, description: str, total: int, quiet: bool = False) -> None:
         self._progress: Progress | None = None
         self._task = None
         if not quiet:
             self._progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
-                                      TimeElapsedColumn(), transient=True)
-            self._task = self._progress.add_task(description, total=total)
+                                      TimeElapsedColumn(), TextColumn("ETA"), TimeRemainingColumn(),
+                                      TextColumn("{task.fields[r]}"), transient=True)
+            self._task = self._progress.add_task(description, total=total, r="")
 
     def __enter__(self) -> "Steps":
         if self._progress is not None:
             self._progress.start()
         return self
 
-    def advance(self, n: int = 1) -> None:
+    def advance(self, n: int = 1, rec: Any = None) -> None:
+        """``n`` steps done; ``rec`` (a Recording), if given, is the last one measured: its final r is shown."""
         if self._progress is not None:
             self._progress.advance(self._task, n)
+            if rec is not None and len(rec):
+                self._progress.update(self._task, r=f"r_L {float(rec.r_left[-1]):.3f} r_R {float(rec.r_right[-1]):.3f}")
 
     def __exit__(self, *exc: object) -> None:
         if self._progress is not None:

@@ -16,7 +16,7 @@ Emulator only (the kill is a simulation fault).
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 import numpy as np
 
@@ -94,10 +94,28 @@ def _tail(rec: Recording, n: int) -> Recording:
     return rec.slice(max(0, len(rec) - n), len(rec))
 
 
+PARAMETERS = ("settle_s", "kill_s", "hold_s")
+"""What ``params`` (``syncgraph experiment coordinator-loss --set NAME=VALUE``) may override."""
+
+
 def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/coordinator-loss", trials: int | None = None,
-        seed: int = 1, quick: bool = False, *, settle_s: float | None = None, kill_s: float = 5.0,
-        hold_s: float = 3.0, quiet: bool = False) -> dict[str, Any]:
-    """``trials`` seeds per mode (default 5, quick 2); writes results.json and coordinator_loss.csv."""
+        seed: int = 1, quick: bool = False, *, params: Mapping[str, Any] | None = None,
+        settle_s: float | None = None, kill_s: float = 5.0, hold_s: float = 3.0,
+        quiet: bool = False) -> dict[str, Any]:
+    """``trials`` seeds per mode (default 5, quick 2); writes results.json and coordinator_loss.csv.
+
+    Raises:
+        ValueError: ``params`` names something other than :data:`PARAMETERS`, or a value that is
+            not a positive number.
+    """
+    for name, value in (params or {}).items():
+        if name not in PARAMETERS:
+            raise ValueError(f"coordinator-loss has no parameter {name!r}; it has {', '.join(PARAMETERS)}")
+        v = float(value)
+        if not v > 0:
+            raise ValueError(f"{name} must be a positive number of seconds, got {value!r}")
+        settle_s, kill_s, hold_s = (v if name == "settle_s" else settle_s, v if name == "kill_s" else kill_s,
+                                    v if name == "hold_s" else hold_s)
     out = Path(out_dir)
     trials = trials if trials is not None else (2 if quick else 5)
     settle_s = settle_s if settle_s is not None else (12.0 if quick else 20.0)

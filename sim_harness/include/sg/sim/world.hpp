@@ -51,6 +51,7 @@ struct WorldOptions {
   PlantKind plant = PlantKind::realistic;
   double ideal_hz = 4.0;               ///< --plant ideal: leg rev/s at cmp = TOP
   RadioParams radio{};
+  AirParams air{};                     ///< airtime model (off by default); its send spread is the physics step
   uint32_t tick_us = 75000;            ///< coordinator's power-on tick period
   uint32_t physics_step_us = 1000;
   EncoderSpec encoder{};               ///< realistic plant; the ideal plant uses exact angles
@@ -60,6 +61,12 @@ struct WorldOptions {
   FloorContact floor{};                ///< floor.enabled: stance-arc load on every leg
   double backbone_nm = 0.0;            ///< spring between neighbouring modules' same-side legs
   uint32_t max_clock_offset_us = 20000;///< devices power on at random offsets up to this
+  uint32_t clock_drift_ppm = 0;        ///< each device clock runs fast or slow by up to this (drawn per device)
+  /// Synthetic traffic standing in for a coordinator-free mode's phase
+  /// broadcasts: each module sends this many frames of synthetic_bytes every
+  /// tick_us of its own clock, at a phase drawn per module (0: none).
+  uint32_t synthetic_frames = 0;
+  uint32_t synthetic_bytes = 34;
   uint32_t report_period_us = 15000;   ///< module report interval (realistic radio)
   bool random_initial_angles = true;
   bool lockstep = true;                ///< sim_step is refused in realtime mode
@@ -149,6 +156,7 @@ class World final : public SimHooks {
     std::unique_ptr<SimEncoderInput> encoder;
     std::unique_ptr<SimClock> clock;
     std::unique_ptr<Module> module;
+    uint64_t next_synthetic_us = 0;  // device time of its next synthetic burst
   };
   struct PendingAck {
     uint64_t at_ticks;
@@ -163,8 +171,10 @@ class World final : public SimHooks {
   void follow_provisioning();
   bool stalled() const { return now_us_ < stall_until_us_; }
   uint64_t power_on_offset(uint32_t device);
+  int32_t clock_drift_ppb(uint32_t device) const;
   std::unique_ptr<SimClock> device_clock(uint32_t device);
   void silence_cut_device();
+  void send_synthetic(size_t m);
 
   WorldOptions opt_;
   SerialLink& serial_;
