@@ -143,7 +143,7 @@ struct Rig : LoneCoordinator {
   /// the next tick (rows_staged), the coordinator becomes a gateway.
   void report_staged() {
     tick();  // the push starts at a tick; reports from then on count
-    proto::RadioReport rep;
+    proto::RadioPhase rep;  // the module's answer to its rows: staged, armed
     rep.status = proto::ModuleStatusFlag::armed;
     rep.staged_hash = coord->table_hash();
     radio.hear(seal(rep, 5, report_counter++, 0));

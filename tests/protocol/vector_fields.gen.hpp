@@ -792,7 +792,6 @@ inline void from_json(const json::Value& f, RadioReport* m) {
   m->angle_left = static_cast<uint16_t>(f["angle_left"].u64());
   m->angle_right = static_cast<uint16_t>(f["angle_right"].u64());
   m->status = static_cast<uint8_t>(f["status"].u64());
-  m->staged_hash = static_cast<uint32_t>(f["staged_hash"].u64());
 }
 
 inline void randomize(Rng& rng, RadioReport* m) {
@@ -801,7 +800,6 @@ inline void randomize(Rng& rng, RadioReport* m) {
   m->angle_left = static_cast<uint16_t>(rng());
   m->angle_right = static_cast<uint16_t>(rng());
   m->status = static_cast<uint8_t>(rng());
-  m->staged_hash = static_cast<uint32_t>(rng());
 }
 
 inline void from_json(const json::Value& f, RadioControl* m) {

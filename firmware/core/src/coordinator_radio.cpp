@@ -166,7 +166,6 @@ void Coordinator::on_report(const proto::RadioHeader& h, const proto::RadioRepor
   t.fresh = true;
   t.status = r.status;
   t.last_heard_tick = r.tick;
-  t.staged_hash = r.staged_hash;
   t.running_hash = 0;  // a plain report: centralized
   nodes_.angle[2u * h.sender] = r.angle_left;
   nodes_.angle[2u * h.sender + 1] = r.angle_right;

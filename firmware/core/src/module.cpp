@@ -273,7 +273,6 @@ void Module::send_report() {
   r.angle_left = rad_to_counts(angle_rad_[0]);
   r.angle_right = rad_to_counts(angle_rad_[1]);
   r.status = status_flags();
-  r.staged_hash = stage_.staged_hash();
   size_t len = 0;
   if (session_.seal(r, radio_buf_, sizeof radio_buf_, &len) != Status::ok) return;
   if (radio_.send(radio_buf_, len) == Status::ok) stats_.count(proto::Stat::radio_tx);

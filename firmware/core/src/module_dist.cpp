@@ -67,6 +67,13 @@ void Module::on_rows(const proto::RadioRows& r) {
   // A part out of order only waits for the next round; a part that breaks
   // a rule is counted (the staging was dropped, the active rows untouched).
   if (s != Status::ok && s != Status::table_bad_offset) stats_.count(proto::Stat::radio_malformed);
+  // The gateway's sign to schedule the switch: one phase report saying what
+  // is staged, each time a round of parts completes it (a lost one is
+  // answered again after the gateway's next round).
+  if (s == Status::ok && stage_.complete() && r.part + 1 == r.parts && session_.sending()) {
+    read_angles();
+    send_phase(clock_.now_us(), rad_to_counts(angle_rad_[0]), rad_to_counts(angle_rad_[1]), 0, 0);
+  }
 }
 
 void Module::on_switch(const proto::RadioTableSwitch& s) {
@@ -160,19 +167,20 @@ void Module::distributed_tick(uint64_t now) {
   }
   compute_rows(rows_, phase_, own_cmp_);
   drive_outputs();
-  send_phase();
+  send_phase(now, a[0], a[1], omega_[0], omega_[1]);
 
   next_own_tick_us_ += period_us_;
   if (next_own_tick_us_ <= now) next_own_tick_us_ = now + period_us_;  // fell behind: do not burst
 }
 
-void Module::send_phase() {
+void Module::send_phase(uint64_t sample_us, uint16_t left, uint16_t right, int32_t omega_left,
+                        int32_t omega_right) {
   proto::RadioPhase p;
-  p.local_us = static_cast<uint32_t>(tick_sample_us_);
-  p.angle_left = tick_angle_[0];
-  p.angle_right = tick_angle_[1];
-  p.omega_left = omega_[0];
-  p.omega_right = omega_[1];
+  p.local_us = static_cast<uint32_t>(sample_us);
+  p.angle_left = left;
+  p.angle_right = right;
+  p.omega_left = omega_left;
+  p.omega_right = omega_right;
   p.cmp_left = applied_[0];
   p.cmp_right = applied_[1];
   p.table_hash = rows_.table_hash;

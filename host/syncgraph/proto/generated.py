@@ -20,7 +20,7 @@ PROTOCOL_VERSION = 1
 RADIO_VERSION = 1
 MAX_BODY = 1280
 MAX_RADIO = 250
-FINGERPRINT = 0x3A0667DA
+FINGERPRINT = 0x22FE38EC
 SERIAL_HEADER_SIZE = 4
 CRC_SIZE = 4
 MAX_SERIAL_PAYLOAD = 1272
@@ -423,8 +423,8 @@ _S_SimRadio_0 = struct.Struct('<ffIIff')
 _G_SimRadio_0 = (('loss', 4, None), ('burst_len', 4, None), ('latency_us', 4, None), ('jitter_us', 4, None), ('duplicate', 4, None), ('reorder', 4, None),)
 _S_RadioCommand_0 = struct.Struct('<IIBB')
 _G_RadioCommand_0 = (('tick', 4, None), ('period_us', 4, None), ('state', 1, None), ('first', 1, None),)
-_S_RadioReport_0 = struct.Struct('<IIHHBI')
-_G_RadioReport_0 = (('tick', 4, None), ('sample_us', 4, None), ('angle_left', 2, None), ('angle_right', 2, None), ('status', 1, None), ('staged_hash', 4, None),)
+_S_RadioReport_0 = struct.Struct('<IIHHB')
+_G_RadioReport_0 = (('tick', 4, None), ('sample_us', 4, None), ('angle_left', 2, None), ('angle_right', 2, None), ('status', 1, None),)
 _S_RadioControl_0 = struct.Struct('<BBHH')
 _G_RadioControl_0 = (('op', 1, RadioOp), ('target', 1, None), ('base_left', 2, None), ('base_right', 2, None),)
 _S_RadioHeartbeat_0 = struct.Struct('<IB')
@@ -2091,22 +2091,21 @@ class RadioReport:
     REPLY: ClassVar[str | None] = None
     IDEMPOTENT: ClassVar[bool] = False
     NAME: ClassVar[str] = "radio_report"
-    SIZE: ClassVar[int] = 17
-    MIN_SIZE: ClassVar[int] = 17
-    MAX_SIZE: ClassVar[int] = 17
-    FIELD_TYPES: ClassVar[dict[str, str]] = {"tick": "u32", "sample_us": "u32", "angle_left": "u16", "angle_right": "u16", "status": "u8", "staged_hash": "u32"}
+    SIZE: ClassVar[int] = 13
+    MIN_SIZE: ClassVar[int] = 13
+    MAX_SIZE: ClassVar[int] = 13
+    FIELD_TYPES: ClassVar[dict[str, str]] = {"tick": "u32", "sample_us": "u32", "angle_left": "u16", "angle_right": "u16", "status": "u8"}
 
     tick: int = 0
     sample_us: int = 0
     angle_left: int = 0
     angle_right: int = 0
     status: int = 0
-    staged_hash: int = 0
 
     def encode(self) -> bytes:
         """The payload bytes; raises ProtocolError naming the first bad field."""
         parts: list[bytes] = []
-        parts.append(_S_RadioReport_0.pack(_int(self.tick, 0, 4294967295, 'radio_report.tick'), _int(self.sample_us, 0, 4294967295, 'radio_report.sample_us'), _int(self.angle_left, 0, 65535, 'radio_report.angle_left'), _int(self.angle_right, 0, 65535, 'radio_report.angle_right'), _int(self.status, 0, 255, 'radio_report.status'), _int(self.staged_hash, 0, 4294967295, 'radio_report.staged_hash')))
+        parts.append(_S_RadioReport_0.pack(_int(self.tick, 0, 4294967295, 'radio_report.tick'), _int(self.sample_us, 0, 4294967295, 'radio_report.sample_us'), _int(self.angle_left, 0, 65535, 'radio_report.angle_left'), _int(self.angle_right, 0, 65535, 'radio_report.angle_right'), _int(self.status, 0, 255, 'radio_report.status')))
         return b"".join(parts)
 
     @classmethod
@@ -2115,13 +2114,13 @@ class RadioReport:
         p = payload if type(payload) is bytes else bytes(payload)
         n = len(p)
         o = 0
-        if n < o + 17:
+        if n < o + 13:
             _short('radio_report', p, o, _G_RadioReport_0)
-        tick, sample_us, angle_left, angle_right, status, staged_hash = _S_RadioReport_0.unpack_from(p, o)
-        o += 17
+        tick, sample_us, angle_left, angle_right, status = _S_RadioReport_0.unpack_from(p, o)
+        o += 13
         if o != n:
             raise _trailing('radio_report', n, o)
-        return cls(tick=tick, sample_us=sample_us, angle_left=angle_left, angle_right=angle_right, status=status, staged_hash=staged_hash)
+        return cls(tick=tick, sample_us=sample_us, angle_left=angle_left, angle_right=angle_right, status=status)
 
 
 @dataclass(frozen=True, slots=True, kw_only=True)

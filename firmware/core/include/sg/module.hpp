@@ -145,7 +145,8 @@ class Module {
   void run_switch(uint64_t now);
   void distributed_tick(uint64_t now);
   void read_angles();
-  void send_phase();
+  /// A phase report: angles sampled at sample_us (our clock), velocities 0 when unknown.
+  void send_phase(uint64_t sample_us, uint16_t left, uint16_t right, int32_t omega_left, int32_t omega_right);
   void rebroadcast_estop(uint64_t now);
   void enter_distributed(uint64_t now);
   uint32_t hold_us() const;

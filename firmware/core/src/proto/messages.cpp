@@ -1401,7 +1401,6 @@ Status encode(const RadioReport& m, uint8_t* out, size_t cap, size_t* len) {
   put(w, m.angle_left);
   put(w, m.angle_right);
   put(w, m.status);
-  put(w, m.staged_hash);
   if (w.overflow) return Status::buffer_too_small;
   *len = w.pos;
   return Status::ok;
@@ -1420,8 +1419,6 @@ Status decode(const uint8_t* in, size_t len, RadioReport* m) {
   get(r, &m->angle_right);
   if (!r.has(1)) return Status::bad_length;
   get(r, &m->status);
-  if (!r.has(4)) return Status::bad_length;
-  get(r, &m->staged_hash);
   if (r.pos != len) return Status::bad_length;
   return Status::ok;
 }
@@ -1431,8 +1428,7 @@ bool operator==(const RadioReport& a, const RadioReport& b) {
       && a.sample_us == b.sample_us
       && a.angle_left == b.angle_left
       && a.angle_right == b.angle_right
-      && a.status == b.status
-      && a.staged_hash == b.staged_hash;
+      && a.status == b.status;
 }
 
 Status encode(const RadioControl& m, uint8_t* out, size_t cap, size_t* len) {

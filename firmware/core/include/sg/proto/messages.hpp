@@ -17,7 +17,7 @@ inline constexpr uint8_t kProtocolVersion = 1;
 inline constexpr uint8_t kRadioVersion = 1;
 inline constexpr size_t kMaxBody = 1280;  ///< serial body limit, version..crc
 inline constexpr size_t kMaxRadio = 250;  ///< radio frame limit (ESP-NOW payload)
-inline constexpr uint32_t kFingerprint = 0x3A0667DAu;  ///< CRC-32C of the canonical schema
+inline constexpr uint32_t kFingerprint = 0x22FE38ECu;  ///< CRC-32C of the canonical schema
 inline constexpr size_t kSerialHeaderSize = 4;  ///< version, msg_id, seq
 inline constexpr size_t kCrcSize = 4;
 inline constexpr size_t kMaxSerialPayload = 1272;
@@ -1113,15 +1113,14 @@ struct RadioReport {
   static constexpr uint8_t kId = 0x02;
   static constexpr const char* kName = "radio_report";
   static constexpr bool kIdempotent = false;  ///< only reads or sets what it carries: safe to resend after a lost reply
-  static constexpr size_t kSize = 17;
-  static constexpr size_t kMinSize = 17;
-  static constexpr size_t kMaxSize = 17;
+  static constexpr size_t kSize = 13;
+  static constexpr size_t kMinSize = 13;
+  static constexpr size_t kMaxSize = 13;
   uint32_t tick = {};  ///< last command tick the module applied
   uint32_t sample_us = {};  ///< module clock when sampled (low 32 bits) [us]
   uint16_t angle_left = {};  ///< left leg angle [ANGLE_COUNTS]
   uint16_t angle_right = {};  ///< right leg angle [ANGLE_COUNTS]
   uint8_t status = {};  ///< module_status flags
-  uint32_t staged_hash = {};  ///< hash of distributed-mode rows staged and verified (0: none), the gateway's sign to schedule a switch
 };
 [[nodiscard]] Status encode(const RadioReport& m, uint8_t* out, size_t cap, size_t* len);
 [[nodiscard]] Status decode(const uint8_t* in, size_t len, RadioReport* m);
