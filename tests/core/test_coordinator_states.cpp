@@ -140,7 +140,8 @@ struct Rig : LoneCoordinator {
     (void)drain_frames(serial);
   }
   /// Module 0 reports the rows of the table staged: the push completes at
-  /// the next tick (rows_staged), the coordinator becomes a gateway.
+  /// the next tick, and at the switch's instant (rows_staged) the
+  /// coordinator becomes a gateway.
   void report_staged() {
     tick();  // the push starts at a tick; reports from then on count
     proto::RadioPhase rep;  // the module's answer to its rows: staged, armed
@@ -148,7 +149,11 @@ struct Rig : LoneCoordinator {
     rep.staged_hash = coord->table_hash();
     radio.hear(seal(rep, 5, report_counter++, 0));
     coord->poll();
-    tick();
+    tick();  // the switch is scheduled a few ticks ahead ...
+    for (int k = 0; k < 4; ++k) {
+      tick();
+      coord->poll();  // ... and taken at its instant
+    }
   }
   uint32_t report_counter = 1;
 

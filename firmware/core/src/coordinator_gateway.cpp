@@ -45,6 +45,7 @@ void Coordinator::gateway_after_event(RunState from, RunEvent e) {
   const bool is = coordinator_run_outputs(run_).gateway;
   if (!was && is) return;  // gateway_tick starts the push
   if (was && !is) {
+    switch_.used = false;  // a switch not yet at its instant is called off
     if (push_.hash != 0) start_switch(proto::SwitchOp::abort, proto::NetMode::centralized, push_.hash, 0, false);
     push_ = Push{};
     // An estop reaches the modules as an estop; every other way out returns
@@ -94,6 +95,7 @@ void Coordinator::start_switch(proto::SwitchOp op, proto::NetMode mode, uint32_t
   switch_.hash = hash;
   switch_.at_us = at_us;
   switch_.apply_pending = apply_pending;
+  switch_.fired = op == proto::SwitchOp::abort;  // an abort has no instant
   switch_.remaining = cfg_.switch_copies == 0 ? 1 : cfg_.switch_copies;
   switch_.next_us = clock_.now_us();
   run_switch(switch_.next_us);
@@ -112,11 +114,18 @@ void Coordinator::run_switch(uint64_t now_us) {
     --switch_.remaining;
     switch_.next_us = now_us + cfg_.repeat_interval_us;
   }
-  if (switch_.op == proto::SwitchOp::commit && now_us >= switch_.at_us && switch_.apply_pending) {
+  if (!switch_.fired && now_us >= switch_.at_us) {
+    // Our side of the instant: our copy of the table, and (from distributing)
+    // the commands stop here, not before: until the instant the modules are
+    // still driven centrally.
+    switch_.fired = true;
+    if (switch_.apply_pending && tables_.apply_pending(&table_, &ticks_.period_us, stats_)) law_.prepare(table_, learner_);
     switch_.apply_pending = false;
-    if (tables_.apply_pending(&table_, &ticks_.period_us, stats_)) law_.prepare(table_, learner_);
+    if (switch_.mode == proto::NetMode::distributed) {
+      run_ = coordinator_run_next(run_, RunEvent::rows_staged, radio_trust()).next;
+    }
   }
-  if (switch_.remaining == 0 && !switch_.apply_pending) switch_.used = false;
+  if (switch_.remaining == 0 && switch_.fired) switch_.used = false;
 }
 
 void Coordinator::gateway_tick(uint64_t now_us) {
@@ -125,10 +134,10 @@ void Coordinator::gateway_tick(uint64_t now_us) {
   // the tick boundary, and swapped in at the switch instant.
   if (run_ == RunState::distributing) {
     const TableBlob* act = tables_.active();
-    if (act != nullptr && push_.hash != act->info.hash) start_push(*act, false);
+    if (act != nullptr && push_.hash != act->info.hash && !switch_.used) start_push(*act, false);
   } else {
     const TableBlob* pend = tables_.pending_blob();
-    if (pend != nullptr && push_.hash != pend->info.hash && !switch_.apply_pending) start_push(*pend, true);
+    if (pend != nullptr && push_.hash != pend->info.hash && !switch_.used) start_push(*pend, true);
     // A module heard outside distributed mode that did not stop for a
     // reason (it rebooted: disarmed) rejoins: armed, sent its rows, switched.
     // One in fail-safe or estop waits for the host, as in centralized mode.
@@ -168,9 +177,7 @@ void Coordinator::gateway_tick(uint64_t now_us) {
   if (all) {
     const uint64_t at = now_us + static_cast<uint64_t>(cfg_.switch_lead_ticks) * ticks_.period_us;
     start_switch(proto::SwitchOp::commit, proto::NetMode::distributed, push_.hash, at, push_.of_pending);
-    const RunState from = run_;
-    run_ = coordinator_run_next(from, RunEvent::rows_staged, radio_trust()).next;
-    push_ = Push{};
+    push_ = Push{};  // distributing until the instant (run_switch)
     return;
   }
   if (ticks_.index >= push_.deadline_tick) {

@@ -211,6 +211,7 @@ class Coordinator {
     uint32_t hash = 0;
     uint64_t at_us = 0;          ///< the instant (commit)
     bool apply_pending = false;  ///< our own pending table is swapped in at the instant
+    bool fired = false;          ///< the instant has passed and our own side of it is done
     uint8_t remaining = 0;
     uint64_t next_us = 0;
   };
