@@ -14,8 +14,9 @@ enum class RunState : uint8_t {
   stopped,   ///< legs commanded to 0, modules kept alive by heartbeats or zero commands
   running,   ///< the law runs every tick and its comparators go out
   estopped,  ///< emergency stop latched on flash; estop frames go out every tick
-  /// Running centrally while every module is sent its rows; a switch into
-  /// distributed mode follows once all of them report the rows staged.
+  /// Running centrally while every module is sent its rows, and on until the
+  /// instant of the switch into distributed mode that follows once all of
+  /// them report the rows staged (rows_staged is that instant).
   distributing,
   /// Distributed mode: the modules run the law; the coordinator is a gateway
   /// (no commands; telemetry relayed from the phase reports it hears).
