@@ -149,7 +149,7 @@ void RadioChannel::fan_out(uint32_t src, uint32_t f, uint64_t at_us) {
     for (uint32_t m = 0; m < cut_down_.size(); ++m) send_on_link(2 * m, m + 1, f, at_us);
   } else {
     send_on_link(2 * (src - 1) + 1, 0, f, at_us);
-    if (!module_broadcast_) return;
+    if (!module_broadcast_ || !peers_on_) return;
     const uint32_t n = static_cast<uint32_t>(cut_down_.size());
     for (uint32_t m = 0; m < n; ++m) {
       if (m + 1 == src) continue;

@@ -74,7 +74,13 @@ Status World::begin() {
 
   AirParams air = opt_.air;
   air.send_spread_us = opt_.physics_step_us;
-  radio_ = std::make_unique<RadioChannel>(n, opt_.radio, air, opt_.seed, &now_us_);
+  // The peers links exist in every world, so that the host can ask for
+  // distributed mode at any time; they carry frames only from then on (or
+  // from the start with --module-broadcast or --mode distributed).
+  RadioParams radio = opt_.radio;
+  radio.module_broadcast = true;
+  radio_ = std::make_unique<RadioChannel>(n, radio, air, opt_.seed, &now_us_);
+  radio_->set_peers_on(opt_.radio.module_broadcast || opt_.start_mode == proto::NetMode::distributed);
 
   module_cfg_ = ModuleConfig{};
   module_cfg_.default_period_us = opt_.tick_us;
@@ -89,6 +95,7 @@ Status World::begin() {
   coordinator_cfg_.tick_period_us = opt_.tick_us;
   coordinator_cfg_.law = opt_.law;
   coordinator_cfg_.compare_laws = opt_.compare_laws;
+  coordinator_cfg_.start_mode = opt_.start_mode;
   if (opt_.coordinator_config) coordinator_cfg_ = *opt_.coordinator_config;
 
   // Provisioning is the factory's, not part of a power-cut plan.
@@ -224,6 +231,11 @@ void World::step() {
   if (stall_until_us_ != 0 && !stalled()) {
     stall_until_us_ = 0;
     radio_->set_coordinator_cut(false);
+    if (reboot_after_stall_) {
+      reboot_after_stall_ = false;
+      ++boots_;
+      (void)power_on_coordinator();
+    }
   }
 
   radio_->deliver_due();
@@ -233,7 +245,9 @@ void World::step() {
     if (s->module == nullptr) continue;  // powered off
     poll_module(m);
     silence_cut_device();
-    if (!ideal_radio) s->module->update();
+    // Distributed mode: a module runs its own tick on its own clock, so it is
+    // updated every step even on the ideal radio.
+    if (!ideal_radio || s->module->state() == ModuleState::distributed) s->module->update();
     silence_cut_device();
     if (opt_.synthetic_frames > 0) send_synthetic(m);
     restart_cut_device();
@@ -310,6 +324,10 @@ void World::follow_provisioning() {
 
 void World::after_coordinator_poll() {
   follow_provisioning();
+  // The modules start hearing each other once the coordinator asks for
+  // distributed mode, and keep doing so (also when it is gone).
+  const RunState rs = coordinator_->run_state();
+  if (rs == RunState::distributing || rs == RunState::distributed) radio_->set_peers_on(true);
   if (pending_corrupt_ > 0 && fd_link_ != nullptr) {
     fd_link_->corrupt_next(pending_corrupt_, opt_.seed ^ now_us_);
     pending_corrupt_ = 0;
@@ -401,6 +419,15 @@ Status World::fault(proto::Fault f, uint32_t target, uint32_t value) {
       if (!stalled()) stall_next_slot_us_ = next_tick_world_us();
       stall_until_us_ = now_us_ + value;
       radio_->set_coordinator_cut(value > 0);
+      return Status::ok;
+    case proto::Fault::kill_coordinator:
+      // Off the air and frozen like a stall, then a cold start (RAM lost).
+      // The serial link stays so that lockstep time can still be driven.
+      if (value == 0) return Status::bad_field;
+      if (!stalled()) stall_next_slot_us_ = next_tick_world_us();
+      stall_until_us_ = now_us_ + value;
+      radio_->set_coordinator_cut(true);
+      reboot_after_stall_ = true;
       return Status::ok;
     case proto::Fault::corrupt_serial:
       if (fd_link_ == nullptr) return Status::unsupported;

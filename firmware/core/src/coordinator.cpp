@@ -17,6 +17,7 @@ Coordinator::Coordinator(const CoordinatorConfig& cfg, Clock& clock, Radio& radi
       store_(store),
       sim_(sim),
       session_(store, stats_) {
+  start_mode_ = cfg_.start_mode;
   ticks_.period_us = cfg_.tick_period_us;
   if (ticks_.period_us < proto::kTickMinUs || ticks_.period_us > proto::kTickMaxUs) {
     ticks_.period_us = proto::kTickDefaultUs;
@@ -83,6 +84,7 @@ uint8_t Coordinator::state_flags() const {
   if (learner_.running()) f |= proto::StateFlag::learner;
   if (tables_.pending()) f |= proto::StateFlag::table_pending;
   if (learner_.locked()) f |= proto::StateFlag::locked;
+  if (run_ == RunState::distributed) f |= proto::StateFlag::distributed;
   return f;
 }
 
@@ -98,6 +100,7 @@ void Coordinator::poll() {
   serve_host();
   drain_radio();
   run_bursts(clock_.now_us());
+  run_switch(clock_.now_us());
 }
 
 RequestResult Coordinator::run_control(proto::RunOp op) {
@@ -107,11 +110,27 @@ RequestResult Coordinator::run_control(proto::RunOp op) {
     case proto::RunOp::stop: e = RunEvent::stop; break;
     case proto::RunOp::estop: e = RunEvent::estop; break;
     case proto::RunOp::arm: e = RunEvent::arm; break;
+    case proto::RunOp::distributed: e = RunEvent::distribute; break;
+    case proto::RunOp::centralized: e = RunEvent::centralize; break;
   }
   const RunState from = run_;
   const RunStep step = coordinator_run_next(from, e, radio_trust());
   if (step.refusal != Status::ok) return RequestResult::refused(step.refusal, kNoDetail, step.reason);
+  if (e == RunEvent::distribute && step.next == RunState::distributing) {
+    const RequestResult ok = distribute();
+    if (!ok.ok()) return ok;
+  }
+  if (e == RunEvent::distribute) start_mode_ = proto::NetMode::distributed;
+  if (e == RunEvent::centralize) start_mode_ = proto::NetMode::centralized;
   run_ = step.next;
+  gateway_after_event(from, e);
+  // A start in distributed mode goes on into it (when there is a table to push).
+  if (e == RunEvent::start && from != run_ && start_mode_ == proto::NetMode::distributed &&
+      distribute().ok()) {
+    const RunState started = run_;
+    run_ = coordinator_run_next(started, RunEvent::distribute, radio_trust()).next;
+    gateway_after_event(started, RunEvent::distribute);
+  }
   // Actions that belong to the event, not to the state: every estop request
   // stops again (a host repeating estop must never be ignored), every arm
   // is broadcast (modules stopped or in fail-safe need it to move again).
@@ -140,13 +159,23 @@ void Coordinator::enter_estop() {
 void Coordinator::tick() {
   const uint64_t now = clock_.now_us();
   if (now >= ticks_.next_us + ticks_.period_us) stats_.count(proto::Stat::tick_overruns);
-  if (tables_.apply_pending(&table_, &ticks_.period_us, stats_)) law_.prepare(table_, learner_);
+  // In distributed mode a committed table is pushed to the modules and
+  // swapped in at the switch instant (gateway_tick), not here.
+  const bool gateway = coordinator_run_outputs(run_).gateway;
+  if (run_ != RunState::distributed && tables_.apply_pending(&table_, &ticks_.period_us, stats_)) {
+    law_.prepare(table_, learner_);
+  }
+  if (gateway) gateway_tick(now);
   const RunOutputs out = coordinator_run_outputs(run_);
 
   track_modules();
-  LawInputs in{nodes_.angle, nodes_.known, extra_, 0, nodes_.hold_base, nodes_.in_order, out.law};
-  if (out.law) in.extra_count = learner_.extra_edges(extra_, sizeof extra_ / sizeof extra_[0]);
-  law_.tick(table_, in, nodes_.cmp, &order_);
+  if (run_ == RunState::distributed) {
+    relay_phases(now);
+  } else {
+    LawInputs in{nodes_.angle, nodes_.known, extra_, 0, nodes_.hold_base, nodes_.in_order, out.law};
+    if (out.law) in.extra_count = learner_.extra_edges(extra_, sizeof extra_ / sizeof extra_[0]);
+    law_.tick(table_, in, nodes_.cmp, &order_);
+  }
 
   send_commands();
   if (cfg_.telemetry) send_telemetry();

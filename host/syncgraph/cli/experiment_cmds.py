@@ -10,7 +10,7 @@ import click
 from syncgraph.cli.common import CommandFailed, emit_json, json_option, out, progress_bar
 from syncgraph.demo import DEFAULT_URL, run_demo
 from syncgraph.errors import SyncgraphError
-from syncgraph.experiments import MODULES, experiment, run_experiment
+from syncgraph.experiments import EXTRA, MODULES, experiment, run_experiment
 from syncgraph.experiments.common import DEFAULT_URL as EXPERIMENT_URL
 from syncgraph.experiments.common import jsonable
 from syncgraph.experiments.protocol import coerce, parse_assignment, parse_vary
@@ -19,7 +19,7 @@ from syncgraph.experiments.sensitivity import DEVICE_PARAMETERS, entry
 
 
 @click.command("experiment")
-@click.argument("name", type=click.Choice(list(MODULES)))
+@click.argument("name", type=click.Choice([*MODULES, *EXTRA]))
 @click.option("--out", "out_dir", type=click.Path(file_okay=False), required=True, help="output folder")
 @click.option("--port", "port", default=None,
               help="device URL: a serial port, socket://..., or emu://... (default: the emulator)")
@@ -33,7 +33,7 @@ from syncgraph.experiments.sensitivity import DEVICE_PARAMETERS, entry
 @click.option("--json", "as_json", is_flag=True, help="print results.json (or the sensitivity entry) to stdout")
 def experiment_cmd(name: str, out_dir: str, port: str | None, trials: int | None, seed: int, quick: bool,
                    sets: tuple[str, ...], vary: str | None, as_json: bool) -> None:
-    """Run one of the paper's experiments (sweep, phase, gait, sparse, faults, cbe, lf-compare).
+    """Run one of the paper's experiments (sweep, phase, gait, sparse, faults, cbe, lf-compare), or coordinator-loss.
 
     Parameters: see the experiment's results.json "protocol" (every one with its rule, reason and
     source); plant parameters dead_zone_duty and spread_scale change the emulator.

@@ -140,6 +140,14 @@ class RadioChannel final : private AirSink {
   void set_cut(size_t module, bool cut);
   void set_cut(size_t module, Direction d, bool cut);
   bool cut(size_t module) const { return cut_down_[module] || cut_up_[module]; }
+  /// Distributed mode chosen at run time: the peers links (there only when
+  /// module_broadcast was chosen at construction) start or stop carrying
+  /// frames. False, and nothing changes, without them.
+  bool set_peers_on(bool on) {
+    peers_on_ = on && module_broadcast_;
+    return module_broadcast_;
+  }
+  bool peers_on() const { return module_broadcast_ && peers_on_; }
   /// The coordinator hears and sends nothing (a stalled coordinator).
   void set_coordinator_cut(bool cut) { coordinator_cut_ = cut; }
   /// A silenced endpoint (0 coordinator, 1 + m module m) is powered off: what
@@ -241,6 +249,7 @@ class RadioChannel final : private AirSink {
   uint64_t held_release_us_ = UINT64_MAX;  // no held frame is due before this (may be early, never late)
   std::vector<Link> links_;  // 2*m: coordinator -> module m, 2*m+1: module m -> coordinator, 2*N+m: peers -> module m
   bool module_broadcast_ = false;
+  bool peers_on_ = true;  // with module_broadcast: the peers links carry frames (set_peers_on)
   std::vector<bool> cut_down_, cut_up_, silent_;
   bool coordinator_cut_ = false;
   std::vector<Delivery> heap_;

@@ -72,6 +72,7 @@ struct WorldOptions {
   bool lockstep = true;                ///< sim_step is refused in realtime mode
   LawArithmetic law = LawArithmetic::float32;  ///< the coordinator's law (fixed: the C6's integer law)
   bool compare_laws = false;           ///< also run the other arithmetic and count the differences
+  proto::NetMode start_mode = proto::NetMode::centralized;  ///< the mode a start enters (--mode)
 
   // For tests that use the world as their rig; the emulator leaves these alone.
   std::optional<CoordinatorConfig> coordinator_config;  ///< used as given instead of the emulator's
@@ -198,6 +199,7 @@ class World final : public SimHooks {
   uint64_t stall_until_us_ = 0;
   uint64_t stall_next_slot_us_ = 0; // tick slots counted while stalled
   bool reboot_coordinator_ = false;
+  bool reboot_after_stall_ = false;  // kill_coordinator: power on again when the stall ends
   uint32_t pending_corrupt_ = 0;    // corrupt_serial bytes, armed after the fault's ack
   uint32_t boots_ = 0;
   uint32_t coordinator_boots_ = 0;
