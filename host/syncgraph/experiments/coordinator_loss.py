@@ -118,7 +118,8 @@ def run(device_url: str = DEFAULT_URL, out_dir: Path | str = "out/coordinator-lo
                                     v if name == "hold_s" else hold_s)
     out = Path(out_dir)
     trials = trials if trials is not None else (2 if quick else 5)
-    settle_s = settle_s if settle_s is not None else (12.0 if quick else 20.0)
+    # --quick runs fewer seeds only: the windows stay those of the full run.
+    settle_s = settle_s if settle_s is not None else 20.0
     modes: dict[str, dict[str, Any]] = {}
     rows = []
     for mode in ("centralized", "distributed"):
