@@ -45,27 +45,6 @@ struct Enc0 final : EncoderInput {
     return Status::ok;
   }
 };
-struct Store0 final : Store {
-  uint8_t data[8][3072];
-  size_t len[8] = {};
-  bool has[8] = {};
-  Status load(StoreKey k, uint8_t* buf, size_t cap, size_t* n) override {
-    const size_t i = static_cast<size_t>(k) % 8;
-    if (!has[i]) return Status::not_found;
-    if (len[i] > cap) return Status::buffer_too_small;
-    std::memcpy(buf, data[i], len[i]);
-    *n = len[i];
-    return Status::ok;
-  }
-  Status save(StoreKey k, const uint8_t* d, size_t n) override {
-    const size_t i = static_cast<size_t>(k) % 8;
-    if (n > sizeof data[i]) return Status::store_error;
-    std::memcpy(data[i], d, n);
-    len[i] = n;
-    has[i] = true;
-    return Status::ok;
-  }
-};
 /// Serial link: input queued by the harness, output checked frame by frame.
 struct Link final : SerialLink {
   uint8_t in[4096];
@@ -121,9 +100,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static Enc0 enc;
   static Link link, mlink;
   // Fresh devices per input (stores too), so that every input is reproducible alone.
-  static Store0 store, mstore;
-  store = Store0{};
-  mstore = Store0{};
+  static fuzz::MemoryStore store, mstore;
+  store = fuzz::MemoryStore{};
+  mstore = fuzz::MemoryStore{};
   Identity id;
   id.device_id = 0;
   id.network_id = 7;

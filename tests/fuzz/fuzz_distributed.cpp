@@ -45,27 +45,6 @@ struct Enc0 final : EncoderInput {
     return Status::ok;
   }
 };
-struct Store0 final : Store {
-  uint8_t data[8][3072];
-  size_t len[8] = {};
-  bool has[8] = {};
-  Status load(StoreKey k, uint8_t* buf, size_t cap, size_t* n) override {
-    const size_t i = static_cast<size_t>(k) % 8;
-    if (!has[i]) return Status::not_found;
-    if (len[i] > cap) return Status::buffer_too_small;
-    std::memcpy(buf, data[i], len[i]);
-    *n = len[i];
-    return Status::ok;
-  }
-  Status save(StoreKey k, const uint8_t* d, size_t n) override {
-    const size_t i = static_cast<size_t>(k) % 8;
-    if (n > sizeof data[i]) return Status::store_error;
-    std::memcpy(data[i], d, n);
-    len[i] = n;
-    has[i] = true;
-    return Status::ok;
-  }
-};
 /// One frame waiting in the inbox at a time.
 struct Radio1 final : Radio {
   uint8_t frame[proto::kMaxRadio];
@@ -127,8 +106,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static Pwm0 pwm;
   static Enc0 enc;
   static Radio1 radio;
-  static Store0 store;
-  store = Store0{};
+  static fuzz::MemoryStore store;
+  store = fuzz::MemoryStore{};
   clock.t = 1000000;
   FUZZ_ASSERT(save_identity(store, identity()) == Status::ok);
   alignas(Module) static unsigned char room[sizeof(Module)];
