@@ -140,6 +140,11 @@ def report_frame_bytes() -> int:
     return _sealed_len(g.RadioReport())
 
 
+def phase_frame_bytes() -> int:
+    """ESP-NOW payload of a module's phase report (distributed mode)."""
+    return _sealed_len(g.RadioPhase())
+
+
 def heartbeat_frame_bytes() -> int:
     """ESP-NOW payload of the coordinator's heartbeat."""
     return _sealed_len(g.RadioHeartbeat())
@@ -249,13 +254,13 @@ def distributed(modules: int, tick_us: int, rate: g.PhyRate, *, frames_per_modul
                 gateway_payload_bytes: int | None = None) -> Load:
     """Coordinator-free collective: every module broadcasts its phase each tick; a gateway listens.
 
-    ``payload_bytes`` defaults to the size of today's report frame and ``gateway_payload_bytes`` to
-    a heartbeat's, standing in for the distributed mode's own frames until they are measured.
+    ``payload_bytes`` defaults to the size of a phase report and ``gateway_payload_bytes`` to a
+    heartbeat's (the gateway sends heartbeats instead of commands in distributed mode).
     """
     _check(modules, tick_us)
     if frames_per_module_tick < 0 or gateway_frames_per_tick < 0:
         raise ValueError("frames per tick must not be negative")
-    phase = report_frame_bytes() if payload_bytes is None else payload_bytes
+    phase = phase_frame_bytes() if payload_bytes is None else payload_bytes
     gateway = heartbeat_frame_bytes() if gateway_payload_bytes is None else gateway_payload_bytes
     flows = [Flow("across", "phase", modules * frames_per_module_tick, phase)]
     if gateway_frames_per_tick > 0:
@@ -328,7 +333,8 @@ def capacity_table(rates: Sequence[g.PhyRate] | None = None, ticks_ms: Sequence[
 
 def format_table(rows: Sequence[Capacity], ticks_ms: Sequence[float] = TICKS_MS) -> str:
     """A Markdown table: one row per mode and rate, one column per tick (N, or N+ when capped)."""
-    head = "| mode | PHY | frame airtime (report) | " + " | ".join(f"N at {t:g} ms" for t in ticks_ms) + " |"
+    head = ("| mode | PHY | module frame airtime | " + " | ".join(f"N at {t:g} ms" for t in ticks_ms)
+            + " |")
     lines = [head, "|" + "---|" * (3 + len(ticks_ms))]
     by_key: dict[tuple[str, g.PhyRate], dict[int, Capacity]] = {}
     for c in rows:
@@ -339,7 +345,7 @@ def format_table(rows: Sequence[Capacity], ticks_ms: Sequence[float] = TICKS_MS)
             c = cells[int(round(t * 1000))]
             cols.append(f"{c.modules} (cap; air {c.air_modules})" if c.limited_by == "MAX_MODULES"
                         else f"{c.modules} ({c.limited_by})")
-        air = frame_airtime_us(rate, report_frame_bytes())
+        air = frame_airtime_us(rate, report_frame_bytes() if mode == "centralized" else phase_frame_bytes())
         lines.append(f"| {mode} | {rate_mbps(rate):g} Mbit/s {'DSSS' if is_dsss(rate) else 'OFDM'} | "
                      f"{air} us | " + " | ".join(cols) + " |")
     return "\n".join(lines)

@@ -39,6 +39,10 @@ def test_rates_and_contention() -> None:
 def test_frame_sizes_are_those_of_sealed_frames() -> None:
     header_and_tag = g.RADIO_HEADER_SIZE + g.RADIO_TAG_SIZE
     assert airtime.report_frame_bytes() == header_and_tag + g.RadioReport.SIZE
+    assert airtime.phase_frame_bytes() == header_and_tag + g.RadioPhase.SIZE == 50  # SPEC: 50 bytes on air
+    # distributed mode's traffic is sized by its own phase reports
+    d = airtime.distributed(9, 75_000, R.dsss_1m)
+    assert d.airtime_us("across") == 9 * airtime.frame_airtime_us(R.dsss_1m, airtime.phase_frame_bytes())
     assert airtime.command_frame_bytes(2) - airtime.command_frame_bytes(1) == 2
     assert airtime.command_frame_bytes(g.RADIO_CMP_PER_FRAME) <= g.MAX_RADIO
     with pytest.raises(ValueError):
