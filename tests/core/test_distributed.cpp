@@ -9,6 +9,8 @@
 #include <cmath>
 #include <memory>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "sg/fast_math.hpp"
 #include "sg/graph_table.hpp"
@@ -231,6 +233,23 @@ constexpr uint16_t kBaseL = 800, kBaseR = 900;
 constexpr float kW = 300.0f;
 constexpr uint32_t kHash = 0xC0FFEE01u;
 
+/// Every frame of one kind in `sent`, opened with the network key (each
+/// frame must verify) and decoded.
+template <class M>
+std::vector<std::pair<proto::RadioHeader, M>> sent_of_kind(const std::vector<Bytes>& sent, proto::RadioKind kind) {
+  std::vector<std::pair<proto::RadioHeader, M>> out;
+  const sg::Identity id = test_identity(0);
+  for (const Bytes& f : sent) {
+    proto::RadioHeader h{};
+    const uint8_t* body = nullptr;
+    size_t len = 0;
+    REQUIRE(sg::radio_open(f.data(), f.size(), id.key, id.network_id, &h, &body, &len) == Status::ok);
+    M m;
+    if (h.kind == kind && proto::decode(body, len, &m) == Status::ok) out.emplace_back(h, m);
+  }
+  return out;
+}
+
 /// Module 3 of 4 in distributed mode: its left leg pulled by module 2's left
 /// leg (node 4, weight kW), its right leg by module 1's right leg (node 3,
 /// -kW). The test plays the gateway and modules 1 and 2; the module's own
@@ -352,15 +371,7 @@ TEST_CASE("a neighbour's velocity carries its angle to our tick instant") {
   r.next_tick();
   // Our tick instant is the sample time of the phase report we sent then.
   uint64_t tick_us = 0;
-  for (const Bytes& f : r.radio.sent) {
-    proto::RadioHeader h{};
-    const uint8_t* body = nullptr;
-    size_t len = 0;
-    const sg::Identity id = test_identity(0);
-    REQUIRE(sg::radio_open(f.data(), f.size(), id.key, id.network_id, &h, &body, &len) == Status::ok);
-    proto::RadioPhase mine;
-    if (h.kind == proto::RadioKind::phase && proto::decode(body, len, &mine) == Status::ok) tick_us = mine.local_us;
-  }
+  for (const auto& [h, mine] : sent_of_kind<proto::RadioPhase>(r.radio.sent, proto::RadioKind::phase)) tick_us = mine.local_us;
   REQUIRE(tick_us > sampled);
   const uint16_t angle = static_cast<uint16_t>(65536 * (tick_us - sampled) / 1000000);
   CHECK(angle > 1000);  // the check below tells a moved angle from the reported one
@@ -443,18 +454,10 @@ TEST_CASE("an estop accepted in distributed mode is re-broadcast under the modul
   CHECK(r.mod->estopped());
   r.run_ms(300);
   size_t rebroadcast = 0;
-  for (const Bytes& f : r.radio.sent) {
-    proto::RadioHeader h{};
-    const uint8_t* body = nullptr;
-    size_t len = 0;
-    const sg::Identity id = test_identity(0);
-    REQUIRE(sg::radio_open(f.data(), f.size(), id.key, id.network_id, &h, &body, &len) == Status::ok);
-    proto::RadioControl c;
-    if (h.kind == proto::RadioKind::control && proto::decode(body, len, &c) == Status::ok) {
-      CHECK(h.sender == 3);
-      CHECK(c.op == proto::RadioOp::estop);
-      ++rebroadcast;
-    }
+  for (const auto& [h, c] : sent_of_kind<proto::RadioControl>(r.radio.sent, proto::RadioKind::control)) {
+    CHECK(h.sender == 3);
+    CHECK(c.op == proto::RadioOp::estop);
+    ++rebroadcast;
   }
   CHECK(rebroadcast >= 10);  // every 10 ms for 200 ms
   CHECK(rebroadcast <= 21);

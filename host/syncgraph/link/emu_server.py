@@ -164,7 +164,7 @@ def lookup(name: str) -> EmuState:
         if state is None:
             if d.exists():
                 _remove(d)
-            running = ", ".join(s.name for s in _scan(root)[0]) or "none"
+            running = _running_names(root)
             raise LinkError(f"no background emulator named {name!r} (running: {running}); start one with "
                             f"`syncgraph emu start --name {name} --modules 9`, or use 'emu://?modules=9' "
                             "for a one-shot emulator")
@@ -174,6 +174,11 @@ def lookup(name: str) -> EmuState:
                             f"stale state was removed); start it again with `syncgraph emu start --name {name} "
                             f"{' '.join(state.options)}`")
         return state
+
+
+def _running_names(root: Path) -> str:
+    """The running emulators' names for an error message ("none" if there are none)."""
+    return ", ".join(s.name for s in _scan(root)[0]) or "none"
 
 
 def _scan(root: Path) -> tuple[list[EmuState], list[str]]:
@@ -290,7 +295,7 @@ def stop(name: str) -> EmuState | None:
             if d.exists():
                 _remove(d)
                 return None
-            running = ", ".join(s.name for s in _scan(root)[0]) or "none"
+            running = _running_names(root)
             raise LinkError(f"no background emulator named {name!r} (running: {running})")
         if not _alive(state):
             _remove(d)
